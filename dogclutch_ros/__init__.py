@@ -1,0 +1,1 @@
+"""Dog clutch engagement simulator (Aljawabrah & Lovas 2023) for ROS 2."""

@@ -1,0 +1,7 @@
+"""ROS-free core: parameters, automaton, exact simulator. Importable without rclpy."""
+from .automaton import L1, L2, L3, L4, State, initial_state, sleeve_gear, stage, wrap
+from .params import ParameterError, Params, from_values, load_file
+from .simulator import Simulator, Transition
+
+__all__ = ['L1', 'L2', 'L3', 'L4', 'State', 'initial_state', 'sleeve_gear', 'stage', 'wrap',
+           'ParameterError', 'Params', 'from_values', 'load_file', 'Simulator', 'Transition']

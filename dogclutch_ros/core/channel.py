@@ -1,0 +1,270 @@
+"""Closed-form trajectories of one scalar coordinate and exact location of its witnesses.
+
+Inside every location of the automaton each coordinate obeys a constant-coefficient
+second-order ODE ``M q'' + C q' + K (q - L) = F`` (Eq. 14, 19, 21, 22-30 with the actuator
+force held), so it is written exactly as::
+
+    q(t) = p0 + p1 t + p2 t^2 + kappa * e(t)
+
+where ``e`` is the homogeneous response of a damped oscillator (:class:`Fast`).  The face
+friction of l2 couples the relative angle to the axial spring; that coupling is exactly a
+scaled copy of the axial ``e`` (``kappa``), see :mod:`dogclutch_ros.core.automaton`.
+
+Witness functions are linear: ``g(t) = a q + b q' - c``.  An event is the first instant
+``g`` crosses from negative to non-negative.  On the polynomial part roots are exact; while
+the stiff transient matters it is scanned at a fraction of its natural period and the
+crossing is bracketed and refined to :data:`T_TOL`.
+"""
+import math
+
+T_TOL = 1e-13      # s, width of the bracket an event time is refined to
+_REL_ZERO = 1e-12  # a witness this close to zero at t=0 is the event just taken
+
+
+class Fast:
+    """Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``."""
+
+    __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h')
+
+    def __init__(self, e0, ed0, w, zeta):
+        self.w = w
+        self.h = 0.5 / w                         # scan step: ~12 samples per period
+        if zeta < 1.0 - 1e-7:                    # underdamped
+            self.kind = 0
+            self.sig = zeta * w
+            self.wd = w * math.sqrt(1.0 - zeta * zeta)
+            self.A = e0
+            self.B = (ed0 + self.sig * e0) / self.wd
+            r = math.hypot(self.A, self.B)
+            self.decay, self.amp, self.ampd = self.sig, r, r * w
+        elif zeta > 1.0 + 1e-7:                  # overdamped; s2 first avoids cancellation
+            self.kind = 1
+            self.s2 = -w * (zeta + math.sqrt(zeta * zeta - 1.0))
+            self.s1 = w * w / self.s2
+            self.A = (ed0 - self.s2 * e0) / (self.s1 - self.s2)
+            self.B = e0 - self.A
+            self.decay = -self.s1
+            self.amp = abs(self.A) + abs(self.B)
+            self.ampd = abs(self.A * self.s1) + abs(self.B * self.s2)
+        else:                                    # critical
+            self.kind = 2
+            self.A = e0
+            self.B = ed0 + w * e0
+            self.decay = 0.5 * w                 # t e^{-wt} <= 2/(e w) e^{-wt/2}
+            self.amp = abs(self.A) + abs(self.B) / w
+            self.ampd = w * self.amp + abs(self.B)
+
+    def at(self, t):
+        """Return ``(e(t), e'(t))``."""
+        k = self.kind
+        if k == 0:
+            x = math.exp(-self.sig * t)
+            c = math.cos(self.wd * t)
+            s = math.sin(self.wd * t)
+            A, B = self.A, self.B
+            return (x * (A * c + B * s),
+                    x * ((B * self.wd - self.sig * A) * c - (A * self.wd + self.sig * B) * s))
+        if k == 1:
+            e1 = self.A * math.exp(self.s1 * t)
+            e2 = self.B * math.exp(self.s2 * t)
+            return e1 + e2, self.s1 * e1 + self.s2 * e2
+        x = math.exp(-self.w * t)
+        return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
+
+    def extrema(self, a, b, T, most=4):
+        """Times in (0, T) where ``a e + b e'`` has a stationary point (at most ``most``)."""
+        k = self.kind
+        if k == 0:
+            A, B, s, wd = self.A, self.B, self.sig, self.wd
+            Ca = a * A + b * (B * wd - s * A)     # f = e^{-st}(Ca cos + Cb sin)
+            Cb = a * B - b * (A * wd + s * B)
+            P = Cb * wd - s * Ca                  # f' = e^{-st}(P cos + Q sin)
+            Q = -Ca * wd - s * Cb
+            if P == 0.0 and Q == 0.0:
+                return []
+            t0 = math.atan2(P, -Q) / wd           # P cos + Q sin = 0
+            while t0 <= 0.0:
+                t0 += math.pi / wd
+            out = []
+            while t0 < T and len(out) < most:
+                out.append(t0)
+                t0 += math.pi / wd
+            return out
+        if k == 1:
+            c1 = self.A * (a + b * self.s1) * self.s1
+            c2 = self.B * (a + b * self.s2) * self.s2
+            if c1 == 0.0 or c2 == 0.0 or (c1 > 0) == (c2 > 0):
+                return []
+            t0 = math.log(-c2 / c1) / (self.s1 - self.s2)
+            return [t0] if 0.0 < t0 < T else []
+        w = self.w
+        C = a * self.A + b * (self.B - w * self.A)
+        D = a * self.B - b * w * self.B
+        if D == 0.0:
+            return []
+        t0 = (D - w * C) / (w * D)
+        return [t0] if 0.0 < t0 < T else []
+
+
+class Channel:
+    """``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` for one coordinate (SI units)."""
+
+    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast')
+
+    def __init__(self, p0, p1, p2, kappa=0.0, fast=None):
+        self.p0, self.p1, self.p2, self.kappa, self.fast = p0, p1, p2, kappa, fast
+
+    @classmethod
+    def free(cls, q0, qd0, acc):
+        """``q'' = acc`` (Eq. 22-24, 28): a parabola, no transient."""
+        return cls(q0, qd0, 0.5 * acc)
+
+    @classmethod
+    def spring(cls, q0, qd0, M, C, K, L, F):
+        """``M q'' + C q' + K (q - L) = F``: the spring-damper contact of Eq. 14, 19, 21."""
+        qe = L + F / K
+        w = math.sqrt(K / M)
+        return cls(qe, 0.0, 0.0, 1.0, Fast(q0 - qe, qd0, w, C / (2.0 * math.sqrt(K * M))))
+
+    def at(self, t):
+        """Return ``(q(t), q'(t))``."""
+        q = self.p0 + t * (self.p1 + t * self.p2)
+        qd = self.p1 + 2.0 * self.p2 * t
+        if self.fast is not None:
+            e, ed = self.fast.at(t)
+            q += self.kappa * e
+            qd += self.kappa * ed
+        return q, qd
+
+    def first_upcross(self, a, b, c, T):
+        """First ``t`` in (0, T] where ``a q + b q' - c`` goes from < 0 to >= 0, or None."""
+        G0 = a * self.p0 + b * self.p1 - c
+        G1 = a * self.p1 + 2.0 * b * self.p2
+        G2 = a * self.p2
+        fast = self.fast
+        q0, qd0 = self.at(0.0)
+        g_start = a * q0 + b * qd0 - c
+        zero = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
+        gf = 0.0 if fast is None else abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
+        if gf == 0.0:
+            return self._hi_side(_quad_upcross(G0, G1, G2, 0.0, T, zero), a, b, c, T)
+        # Past t_h the transient is smaller than the polynomial part can come to zero,
+        # or smaller than 1e-12 of itself: only the polynomial can then cross.
+        t_h = T
+        if fast.decay > 0.0:
+            floor = max(_quad_min_abs(G0, G1, G2, T), gf * 1e-12)
+            t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
+
+        def g(t):
+            q, qd = self.at(t)
+            return a * q + b * qd - c
+
+        armed = g_start < -zero
+        t_prev, g_prev = 0.0, g_start
+        h = fast.h
+        n = int(t_h / h) + 1 if t_h > 0.0 else 0
+        for i in range(1, n + 1):
+            t = min(i * h, t_h)
+            gt = g(t)
+            if gt >= 0.0:
+                if armed:
+                    return self._hi_side(_refine(g, t_prev, g_prev, t, gt), a, b, c, T)
+            else:
+                armed = True
+            t_prev, g_prev = t, gt
+        if t_h >= T:
+            return None
+        if armed and g(t_h) >= 0.0:           # crossed exactly at the horizon
+            return self._hi_side(t_h, a, b, c, T)
+        tr = _quad_upcross(G0, G1, G2, t_h, T, 0.0)
+        if tr is None:
+            return None
+        lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
+        glo, ghi = g(lo), g(hi)
+        if glo < 0.0 <= ghi:
+            tr = _refine(g, lo, glo, hi, ghi)
+        return self._hi_side(tr, a, b, c, T)
+
+    def _hi_side(self, t, a, b, c, T):
+        """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
+        if t is None:
+            return None
+        step = max(abs(t) * 2.2e-16, 1e-300)
+        for _ in range(1100):
+            q, qd = self.at(t)
+            if a * q + b * qd - c > 0.0 or t >= T:
+                return t
+            t = min(T, t + step)
+            step *= 2.0
+        return t
+
+    def max_of(self, a, b, c, T):
+        """Largest value of ``a q + b q' - c`` on [0, T] (peak contact force or torque)."""
+        ts = [0.0, T]
+        if self.p2 != 0.0 and a != 0.0:
+            tv = -(a * self.p1 + 2.0 * b * self.p2) / (2.0 * a * self.p2)
+            if 0.0 < tv < T:
+                ts.append(tv)
+        if self.fast is not None and self.kappa != 0.0:
+            ts.extend(self.fast.extrema(a, b, T))
+        best = -math.inf
+        for t in ts:
+            q, qd = self.at(t)
+            best = max(best, a * q + b * qd - c)
+        return best
+
+
+def _quad_min_abs(G0, G1, G2, T):
+    """min over [0, T] of |G0 + G1 t + G2 t^2|."""
+    vals = [G0, G0 + T * (G1 + T * G2)]
+    if G2 != 0.0:
+        tv = -G1 / (2.0 * G2)
+        if 0.0 < tv < T:
+            vals.append(G0 + tv * (G1 + tv * G2))
+    if min(vals) <= 0.0 <= max(vals):
+        return 0.0
+    return min(abs(v) for v in vals)
+
+
+def _quad_upcross(G0, G1, G2, t0, T, zero):
+    """First root in (t0, T] of G0 + G1 t + G2 t^2 with positive slope, or None."""
+    if G2 == 0.0:
+        if G1 <= 0.0:
+            return None
+        r = -G0 / G1
+        return r if t0 < r <= T and not (t0 == 0.0 and abs(G0) <= zero) else None
+    disc = G1 * G1 - 4.0 * G2 * G0
+    if disc <= 0.0:
+        return None
+    sq = math.sqrt(disc)
+    qq = -0.5 * (G1 + math.copysign(sq, G1))
+    roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
+    for r in roots:
+        if t0 < r <= T and G1 + 2.0 * G2 * r > 0.0:
+            if t0 == 0.0 and abs(G0) <= zero and r < 1e-9:
+                continue                       # the event this segment starts from
+            return r
+    return None
+
+
+def _refine(g, lo, glo, hi, ghi):
+    """Illinois regula falsi on a bracket with g(lo) < 0 <= g(hi); returns the hi side."""
+    side = 0
+    for _ in range(200):
+        if hi - lo <= T_TOL:
+            break
+        t = (lo * ghi - hi * glo) / (ghi - glo)
+        if not lo < t < hi:
+            t = 0.5 * (lo + hi)
+        gt = g(t)
+        if gt >= 0.0:
+            hi, ghi = t, gt
+            if side == -1:
+                glo *= 0.5
+            side = -1
+        else:
+            lo, glo = t, gt
+            if side == 1:
+                ghi *= 0.5
+            side = 1
+    return hi

@@ -1,0 +1,241 @@
+"""Model parameters: one table (:data:`SPECS`) for validation, config files and ROS descriptors.
+
+Names follow the paper (Table 3 and the nomenclature).  Files and the command line use
+degrees and rpm where the name says so (``Phi_b_deg``, ``dw0_rpm``); :class:`Params` holds SI.
+"""
+import math
+from dataclasses import dataclass
+
+import yaml
+
+DEG = math.pi / 180.0
+RPM = 2.0 * math.pi / 60.0
+
+
+class ParameterError(ValueError):
+    """A parameter value is missing, of the wrong type or out of its allowed range."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: file name, default, unit as written in files, factor to SI, range."""
+
+    name: str
+    default: object
+    unit: str
+    to_si: float
+    lo: float | None
+    hi: float | None
+    lo_open: bool
+    description: str
+    choices: tuple = ()
+
+    @property
+    def range_text(self):
+        if self.choices:
+            return 'one of ' + ', '.join(self.choices)
+        parts = []
+        if self.lo is not None:
+            parts.append(('> ' if self.lo_open else '>= ') + f'{self.lo:g}')
+        if self.hi is not None:
+            parts.append(f'<= {self.hi:g}')
+        return ' and '.join(parts) if parts else 'any finite value'
+
+
+def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=()):
+    return Spec(name, default, unit, to_si, lo, hi, lo_open, description, choices)
+
+
+_INF = None
+SPECS = (
+    _s('z', 10, '-', 1, 1, 1000, False, 'teeth number z (Eq. 1), integer'),
+    _s('Phi_b_deg', 5.0, 'deg', DEG, 0.0, _INF, True,
+       'angular backlash Phi_b (Eq. 2); must be below the pitch 360/z'),
+    _s('x0', 0.010, 'm', 1, _INF, _INF, False, 'face position x0 = x_s,0 (axial gap end)'),
+    _s('x_fed', 0.0005, 'm', 1, 0.0, _INF, True, 'overlap distance x_fed; must be below h_t'),
+    _s('h_t', 0.005, 'm', 1, 0.0, _INF, True, 'tooth height h_t; final position x0 + h_t'),
+    _s('r', 0.0473, 'm', 1, 0.0, _INF, True, 'mean radius r of the dog clutch'),
+    _s('k', 3e9, 'N/m', 1, 0.0, _INF, True, 'contact stiffness k (Eq. 14, 19), face and end stops'),
+    _s('d', 3e5, 'N s/m', 1, 0.0, _INF, False, 'contact damping d (Eq. 14, 19)'),
+    _s('m', 6.0, 'kg', 1, 0.0, _INF, True, 'mass m of sleeve and shift mechanism (Eq. 22)'),
+    _s('J_g', 0.2, 'kg m^2', 1, 0.0, _INF, True, 'gear inertia J_g (Eq. 24)'),
+    _s('J_s', 2.0, 'kg m^2', 1, 0.0, _INF, True,
+       'sleeve-side inertia J_s (Eq. 23); not in Table 3, "much heavier than the gear"'),
+    _s('k_t', 6.711927e6, 'N m/rad', 1, 0.0, _INF, True,
+       'side contact stiffness k_t (Eq. 21); default k r^2'),
+    _s('d_t', 671.1927, 'N m s/rad', 1, 0.0, _INF, False,
+       'side contact damping d_t (Eq. 21); default d r^2'),
+    _s('mu', 0.1, '-', 1, 0.0, _INF, False, 'face friction coefficient mu (Eq. 26-27)'),
+    _s('F_act', 150.0, 'N', 1, _INF, _INF, False, 'actuator force F_act held constant'),
+    _s('x_s_i', 0.0, 'm', 1, _INF, _INF, False,
+       'start position x_s,i = back-end stop; must be below x0'),
+    _s('v_s0', 0.0, 'm/s', 1, _INF, _INF, False, 'initial sleeve speed'),
+    _s('xi0_deg', 0.0, 'deg', DEG, _INF, _INF, False, 'initial relative angle xi0 (Eq. 3)'),
+    _s('dw0_rpm', 50.0, 'rpm', RPM, _INF, _INF, False, 'initial mismatch speed dw0 (Eq. 6)'),
+    _s('omega_s0_rpm', 0.0, 'rpm', RPM, _INF, _INF, False, 'initial sleeve speed omega_s'),
+    _s('omega_tol_rpm', 5.0, 'rpm', RPM, 0.0, _INF, True,
+       'engagement tolerance on |dw| for g10 (Table 2 reads dw = 0)'),
+    _s('contact', 'unilateral', '-', 1, None, None, False,
+       'contact law: unilateral (never pulls, face spring from where contact began) '
+       'or printed (Eq. 19, 21 as printed: bilateral, face spring from x0)',
+       ('unilateral', 'printed')),
+    _s('face_friction', 'coulomb', '-', 1, None, None, False,
+       'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
+       ('coulomb', 'printed')),
+    _s('t_end', 0.5, 's', 1, 0.0, _INF, True, 'simulated time of an offline run'),
+)
+SPEC = {s.name: s for s in SPECS}
+
+
+@dataclass(frozen=True)
+class Params:
+    """Validated parameters in SI units (rad, rad/s, m, N, kg)."""
+
+    z: int
+    Phi_b: float
+    x0: float
+    x_fed: float
+    h_t: float
+    r: float
+    k: float
+    d: float
+    m: float
+    J_g: float
+    J_s: float
+    k_t: float
+    d_t: float
+    mu: float
+    F_act: float
+    x_s_i: float
+    v_s0: float
+    xi0: float
+    dw0: float
+    omega_s0: float
+    omega_tol: float
+    contact: str
+    face_friction: str
+    t_end: float
+
+    @property
+    def phi(self):
+        """Angular pitch phi = 2 pi / z [rad] (Eq. 1)."""
+        return 2.0 * math.pi / self.z
+
+    @property
+    def x_f(self):
+        """Final position x_s,f = x0 + h_t [m]."""
+        return self.x0 + self.h_t
+
+    @property
+    def J_red(self):
+        """Reduced inertia J_s J_g / (J_s + J_g) [kg m^2] of the relative rotation."""
+        return self.J_s * self.J_g / (self.J_s + self.J_g)
+
+    @property
+    def unilateral(self):
+        return self.contact == 'unilateral'
+
+    def replace(self, **si):
+        """A copy with SI fields changed (validated again)."""
+        d = dict(self.__dict__)
+        d.update(si)
+        return Params(**d)._checked()
+
+    def _checked(self):
+        _cross_checks(self)
+        return self
+
+
+def _si_name(name):
+    for suffix in ('_deg', '_rpm'):
+        if name.endswith(suffix):
+            return name[:-len(suffix)]
+    return name
+
+
+def check_value(name, value):
+    """Validate one file-unit value; return it converted to SI. Raise ParameterError."""
+    spec = SPEC.get(name)
+    if spec is None:
+        raise ParameterError(f"unknown parameter '{name}' (known: {', '.join(SPEC)})")
+    if spec.choices:
+        if value not in spec.choices:
+            raise ParameterError(f"parameter '{name}' = {value!r} is not allowed: "
+                                 f"must be {spec.range_text}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"parameter '{name}' = {value!r} is not a number")
+    if name == 'z' and value != int(value):
+        raise ParameterError(f"parameter 'z' = {value!r} must be an integer")
+    if not math.isfinite(value):
+        raise ParameterError(f"parameter '{name}' = {value} {spec.unit} is not finite")
+    bad = ((spec.lo is not None and (value < spec.lo or (spec.lo_open and value == spec.lo)))
+           or (spec.hi is not None and value > spec.hi))
+    if bad:
+        raise ParameterError(f"parameter '{name}' = {value:g} {spec.unit} is out of range: "
+                             f"must be {spec.range_text}")
+    return int(value) if name == 'z' else float(value) * spec.to_si
+
+
+def _cross_checks(p):
+    if p.Phi_b >= p.phi:
+        raise ParameterError(f"parameter 'Phi_b_deg' = {p.Phi_b / DEG:g} deg is out of range: "
+                             f"must be < the pitch 360/z = {360.0 / p.z:g} deg (z = {p.z})")
+    if p.x_fed >= p.h_t:
+        raise ParameterError(f"parameter 'x_fed' = {p.x_fed:g} m is out of range: "
+                             f"must be < h_t = {p.h_t:g} m")
+    if p.x_s_i >= p.x0:
+        raise ParameterError(f"parameter 'x_s_i' = {p.x_s_i:g} m is out of range: "
+                             f"must be < x0 = {p.x0:g} m")
+
+
+def defaults():
+    """File-unit default values, name -> value."""
+    return {s.name: s.default for s in SPECS}
+
+
+def from_values(values):
+    """Params from a mapping of file-unit values (missing ones take defaults)."""
+    merged = defaults()
+    merged.update(values)
+    si = {_si_name(n): check_value(n, v) for n, v in merged.items()}
+    return Params(**si)._checked()
+
+
+def to_values(p):
+    """File-unit mapping of Params (inverse of :func:`from_values`)."""
+    out = {}
+    for s in SPECS:
+        v = getattr(p, _si_name(s.name))
+        out[s.name] = v if s.choices or s.name == 'z' else v / s.to_si
+    return out
+
+
+def load_file(path, node='sim_node'):
+    """Read a ROS 2 parameter file (``node: ros__parameters: ...`` or ``/**``) to file values."""
+    try:
+        with open(path, encoding='utf-8') as f:
+            doc = yaml.safe_load(f)
+    except OSError as e:
+        raise ParameterError(f'cannot read parameter file {path}: {e.strerror}') from None
+    except yaml.YAMLError as e:
+        raise ParameterError(f'parameter file {path} is not valid YAML: {e}') from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f'parameter file {path} holds no ros__parameters mapping')
+    for key in (node, '/' + node, '/**', '**'):
+        sect = doc.get(key)
+        if isinstance(sect, dict) and isinstance(sect.get('ros__parameters'), dict):
+            return {n: _yaml_number(n, v) for n, v in sect['ros__parameters'].items()
+                    if n in SPEC}
+    raise ParameterError(f"parameter file {path} has no '{node}:' or '/**:' section "
+                         'with ros__parameters')
+
+
+def _yaml_number(name, v):
+    """YAML 1.1 reads ``3.0e9`` as text; ROS reads it as a double.  Do as ROS does."""
+    if isinstance(v, str) and not SPEC[name].choices:
+        try:
+            return float(v)
+        except ValueError:
+            pass
+    return v

@@ -1,0 +1,143 @@
+"""Advances the automaton exactly: every guard crossing is taken at its own time.
+
+:meth:`Simulator.advance` is the one entry point: the node's timer calls it with 1/rate_hz,
+the offline run with whatever span it likes; the result does not depend on the span.
+"""
+import math
+from dataclasses import dataclass, field
+
+from . import automaton as ha
+from .automaton import L2, L3, L4
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A discrete jump: time [s], source and target location, guard number (Table 2).
+
+    ``state`` is the hybrid state right after the jump.
+    """
+
+    t: float
+    src: int
+    dst: int
+    guard: int
+    state: object = None
+
+
+@dataclass
+class Tally:
+    """What a run did so far: impacts, peaks, time per location (for summaries)."""
+
+    face_impacts: int = 0
+    side_impacts: int = 0
+    peak_face_force: float = 0.0        # N
+    peak_side_torque: float = 0.0       # N m
+    time_in: dict = field(default_factory=lambda: {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0})
+    stage_changes: list = field(default_factory=list)   # (t, stage)
+
+
+class ZenoError(RuntimeError):
+    """Too many events inside one advance: the model would chatter."""
+
+
+class Simulator:
+    """Owns a hybrid state and steps it with the actuator force held constant per call."""
+
+    MAX_EVENTS = 100000
+
+    def __init__(self, params, state=None):
+        self.p = params
+        self.state = state if state is not None else ha.initial_state(params)
+        self.tally = Tally()
+        self._stage = ha.stage(self.state, params)
+
+    def reset(self, params=None):
+        """Restart from the initial conditions (of new params if given)."""
+        self.__init__(params or self.p)
+
+    @property
+    def blocked(self):
+        """Resting on a face with the mismatch stuck at zero: nothing can change dw."""
+        return self.state.loc == L2 and self.state.dw == 0.0
+
+    def advance(self, dt, F_act, stop_when_done=False):
+        """Advance by ``dt`` [s] with actuator force ``F_act`` [N] held.
+
+        Returns the transitions taken inside the step, each at its own time.  With
+        ``stop_when_done`` the step ends early at engagement or when blocked.
+        """
+        if not (math.isfinite(dt) and dt >= 0.0):
+            raise ValueError(f'step dt = {dt!r} s must be finite and >= 0')
+        if not math.isfinite(F_act):
+            raise ValueError(f'actuator force F_act = {F_act!r} N is not finite')
+        p, tally = self.p, self.tally
+        s = self.state
+        t_end = s.t + dt
+        out = []
+        for _ in range(self.MAX_EVENTS):
+            T = t_end - s.t
+            ax, rel = ha.channels(s, p, F_act)
+            chans = (ax, rel)
+            t_ev, hit = T, None
+            for w in ha.witnesses(s, p):
+                te = chans[w[0]].first_upcross(w[1], w[2], w[3], t_ev)
+                if te is not None and (hit is None or te < t_ev):
+                    t_ev, hit = te, w
+            self._account(s, ax, rel, t_ev)
+            x, v = ax.at(t_ev)
+            xi, dw = rel.at(t_ev)
+            s = ha.State(s.t + t_ev if hit is not None else t_end, x, v, xi, dw,
+                         s.th_c + s.w_c * t_ev, s.w_c, s.loc, s.ax_on, s.rel_on,
+                         s.xi_c0, s.side, s.x_c0)
+            if hit is None:
+                break
+            src = s.loc
+            s, guard = ha.jump(s, hit[4], hit[5], p)
+            if guard:
+                out.append(Transition(s.t, src, s.loc, guard, s))
+                if s.loc == L2:
+                    tally.face_impacts += 1
+                elif s.loc == L3 and src != L3:
+                    tally.side_impacts += 1
+            st = ha.stage(s, p)
+            if st != self._stage:
+                self._stage = st
+                tally.stage_changes.append((s.t, st))
+            if stop_when_done and (s.loc == L4 or (s.loc == L2 and s.dw == 0.0)):
+                break
+        else:
+            self.state = s
+            raise ZenoError(f'more than {self.MAX_EVENTS} events within one step of '
+                            f'{dt:g} s at t = {s.t:.9f} s (location l{s.loc})')
+        self.state = s
+        return out
+
+    def _account(self, s, ax, rel, T):
+        """Time in location and exact peaks of F_c and T_c over a segment of length T."""
+        p, tally = self.p, self.tally
+        tally.time_in[s.loc] += T
+        if s.loc == L2 and s.ax_on:
+            f = ax.max_of(p.k, p.d, p.k * s.x_c0, T)
+            tally.peak_face_force = max(tally.peak_face_force, f)
+        elif s.loc == L3 and s.rel_on:
+            sd = float(s.side)
+            tq = rel.max_of(sd * p.k_t, sd * p.d_t, sd * p.k_t * s.xi_c0, T)
+            tally.peak_side_torque = max(tally.peak_side_torque, tq)
+
+    def outputs(self, F_act):
+        """Instantaneous F_c [N] and T_c [N m] acting now (0 where no contact presses)."""
+        s, p = self.state, self.p
+        F_c = ha.face_force(s.x, s.v, s.x_c0, p) if (s.loc == L2 and s.ax_on) else 0.0
+        T_c = ha.side_torque(s.xi, s.dw, s.xi_c0, p) if (s.loc == L3 and s.rel_on) else 0.0
+        return F_c, T_c
+
+    def run(self, t_end, F_act=None, until_done=True):
+        """Advance to ``t_end`` [s] in one go (stops early when engaged or blocked)."""
+        F = self.p.F_act if F_act is None else F_act
+        return self.advance(max(0.0, t_end - self.state.t), F, stop_when_done=until_done)
+
+    def outcome(self):
+        """'engaged', 'blocked' or 'not_engaged'."""
+        if self.state.loc == L4:
+            return 'engaged'
+        return 'blocked' if self.blocked else 'not_engaged'
