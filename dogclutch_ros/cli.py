@@ -5,7 +5,7 @@ import os
 import sys
 
 from . import report
-from .core.params import ParameterError, from_values, load_file
+from .core.params import from_values, load_file, ParameterError
 
 
 def _parser():
@@ -15,7 +15,7 @@ def _parser():
     s.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
     s.add_argument('--t-end', type=float, help='simulated time [s] (default: t_end of file)')
     s.add_argument('--csv', help='write the trajectory to this CSV file')
-    s.add_argument('--plot', help='write a PNG in the layout of the paper\'s Fig. 13-15')
+    s.add_argument('--plot', help="write a PNG in the layout of the paper's Fig. 13-15")
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')

@@ -1,4 +1,5 @@
-"""Offline runs and what they produce: summary dict, trajectory rows, CSV and plot files.
+"""
+Offline runs and what they produce: summary dict, trajectory rows, CSV and plot files.
 
 The summary keys are shared by ``dogclutch simulate`` and (later) ``dogclutch replay``.
 """
@@ -14,7 +15,7 @@ COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wr
 
 
 def row(s, p, F_act, guard):
-    """One trajectory row (SI units, see COLUMNS) of state ``s``."""
+    """Return the trajectory columns (SI units, see COLUMNS) of state ``s``."""
     th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
     F_c = ha.face_force(s.x, s.v, s.x_c0, p) if (s.loc == ha.L2 and s.ax_on) else 0.0
     T_c = ha.side_torque(s.xi, s.dw, s.xi_c0, p) if (s.loc == ha.L3 and s.rel_on) else 0.0
@@ -23,7 +24,8 @@ def row(s, p, F_act, guard):
 
 
 def simulate(p, t_end=None, dt_out=None):
-    """Run the constant-force engagement; return (simulator, transitions, rows or None).
+    """
+    Run the constant-force engagement; return (simulator, transitions, rows or None).
 
     Without ``dt_out`` the run jumps from event to event (fastest); with it, a row is kept
     every ``dt_out`` seconds and at every transition.
@@ -49,7 +51,7 @@ def simulate(p, t_end=None, dt_out=None):
 
 
 def summary(sim, transitions):
-    """The run summary (JSON-ready; SI units, keys as documented in the README)."""
+    """Return what the run did, JSON-ready (SI units, keys as in the README)."""
     t = sim.tally
     t_eng = next((tr.t for tr in transitions if tr.dst == ha.L4), None)
     return {
@@ -67,7 +69,7 @@ def summary(sim, transitions):
 
 
 def human(summ, name=''):
-    """A short text summary for people."""
+    """Return a short text summary for people."""
     o = summ['outcome']
     head = f'engaged at {summ["t_engaged"]:.4f} s' if o == 'engaged' else \
         f'{o.replace("_", " ")} after {summ["t_end"]:.4f} s'

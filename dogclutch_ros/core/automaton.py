@@ -1,4 +1,5 @@
-"""The hybrid automaton of Aljawabrah & Lovas (2023): locations l1-l4, guards g1-g10.
+"""
+The hybrid automaton of Aljawabrah & Lovas (2023): locations l1-l4, guards g1-g10.
 
 The continuous state is kept in three channels (SI units):
 
@@ -11,7 +12,7 @@ No external torque acts in any location, so ``w_c`` never changes: angular momen
 flag saying whether their spring-damper is pressing; see ``docs/model.md`` for the decisions.
 """
 import math
-from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from .channel import Channel
 
@@ -19,9 +20,9 @@ L1, L2, L3, L4 = 1, 2, 3, 4
 LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged'}
 
 
-@dataclass(frozen=True)
-class State:
-    """Hybrid state: time [s], channels (see module doc), location and contact flags.
+class State(NamedTuple):
+    """
+    Hybrid state: time [s], channels (see module doc), location and contact flags.
 
     ``ax_on``: the axial spring (face in l2, an end stop in l1/l3) is pressing.
     ``rel_on``: the flank spring of l3 is pressing; ``xi_c0`` [rad] is the flank angle where
@@ -99,8 +100,8 @@ def face_force(x, v, x_c0, p):
 def _face_entry(s, p):
     """Enter l2 (g1, g9): the face spring starts where the contact begins (sound law)."""
     x_c0 = p.x0 if not p.unilateral else max(p.x0, s.x)
-    return replace(s, loc=L2, rel_on=False, x_c0=x_c0,
-                   ax_on=face_force(s.x, s.v, x_c0, p) >= 0.0)
+    return s._replace(loc=L2, rel_on=False, x_c0=x_c0,
+                      ax_on=face_force(s.x, s.v, x_c0, p) >= 0.0)
 
 
 def side_torque(xi, dw, xi_c0, p):
@@ -127,7 +128,8 @@ def channels(s, p, F):
 
 
 def _face_friction(s, p, F, ax):
-    """Relative channel under face friction (Eq. 26-27), exact via the axial channel.
+    """
+    Relative channel under face friction (Eq. 26-27), exact via the axial channel.
 
     Coulomb: J_red dw' = -mu r F_c sign(dw) with F_c = F - m x'', so int F_c = F t - m (v - v0)
     and xi is a parabola plus (mu r m / J_red) times the axial transient.  'printed' uses
@@ -227,7 +229,7 @@ def engaged_now(s, p):
 
 def _engage(s, p):
     """Enter l4: Inv(l4) x_s = x0 + h_t, omega_s = omega_g (momentum kept in w_c)."""
-    return replace(s, loc=L4, x=p.x_f, v=0.0, dw=0.0, ax_on=False, rel_on=False)
+    return s._replace(loc=L4, x=p.x_f, v=0.0, dw=0.0, ax_on=False, rel_on=False)
 
 
 def jump(s, tag, arg, p):
@@ -243,39 +245,39 @@ def jump(s, tag, arg, p):
         if s.x <= p.x0 + p.x_fed:                 # flank met before the overlap: g1
             return _face_entry(s, p), 1
         side = 1 if s.dw > 0.0 else -1
-        return replace(s, loc=L3, rel_on=True, xi_c0=edge, side=side), 2 if side > 0 else 3
+        return s._replace(loc=L3, rel_on=True, xi_c0=edge, side=side), 2 if side > 0 else 3
     if tag == 'g8':
-        return replace(s, loc=L1, ax_on=False), 8
+        return s._replace(loc=L1, ax_on=False), 8
     if tag == 'g6':
-        return replace(s, loc=L1, ax_on=False), 6
+        return s._replace(loc=L1, ax_on=False), 6
     if tag == 'g45':
         xw = wrap(s.xi, p.phi)
         if s.dw >= 0.0:
-            return replace(s, loc=L3, ax_on=False, rel_on=True, side=1,
-                           xi_c0=s.xi - xw + p.Phi_b), 4
-        return replace(s, loc=L3, ax_on=False, rel_on=True, side=-1,
-                       xi_c0=s.xi - xw + p.phi), 5
+            return s._replace(loc=L3, ax_on=False, rel_on=True, side=1,
+                              xi_c0=s.xi - xw + p.Phi_b), 4
+        return s._replace(loc=L3, ax_on=False, rel_on=True, side=-1,
+                          xi_c0=s.xi - xw + p.phi), 5
     if tag == 'stick':
-        return replace(s, dw=0.0), 0
+        return s._replace(dw=0.0), 0
     if tag == 'g7':
         if not p.unilateral and engaged_now(s, p):
             return _engage(s, p), 10
-        return replace(s, loc=L1, rel_on=False), 7
+        return s._replace(loc=L1, rel_on=False), 7
     if tag == 'rel_release':
         if engaged_now(s, p):
             return _engage(s, p), 10
-        return replace(s, rel_on=False), 0
+        return s._replace(rel_on=False), 0
     if tag == 'rel_contact':
-        return replace(s, rel_on=True), 0
+        return s._replace(rel_on=True), 0
     if tag == 'g9':
         return _face_entry(s, p), 9
     if tag == 'xf_arrive':
-        s = replace(s, ax_on=True)
+        s = s._replace(ax_on=True)
         if (s.loc == L1 or not s.rel_on) and engaged_now(s, p):
             return _engage(s, p), 10
         return s, 0
     if tag in ('xi_arrive', 'ax_contact'):
-        return replace(s, ax_on=True), 0
+        return s._replace(ax_on=True), 0
     if tag in ('ax_release', 'ax_exit'):
-        return replace(s, ax_on=False), 0
+        return s._replace(ax_on=False), 0
     return s, 0                                   # 'stage': a positional stage boundary

@@ -1,4 +1,5 @@
-"""Closed-form trajectories of one scalar coordinate and exact location of its witnesses.
+"""
+Closed-form trajectories of one scalar coordinate and exact location of its witnesses.
 
 Inside every location of the automaton each coordinate obeys a constant-coefficient
 second-order ODE ``M q'' + C q' + K (q - L) = F`` (Eq. 14, 19, 21, 22-30 with the actuator
@@ -72,7 +73,7 @@ class Fast:
         return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
 
     def extrema(self, a, b, T, most=4):
-        """Times in (0, T) where ``a e + b e'`` has a stationary point (at most ``most``)."""
+        """Return the times in (0, T) where ``a e + b e'`` is stationary (``most`` at most)."""
         k = self.kind
         if k == 0:
             A, B, s, wd = self.A, self.B, self.sig, self.wd
@@ -130,60 +131,95 @@ class Channel:
         """Return ``(q(t), q'(t))``."""
         q = self.p0 + t * (self.p1 + t * self.p2)
         qd = self.p1 + 2.0 * self.p2 * t
-        if self.fast is not None:
-            e, ed = self.fast.at(t)
-            q += self.kappa * e
-            qd += self.kappa * ed
-        return q, qd
+        if self.fast is None:
+            return q, qd
+        e, ed = self.fast.at(t)
+        return q + self.kappa * e, qd + self.kappa * ed
 
-    def first_upcross(self, a, b, c, T):
-        """First ``t`` in (0, T] where ``a q + b q' - c`` goes from < 0 to >= 0, or None."""
-        G0 = a * self.p0 + b * self.p1 - c
-        G1 = a * self.p1 + 2.0 * b * self.p2
-        G2 = a * self.p2
-        fast = self.fast
+    def first_event(self, ws, T):
+        """Earliest event among witnesses ``ws`` of this channel within (0, T].
+
+        ``ws`` holds tuples whose items 1-3 are ``a, b, c`` of ``g = a q + b q' - c``; an event
+        is ``g`` crossing from < 0 to >= 0.  Returns ``(t, w)`` or ``(None, None)``.  The
+        transient is sampled once for all witnesses.
+        """
         q0, qd0 = self.at(0.0)
-        g_start = a * q0 + b * qd0 - c
-        zero = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
-        gf = 0.0 if fast is None else abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
-        if gf == 0.0:
-            return self._hi_side(_quad_upcross(G0, G1, G2, 0.0, T, zero), a, b, c, T)
-        # Past t_h the transient is smaller than the polynomial part can come to zero,
-        # or smaller than 1e-12 of itself: only the polynomial can then cross.
-        t_h = T
-        if fast.decay > 0.0:
-            floor = max(_quad_min_abs(G0, G1, G2, T), gf * 1e-12)
-            t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
+        fast = self.fast
+        best_t, best_w = None, None
+        scan = []                                  # [w, a, b, c, t_h, armed, g_prev, G]
+        for w in ws:
+            a, b, c = w[1], w[2], w[3]
+            G = (a * self.p0 + b * self.p1 - c, a * self.p1 + 2.0 * b * self.p2, a * self.p2)
+            g0 = a * q0 + b * qd0 - c
+            zero = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
+            gf = 0.0 if fast is None else \
+                abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
+            if gf == 0.0:
+                t = self._hi_side(_quad_upcross(*G, 0.0, T, zero), a, b, c, T)
+                if t is not None and (best_t is None or t < best_t):
+                    best_t, best_w = t, w
+                continue
+            # Past t_h the transient is smaller than the polynomial part can come to zero,
+            # or smaller than 1e-12 of itself: only the polynomial can then cross.
+            t_h = T
+            if fast.decay > 0.0:
+                floor = max(_quad_min_abs(*G, T), gf * 1e-12)
+                t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
+            scan.append([w, a, b, c, t_h, g0 < -zero, g0, G])
+        if scan:
+            best_t, best_w = self._scan(scan, T if best_t is None else best_t, best_t, best_w)
+        return best_t, best_w
 
+    def _scan(self, scan, T, best_t, best_w):
+        """Sample the transient up to each witness' horizon, then solve the polynomial."""
+        h = self.fast.h
+        t_stop = min(T, max(e[4] for e in scan))
+        t_prev, i = 0.0, 0
+        while t_prev < t_stop and (best_t is None or t_prev < best_t):
+            i += 1
+            t = min(i * h, t_stop)
+            q, qd = self.at(t)
+            for e in scan:
+                if t_prev >= e[4]:
+                    continue
+                a, b, c = e[1], e[2], e[3]
+                gt = a * q + b * qd - c
+                if gt >= 0.0:
+                    if e[5]:
+                        tr = self._hi_side(_refine(self._g(a, b, c), t_prev, e[6], t, gt),
+                                           a, b, c, T)
+                        if best_t is None or tr < best_t:
+                            best_t, best_w = tr, e[0]
+                else:
+                    e[5] = True
+                e[6] = gt
+            t_prev = t
+        for e in scan:
+            w, a, b, c, t_h, armed, _, G = e
+            lim = T if best_t is None else best_t
+            if t_h >= lim:
+                continue
+            g = self._g(a, b, c)
+            if armed and g(t_h) >= 0.0:           # crossed exactly at the horizon
+                tr = self._hi_side(t_h, a, b, c, T)
+            else:
+                tr = _quad_upcross(*G, t_h, lim, 0.0)
+                if tr is None:
+                    continue
+                lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
+                glo, ghi = g(lo), g(hi)
+                if glo < 0.0 <= ghi:
+                    tr = _refine(g, lo, glo, hi, ghi)
+                tr = self._hi_side(tr, a, b, c, T)
+            if best_t is None or tr < best_t:
+                best_t, best_w = tr, w
+        return best_t, best_w
+
+    def _g(self, a, b, c):
         def g(t):
             q, qd = self.at(t)
             return a * q + b * qd - c
-
-        armed = g_start < -zero
-        t_prev, g_prev = 0.0, g_start
-        h = fast.h
-        n = int(t_h / h) + 1 if t_h > 0.0 else 0
-        for i in range(1, n + 1):
-            t = min(i * h, t_h)
-            gt = g(t)
-            if gt >= 0.0:
-                if armed:
-                    return self._hi_side(_refine(g, t_prev, g_prev, t, gt), a, b, c, T)
-            else:
-                armed = True
-            t_prev, g_prev = t, gt
-        if t_h >= T:
-            return None
-        if armed and g(t_h) >= 0.0:           # crossed exactly at the horizon
-            return self._hi_side(t_h, a, b, c, T)
-        tr = _quad_upcross(G0, G1, G2, t_h, T, 0.0)
-        if tr is None:
-            return None
-        lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
-        glo, ghi = g(lo), g(hi)
-        if glo < 0.0 <= ghi:
-            tr = _refine(g, lo, glo, hi, ghi)
-        return self._hi_side(tr, a, b, c, T)
+        return g
 
     def _hi_side(self, t, a, b, c, T):
         """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
@@ -215,7 +251,7 @@ class Channel:
 
 
 def _quad_min_abs(G0, G1, G2, T):
-    """min over [0, T] of |G0 + G1 t + G2 t^2|."""
+    """Return the minimum over [0, T] of |G0 + G1 t + G2 t^2|."""
     vals = [G0, G0 + T * (G1 + T * G2)]
     if G2 != 0.0:
         tv = -G1 / (2.0 * G2)

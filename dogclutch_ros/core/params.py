@@ -1,10 +1,11 @@
-"""Model parameters: one table (:data:`SPECS`) for validation, config files and ROS descriptors.
+"""
+Model parameters: one table (:data:`SPECS`) for validation, config files and ROS descriptors.
 
 Names follow the paper (Table 3 and the nomenclature).  Files and the command line use
 degrees and rpm where the name says so (``Phi_b_deg``, ``dw0_rpm``); :class:`Params` holds SI.
 """
-import math
 from dataclasses import dataclass
+import math
 
 import yaml
 
@@ -55,7 +56,7 @@ SPECS = (
     _s('x_fed', 0.0005, 'm', 1, 0.0, _INF, True, 'overlap distance x_fed; must be below h_t'),
     _s('h_t', 0.005, 'm', 1, 0.0, _INF, True, 'tooth height h_t; final position x0 + h_t'),
     _s('r', 0.0473, 'm', 1, 0.0, _INF, True, 'mean radius r of the dog clutch'),
-    _s('k', 3e9, 'N/m', 1, 0.0, _INF, True, 'contact stiffness k (Eq. 14, 19), face and end stops'),
+    _s('k', 3e9, 'N/m', 1, 0.0, _INF, True, 'contact stiffness k (Eq. 14, 19), face, end stops'),
     _s('d', 3e5, 'N s/m', 1, 0.0, _INF, False, 'contact damping d (Eq. 14, 19)'),
     _s('m', 6.0, 'kg', 1, 0.0, _INF, True, 'mass m of sleeve and shift mechanism (Eq. 22)'),
     _s('J_g', 0.2, 'kg m^2', 1, 0.0, _INF, True, 'gear inertia J_g (Eq. 24)'),
@@ -123,7 +124,7 @@ class Params:
 
     @property
     def x_f(self):
-        """Final position x_s,f = x0 + h_t [m]."""
+        """Return the final position x_s,f = x0 + h_t [m]."""
         return self.x0 + self.h_t
 
     @property
@@ -136,7 +137,7 @@ class Params:
         return self.contact == 'unilateral'
 
     def replace(self, **si):
-        """A copy with SI fields changed (validated again)."""
+        """Return a copy with SI fields changed (validated again)."""
         d = dict(self.__dict__)
         d.update(si)
         return Params(**d)._checked()
@@ -161,7 +162,7 @@ def check_value(name, value):
     if spec.choices:
         if value not in spec.choices:
             raise ParameterError(f"parameter '{name}' = {value!r} is not allowed: "
-                                 f"must be {spec.range_text}")
+                                 f'must be {spec.range_text}')
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"parameter '{name}' = {value!r} is not a number")
@@ -173,20 +174,20 @@ def check_value(name, value):
            or (spec.hi is not None and value > spec.hi))
     if bad:
         raise ParameterError(f"parameter '{name}' = {value:g} {spec.unit} is out of range: "
-                             f"must be {spec.range_text}")
+                             f'must be {spec.range_text}')
     return int(value) if name == 'z' else float(value) * spec.to_si
 
 
 def _cross_checks(p):
     if p.Phi_b >= p.phi:
         raise ParameterError(f"parameter 'Phi_b_deg' = {p.Phi_b / DEG:g} deg is out of range: "
-                             f"must be < the pitch 360/z = {360.0 / p.z:g} deg (z = {p.z})")
+                             f'must be < the pitch 360/z = {360.0 / p.z:g} deg (z = {p.z})')
     if p.x_fed >= p.h_t:
         raise ParameterError(f"parameter 'x_fed' = {p.x_fed:g} m is out of range: "
-                             f"must be < h_t = {p.h_t:g} m")
+                             f'must be < h_t = {p.h_t:g} m')
     if p.x_s_i >= p.x0:
         raise ParameterError(f"parameter 'x_s_i' = {p.x_s_i:g} m is out of range: "
-                             f"must be < x0 = {p.x0:g} m")
+                             f'must be < x0 = {p.x0:g} m')
 
 
 def defaults():

@@ -1,10 +1,11 @@
-"""Advances the automaton exactly: every guard crossing is taken at its own time.
+"""
+Advances the automaton exactly: every guard crossing is taken at its own time.
 
 :meth:`Simulator.advance` is the one entry point: the node's timer calls it with 1/rate_hz,
 the offline run with whatever span it likes; the result does not depend on the span.
 """
-import math
 from dataclasses import dataclass, field
+import math
 
 from . import automaton as ha
 from .automaton import L2, L3, L4
@@ -12,7 +13,8 @@ from .automaton import L2, L3, L4
 
 @dataclass(frozen=True)
 class Transition:
-    """A discrete jump: time [s], source and target location, guard number (Table 2).
+    """
+    A discrete jump: time [s], source and target location, guard number (Table 2).
 
     ``state`` is the hybrid state right after the jump.
     """
@@ -61,7 +63,8 @@ class Simulator:
         return self.state.loc == L2 and self.state.dw == 0.0
 
     def advance(self, dt, F_act, stop_when_done=False):
-        """Advance by ``dt`` [s] with actuator force ``F_act`` [N] held.
+        """
+        Advance by ``dt`` [s] with actuator force ``F_act`` [N] held.
 
         Returns the transitions taken inside the step, each at its own time.  With
         ``stop_when_done`` the step ends early at engagement or when blocked.
@@ -77,12 +80,14 @@ class Simulator:
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
             ax, rel = ha.channels(s, p, F_act)
-            chans = (ax, rel)
-            t_ev, hit = T, None
-            for w in ha.witnesses(s, p):
-                te = chans[w[0]].first_upcross(w[1], w[2], w[3], t_ev)
-                if te is not None and (hit is None or te < t_ev):
-                    t_ev, hit = te, w
+            ws = ha.witnesses(s, p)
+            t_ev, hit = ax.first_event([w for w in ws if w[0] == 0], T)
+            t_rel, w_rel = rel.first_event([w for w in ws if w[0] == 1],
+                                           T if t_ev is None else t_ev)
+            if t_rel is not None and (t_ev is None or t_rel < t_ev):
+                t_ev, hit = t_rel, w_rel
+            if t_ev is None:
+                t_ev = T
             self._account(s, ax, rel, t_ev)
             x, v = ax.at(t_ev)
             xi, dw = rel.at(t_ev)

@@ -1,0 +1,73 @@
+"""Benchmark of the core: real-time factor of the paper's cases and cost of one 1 ms step.
+
+Run:  .venv/bin/python bench/bench_core.py    (prints two tables; single thread)
+"""
+import os
+import statistics
+import sys
+import time
+
+from dogclutch_ros.core import from_values, load_file, Simulator
+from dogclutch_ros.core.automaton import L1, L2, L3, L4
+
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config')
+
+
+def params(name, **over):
+    v = load_file(os.path.join(CONFIG, name + '.yaml'))
+    v.update(over)
+    return from_values(v)
+
+
+def case_table(repeat):
+    print('| case | contact | simulated [s] | wall [ms] | real-time factor | transitions |')
+    print('|---|---|---|---|---|---|')
+    for name in ('case1', 'case2', 'case3'):
+        for law in ('unilateral', 'printed'):
+            p = params(name, contact=law)
+            best = float('inf')
+            for _ in range(repeat):
+                sim = Simulator(p)
+                t0 = time.perf_counter()
+                tr = sim.run(p.t_end)
+                best = min(best, time.perf_counter() - t0)
+            print(f'| {name} | {law} | {sim.state.t:.4f} | {best * 1e3:.2f} | '
+                  f'{sim.state.t / best:,.0f} | {len(tr)} |')
+
+
+def snapshots():
+    """States in each location, taken where the node would step them."""
+    out = {}
+    for name, t, what in (('case1', 0.010, 'l1 free flight'),
+                          ('case1', 0.02830, 'l2 face impact (transient)'),
+                          ('case1', 0.080, 'l2 resting on the face'),
+                          ('case2', 0.02985, 'l3 side impact'),
+                          ('case1', 0.40, 'l4 engaged')):
+        p = params(name)
+        sim = Simulator(p)
+        sim.advance(t, p.F_act)
+        out[what] = (p, sim.state)
+    return out
+
+
+def step_table(n):
+    print('| location | 1 ms step median [us] | p99 [us] | max [us] |')
+    print('|---|---|---|---|')
+    for what, (p, s) in snapshots().items():
+        assert s.loc in (L1, L2, L3, L4)
+        ts = []
+        for _ in range(n):
+            sim = Simulator(p, state=s)
+            t0 = time.perf_counter()
+            sim.advance(1e-3, p.F_act)
+            ts.append(time.perf_counter() - t0)
+        ts.sort()
+        print(f'| {what} | {statistics.median(ts) * 1e6:.1f} | '
+              f'{ts[int(0.99 * n)] * 1e6:.1f} | {ts[-1] * 1e6:.1f} |')
+
+
+if __name__ == '__main__':
+    quick = '--quick' in sys.argv
+    case_table(3 if quick else 20)
+    print()
+    step_table(200 if quick else 5000)
