@@ -1,4 +1,5 @@
-"""Benchmark of the core: real-time factor of the paper's cases and cost of one 1 ms step.
+"""
+Benchmark of the core: real-time factor of the paper's cases and cost of one 1 ms step.
 
 Run:  .venv/bin/python bench/bench_core.py    (prints two tables; single thread)
 """

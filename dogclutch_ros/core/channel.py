@@ -137,7 +137,8 @@ class Channel:
         return q + self.kappa * e, qd + self.kappa * ed
 
     def first_event(self, ws, T):
-        """Earliest event among witnesses ``ws`` of this channel within (0, T].
+        """
+        Earliest event among witnesses ``ws`` of this channel within (0, T].
 
         ``ws`` holds tuples whose items 1-3 are ``a, b, c`` of ``g = a q + b q' - c``; an event
         is ``g`` crossing from < 0 to >= 0.  Returns ``(t, w)`` or ``(None, None)``.  The
