@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'dogclutch = dogclutch_ros.cli:main',
+            'sim_node = dogclutch_ros.sim_node:main',
         ],
     },
 )

@@ -30,9 +30,12 @@ class Spec:
     lo_open: bool
     description: str
     choices: tuple = ()
+    read_only: bool = False
 
     @property
     def range_text(self):
+        if isinstance(self.default, (bool, str)) and not self.choices:
+            return 'true or false' if isinstance(self.default, bool) else 'a path or empty'
         if self.choices:
             return 'one of ' + ', '.join(self.choices)
         parts = []
@@ -43,8 +46,8 @@ class Spec:
         return ' and '.join(parts) if parts else 'any finite value'
 
 
-def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=()):
-    return Spec(name, default, unit, to_si, lo, hi, lo_open, description, choices)
+def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=(), read_only=False):
+    return Spec(name, default, unit, to_si, lo, hi, lo_open, description, choices, read_only)
 
 
 _INF = None
@@ -86,6 +89,27 @@ SPECS = (
     _s('t_end', 0.5, 's', 1, 0.0, _INF, True, 'simulated time of an offline run'),
 )
 SPEC = {s.name: s for s in SPECS}
+
+# Settings of sim_node itself (not of the model).  t_end here: 0 = run until stopped.
+NODE_SPECS = (
+    _s('rate_hz', 1000.0, 'Hz', 1, 0.0, 100000.0, True, 'timer rate; each tick advances 1/rate_hz',
+       read_only=True),
+    _s('real_time_factor', 1.0, '-', 1, 0.0, 1000.0, False,
+       '1 = wall clock, 10 = ten times faster, 0 = as fast as possible'),
+    _s('idle_force', 0.0, 'N', 1, _INF, _INF, False,
+       'actuator force while no valid command is fresh'),
+    _s('command_timeout', 0.1, 's', 1, 0.0, _INF, True,
+       'simulated time after which the last command no longer counts'),
+    _s('max_force', 5000.0, 'N', 1, 0.0, _INF, True, 'commands with |F| above this are rejected'),
+    _s('t_end', 0.0, 's', 1, 0.0, _INF, False, 'simulated time to stop at; 0 = run until stopped'),
+    _s('exit_on_engaged', False, '-', 1, None, None, False, 'stop the node once engaged (l4)'),
+    _s('record', '', '-', 1, None, None, False,
+       'directory of an MCAP bag to record to (must not exist); empty = no recording',
+       read_only=True),
+    _s('publish_clock', True, '-', 1, None, None, False, 'publish /clock with simulated time',
+       read_only=True),
+)
+NODE_SPEC = {s.name: s for s in NODE_SPECS}
 
 
 @dataclass(frozen=True)
@@ -154,11 +178,20 @@ def _si_name(name):
     return name
 
 
-def check_value(name, value):
+def check_value(name, value, specs=None):
     """Validate one file-unit value; return it converted to SI. Raise ParameterError."""
-    spec = SPEC.get(name)
+    specs = SPEC if specs is None else specs
+    spec = specs.get(name)
     if spec is None:
-        raise ParameterError(f"unknown parameter '{name}' (known: {', '.join(SPEC)})")
+        raise ParameterError(f"unknown parameter '{name}' (known: {', '.join(specs)})")
+    if isinstance(spec.default, bool):
+        if not isinstance(value, bool):
+            raise ParameterError(f"parameter '{name}' = {value!r} must be true or false")
+        return value
+    if isinstance(spec.default, str) and not spec.choices:
+        if not isinstance(value, str):
+            raise ParameterError(f"parameter '{name}' = {value!r} must be a string")
+        return value
     if spec.choices:
         if value not in spec.choices:
             raise ParameterError(f"parameter '{name}' = {value!r} is not allowed: "

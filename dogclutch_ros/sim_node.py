@@ -1,0 +1,309 @@
+"""
+sim_node: steps the dog clutch automaton on a steady-clock timer and publishes its state.
+
+Topics, QoS and units are listed in the README.  All model parameters (core.params.SPECS)
+and the node's own settings (NODE_SPECS) are declared ROS parameters.
+"""
+import math
+import sys
+import time
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from rclpy.task import Future
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, UInt8
+from std_srvs.srv import SetBool, Trigger
+
+from .bag import BagError, BagWriter, qos_profile
+from .core import automaton as ha
+from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
+from .core.simulator import Simulator
+
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATE_QOS = QoSProfile(depth=10)
+MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
+JOINTS = ['sleeve_axial', 'sleeve', 'gear']
+
+
+def _stamp(t):
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class SimNode(Node):
+    """The plant: dog clutch engagement in real time (or faster)."""
+
+    def __init__(self):
+        super().__init__('sim_node')
+        for s in MODEL + list(NODE_SPECS):
+            self.declare_parameter(s.name, s.default, ParameterDescriptor(
+                description=f'{s.description} [{s.unit}]', additional_constraints=s.range_text,
+                read_only=s.read_only, dynamic_typing=not isinstance(s.default, (bool, str))))
+        vals = {s.name: self.get_parameter(s.name).value for s in MODEL}
+        self.p = from_values(vals)                       # ParameterError ends start-up
+        self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
+                    for s in NODE_SPECS}
+        self.sim = Simulator(self.p)
+        self.dt = 1.0 / self.cfg['rate_hz']
+        self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
+        self.done = Future()
+        self._cmd = None                                 # (force, sim time received)
+        self._stats = dict(ticks=0, overruns=0, worst=0.0, rejected=0, t_wall=time.monotonic(),
+                           t_sim=0.0, window_ticks=0)
+        self._guard = 0
+        self._n_stage = 0
+        self._pubs = {}
+        for topic, typ, qos in (('joint_states', JointState, STATE_QOS),
+                                ('xi_wrapped', Float64, STATE_QOS),
+                                ('dw', Float64, STATE_QOS),
+                                ('contact_force', Float64, STATE_QOS),
+                                ('contact_torque', Float64, STATE_QOS),
+                                ('location', UInt8, EVENT_QOS),
+                                ('guard', UInt8, EVENT_QOS),
+                                ('stage', UInt8, EVENT_QOS),
+                                ('/diagnostics', DiagnosticArray, STATE_QOS)):
+            self._pubs[topic] = (self.create_publisher(typ, topic, qos),
+                                 self._bag_topic(topic, typ, qos))
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', STATE_QOS) \
+            if self.cfg['publish_clock'] else None
+        self._cmd_cid = self._bag_topic('actuator_force', Float64, STATE_QOS)
+        self.create_subscription(Float64, 'actuator_force', self._on_command, STATE_QOS)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/pause', self._on_pause)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.paused = False
+        self._js = JointState(name=JOINTS)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(self._period(), self._on_timer, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self._anchor()
+        self._publish_events(ha.L1)
+        self.get_logger().info(
+            f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
+            f'{self.cfg["real_time_factor"]:g}' +
+            (f', recording to {self.bag.path}' if self.bag else ''))
+
+    # --- parameters and services ---------------------------------------------------------
+    def _bag_topic(self, topic, typ, qos):
+        if self.bag is None:
+            return None
+        name = topic if topic.startswith('/') else self.resolve_topic_name(topic)
+        t = typ.__module__.split('.')[0] + '/msg/' + typ.__name__
+        return self.bag.add_topic(name, t, qos_profile(
+            qos.reliability == ReliabilityPolicy.RELIABLE,
+            qos.durability == DurabilityPolicy.TRANSIENT_LOCAL, qos.depth))
+
+    def _on_set_parameters(self, params):
+        model = {s.name: self.get_parameter(s.name).value for s in MODEL}
+        node = {}
+        try:
+            for prm in params:
+                if prm.name in NODE_SPEC:
+                    node[prm.name] = check_value(prm.name, prm.value, NODE_SPEC)
+                elif prm.name in model:
+                    model[prm.name] = prm.value
+            from_values(model)
+        except ParameterError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        self.cfg.update(node)
+        if 'real_time_factor' in node:
+            self._timer.timer_period_ns = int(self._period() * 1e9)
+            self._anchor()
+        if len(node) < len(params):
+            self.get_logger().info('model parameters changed: they apply at the next ~/reset')
+        return SetParametersResult(successful=True)
+
+    def _on_reset(self, request, response):
+        self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
+        self.sim = Simulator(self.p)
+        self._guard, self._n_stage, self._cmd = 0, 0, None
+        self._anchor()
+        self._publish_events(ha.L1)
+        response.success, response.message = True, 'engagement restarted from t = 0'
+        return response
+
+    def _on_pause(self, request, response):
+        self.paused = request.data
+        self._anchor()
+        response.success, response.message = True, 'paused' if self.paused else 'running'
+        return response
+
+    def _on_command(self, msg):
+        F = msg.data
+        self._record(self._cmd_cid, msg, self.sim.state.t)
+        if not math.isfinite(F) or abs(F) > self.cfg['max_force']:
+            self._stats['rejected'] += 1
+            self.get_logger().warn(
+                f'rejected actuator_force {F!r} N: must be finite and |F| <= '
+                f'{self.cfg["max_force"]:g} N; holding the last valid force',
+                throttle_duration_sec=1.0)
+            return
+        self._cmd = (F, self.sim.state.t)
+
+    # --- stepping --------------------------------------------------------------------------
+    def _period(self):
+        rtf = self.cfg['real_time_factor']
+        return self.dt / rtf if rtf > 0 else 1e-3
+
+    def _anchor(self):
+        self._wall0, self._tick0 = time.monotonic(), self._stats['ticks']
+
+    def _force(self):
+        if self._cmd is not None and self.sim.state.t - self._cmd[1] <= \
+                self.cfg['command_timeout']:
+            return self._cmd[0]
+        return self.cfg['idle_force']
+
+    def _on_timer(self):
+        if self.paused or self.done.done():
+            return
+        rtf = self.cfg['real_time_factor']
+        start = time.monotonic()
+        if rtf > 0:
+            due = self._tick0 + int((start - self._wall0) * rtf / self.dt) - \
+                self._stats['ticks']
+            if due > 1:
+                self._stats['overruns'] += due - 1
+            if due > 50:                                 # far behind: do not race to catch up
+                self._anchor()
+                due = 1
+            for _ in range(max(0, due)):
+                self._tick()
+        else:
+            while time.monotonic() - start < 0.005 and not self.done.done():
+                self._tick()
+
+    def _tick(self):
+        t0 = time.perf_counter()
+        F = self._force()
+        for tr in self.sim.advance(self.dt, F):
+            self._guard = tr.guard
+            self._publish_events(tr.dst, tr.t)
+        s = self.sim.state
+        self._publish_stage_changes()
+        self._publish_state(s, F)
+        st = self._stats
+        st['ticks'] += 1
+        st['window_ticks'] += 1
+        st['worst'] = max(st['worst'], time.perf_counter() - t0)
+        t_end = self.cfg['t_end']
+        if (t_end > 0 and s.t >= t_end - 1e-12) or \
+                (self.cfg['exit_on_engaged'] and s.loc == ha.L4):
+            self.done.set_result(True)
+
+    # --- output ----------------------------------------------------------------------------
+    def _record(self, cid, msg, t):
+        if self.bag is not None and not self.bag.write(cid, serialize_message(msg),
+                                                        int(round(t * 1e9))):
+            if not getattr(self, '_bag_err_logged', False):
+                self._bag_err_logged = True
+                self.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
+
+    def _pub(self, topic, msg, t):
+        pub, cid = self._pubs[topic]
+        pub.publish(msg)
+        self._record(cid, msg, t)
+
+    def _publish_events(self, loc, t=None):
+        t = self.sim.state.t if t is None else t
+        self._pub('location', UInt8(data=loc), t)
+        self._pub('guard', UInt8(data=self._guard), t)
+
+    def _publish_stage_changes(self):
+        ch = self.sim.tally.stage_changes
+        for t, stage in ch[self._n_stage:]:
+            self._pub('stage', UInt8(data=stage), t)
+        self._n_stage = len(ch)
+
+    def _publish_state(self, s, F):
+        p = self.p
+        th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
+        F_c, T_c = self.sim.outputs(F)
+        T_s = T_c if s.loc == ha.L3 else (
+            p.mu * p.r * F_c * math.copysign(1.0, s.dw) if s.dw != 0.0 else 0.0)
+        t = s.t
+        js = self._js
+        js.header.stamp = _stamp(t)
+        js.position = [s.x, th_s, th_g]
+        js.velocity = [s.v, w_s, w_g]
+        js.effort = [F, T_s, -T_s]
+        self._pub('joint_states', js, t)
+        self._pub('xi_wrapped', Float64(data=ha.wrap(s.xi, p.phi)), t)
+        self._pub('dw', Float64(data=s.dw), t)
+        self._pub('contact_force', Float64(data=F_c), t)
+        self._pub('contact_torque', Float64(data=T_c), t)
+        if self._clock_pub is not None:
+            self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
+
+    def _publish_diagnostics(self):
+        st, now = self._stats, time.monotonic()
+        wall = now - st['t_wall']
+        rate = st['window_ticks'] / wall if wall > 0 else 0.0
+        rtf = (self.sim.state.t - st['t_sim']) / wall if wall > 0 else 0.0
+        stale = self._force() != (self._cmd[0] if self._cmd else None)
+        level = DiagnosticStatus.OK
+        msgs = []
+        if self.bag is not None and self.bag.error:
+            level, msgs = DiagnosticStatus.ERROR, [self.bag.error]
+        elif st['overruns'] or st['rejected']:
+            level = DiagnosticStatus.WARN
+            msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands')
+        values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
+                  'tick_overruns': str(st['overruns']),
+                  'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
+                  'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
+                  'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
+                  'paused': str(self.paused),
+                  'recording': self.bag.path if self.bag else '',
+                  'recording_error': (self.bag.error or '') if self.bag else ''}
+        status = DiagnosticStatus(level=level, name='dogclutch_ros: sim_node',
+                                  hardware_id='dogclutch_sim',
+                                  message='; '.join(msgs) or 'running',
+                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = _stamp(self.sim.state.t)
+        self._pub('/diagnostics', arr, self.sim.state.t)
+        st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
+
+    def close(self):
+        """Finish the recording cleanly."""
+        if self.bag is not None:
+            self.bag.close()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = SimNode()
+        rclpy.spin_until_future_complete(node, node.done)
+    except (ParameterError, BagError) as e:
+        print(f'sim_node: error: {e}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except BagError as e:
+                print(f'sim_node: error: {e}', file=sys.stderr)
+                code = 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
