@@ -174,7 +174,7 @@ class BagWriter:
 
 
 def mcap_file(path):
-    """The .mcap file of a bag directory, or the path itself if it is a file."""
+    """Return the .mcap file of a bag directory, or the path itself if it is a file."""
     if os.path.isdir(path):
         files = sorted(f for f in os.listdir(path) if f.endswith('.mcap'))
         if not files:
@@ -189,9 +189,8 @@ def read_messages(path):
     """
     Yield ``(topic, type_name, log_time_ns, message)`` in file order, decoding CDR.
 
-    Reads records front to back, so a file cut short by a crash yields everything before
-    the cut; ``truncated`` on the returned iterator's owner is not needed: a cut ends the
-    iteration quietly after what was complete.
+    Reads records front to back, so a file cut short by a crash (no summary, a torn last
+    chunk) yields everything before the cut and then ends quietly.
     """
     from mcap_ros2.decoder import DecoderFactory
     f = mcap_file(path)

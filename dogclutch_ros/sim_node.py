@@ -12,12 +12,13 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
-from rclpy.task import Future
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
@@ -58,8 +59,8 @@ class SimNode(Node):
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
         self.done = Future()
         self._cmd = None                                 # (force, sim time received)
-        self._stats = dict(ticks=0, overruns=0, worst=0.0, rejected=0, t_wall=time.monotonic(),
-                           t_sim=0.0, window_ticks=0)
+        self._stats = {'ticks': 0, 'overruns': 0, 'worst': 0.0, 'rejected': 0,
+                       't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
         self._n_stage = 0
         self._pubs = {}
@@ -81,7 +82,7 @@ class SimNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.paused = False
+        self.paused = self.cfg['start_paused']
         self._js = JointState(name=JOINTS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self._period(), self._on_timer, clock=steady)
@@ -203,8 +204,9 @@ class SimNode(Node):
 
     # --- output ----------------------------------------------------------------------------
     def _record(self, cid, msg, t):
-        if self.bag is not None and not self.bag.write(cid, serialize_message(msg),
-                                                        int(round(t * 1e9))):
+        if self.bag is None:
+            return
+        if not self.bag.write(cid, serialize_message(msg), int(round(t * 1e9))):
             if not getattr(self, '_bag_err_logged', False):
                 self._bag_err_logged = True
                 self.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
@@ -276,9 +278,12 @@ class SimNode(Node):
         st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
 
     def close(self):
-        """Finish the recording cleanly."""
+        """Finish the recording, then let reliable subscribers get the last events."""
         if self.bag is not None:
             self.bag.close()
+        if self.context.ok():                  # not after a signal shut the context down
+            for topic in ('location', 'guard', 'stage'):
+                self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
 def main(args=None):

@@ -1,0 +1,140 @@
+"""
+Helpers for tests of the ROS interface: real nodes in real processes over DDS.
+
+Each test run gets its own ROS_DOMAIN_ID and localhost-only discovery; waits poll the
+graph or the received messages (spinning) instead of sleeping a fixed time.
+"""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.dirname(sys.executable)
+
+
+def isolate():
+    """Set this run's DDS domain (from the pid) and localhost-only discovery."""
+    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    prefix = os.path.dirname(BIN)
+    if prefix not in os.environ.get('AMENT_PREFIX_PATH', ''):
+        os.environ['AMENT_PREFIX_PATH'] = prefix + (
+            os.pathsep + os.environ['AMENT_PREFIX_PATH']
+            if os.environ.get('AMENT_PREFIX_PATH') else '')
+
+
+class Proc:
+    """A package executable run as a user would run it, output kept for the assertions."""
+
+    def __init__(self, exe, *args, log_dir):
+        self.out_path = os.path.join(log_dir, f'{exe}-{time.monotonic_ns()}.log')
+        self._out = open(self.out_path, 'w+')
+        self.p = subprocess.Popen([os.path.join(BIN, exe), *args], stdout=self._out,
+                                  stderr=subprocess.STDOUT, cwd=ROOT)
+
+    def output(self):
+        if not self._out.closed:
+            self._out.flush()
+        with open(self.out_path) as f:
+            return f.read()
+
+    def wait(self, timeout=60):
+        return self.p.wait(timeout)
+
+    def stop(self, sig=signal.SIGINT, timeout=20):
+        if self.p.poll() is None:
+            self.p.send_signal(sig)
+            try:
+                self.p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self._out.close()
+        return self.p.returncode
+
+
+def sim_node(log_dir, params='config/case2.yaml', **over):
+    """Start sim_node with a parameter file and ``-p name:=value`` overrides."""
+    args = ['--ros-args', '--params-file', os.path.join(ROOT, params)]
+    over.setdefault('t_end', 0.0)                 # the case files stop at 0.5 s
+    for k, v in over.items():
+        v = str(v).lower() if isinstance(v, bool) else v
+        args += ['-p', f'{k}:={v}']
+    return Proc('sim_node', *args, log_dir=log_dir)
+
+
+def spin_until(node, cond, timeout=30.0, proc=None):
+    """Spin ``node`` until ``cond()`` is true; fail with the process output otherwise."""
+    import rclpy
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if proc is not None and proc.p.poll() is not None and not cond():
+            rclpy.spin_once(node, timeout_sec=0.2)
+            if cond():
+                return
+            raise AssertionError(f'process ended ({proc.p.returncode}):\n{proc.output()}')
+    raise AssertionError('timed out' + (f':\n{proc.output()}' if proc else ''))
+
+
+class Probe:
+    """A test node that listens to everything sim_node publishes and can command it."""
+
+    def __init__(self, name='probe'):
+        from diagnostic_msgs.msg import DiagnosticArray
+        import rclpy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64, UInt8
+        self.node = rclpy.create_node(name)
+        ev = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.msgs = {k: [] for k in ('joint_states', 'location', 'guard', 'stage', 'clock',
+                                     'diagnostics', 'dw')}
+        sub = self.node.create_subscription
+        sub(JointState, 'joint_states', lambda m: self.msgs['joint_states'].append(m), 1000)
+        sub(Float64, 'dw', lambda m: self.msgs['dw'].append(m.data), 1000)
+        for k in ('location', 'guard', 'stage'):
+            sub(UInt8, k, lambda m, k=k: self.msgs[k].append(m.data), ev)
+        sub(Clock, '/clock', lambda m: self.msgs['clock'].append(m.clock), 1000)
+        sub(DiagnosticArray, '/diagnostics', lambda m: self.msgs['diagnostics'].append(m), 10)
+        self.force = self.node.create_publisher(Float64, 'actuator_force', 10)
+
+    def send(self, F):
+        from std_msgs.msg import Float64
+        self.force.publish(Float64(data=F))
+
+    def diag(self, key):
+        """Value of ``key`` in the newest diagnostics message (None before any)."""
+        if not self.msgs['diagnostics']:
+            return None
+        for kv in self.msgs['diagnostics'][-1].status[0].values:
+            if kv.key == key:
+                return kv.value
+        return None
+
+    def call(self, srv_type, name, request, proc=None):
+        cli = self.node.create_client(srv_type, name)
+        spin_until(self.node, cli.service_is_ready, proc=proc)
+        fut = cli.call_async(request)
+        spin_until(self.node, fut.done, proc=proc)
+        return fut.result()
+
+    def destroy(self):
+        self.node.destroy_node()
+
+
+def stamp_s(st):
+    return st.sec + st.nanosec * 1e-9
+
+
+def finite(js):
+    return all(math.isfinite(v) for v in list(js.position) + list(js.velocity) +
+               list(js.effort))

@@ -1,0 +1,228 @@
+"""sim_node over DDS: real processes, a probe node, this run's own domain."""
+import math
+import signal
+
+from conftest import case_params
+from dogclutch_ros.bag import read_messages
+from dogclutch_ros.core import Simulator
+import pytest
+import rosutil
+from rosutil import Probe, sim_node, spin_until, stamp_s
+
+rosutil.isolate()
+
+
+@pytest.fixture(scope='module')
+def ros():
+    import rclpy
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def probe(ros):
+    pr = Probe()
+    yield pr
+    pr.destroy()
+
+
+@pytest.fixture
+def procs(tmp_path):
+    started = []
+
+    def start(**kw):
+        pr = sim_node(str(tmp_path), **kw)
+        started.append(pr)
+        return pr
+    yield start
+    for pr in started:
+        pr.stop()
+
+
+def start_when_connected(probe, proc):
+    """Wait until sim_node (started paused) and the probe see each other, then start it."""
+    from std_srvs.srv import SetBool
+    n = probe.node
+    spin_until(n, lambda: all(n.count_publishers(t) for t in (
+        '/guard', '/location', '/joint_states', '/clock')), proc=proc)
+    spin_until(n, lambda: n.count_subscribers('/guard') >= 1 and
+               probe.msgs['guard'][:1] == [0], proc=proc)
+    probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+
+
+def test_state_answers_a_force_step(probe, procs):
+    proc = procs()                                # idle_force 0: the sleeve rests
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 20, proc=proc)
+    assert probe.msgs['joint_states'][-1].position[0] == 0.0
+    spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
+    n0 = len(probe.msgs['joint_states'])
+
+    def moving():
+        probe.send(150.0)
+        js = probe.msgs['joint_states'][n0:]
+        return js and js[-1].velocity[0] > 0.05
+    spin_until(probe.node, moving, proc=proc)
+    js = probe.msgs['joint_states'][-1]
+    assert js.name == ['sleeve_axial', 'sleeve', 'gear']
+    assert js.position[0] > 0.0 and js.effort[0] == 150.0
+
+
+def test_case2_engages_as_offline(probe, procs, tmp_path):
+    p = case_params('case2')
+    sim = Simulator(p)
+    offline = sim.run(p.t_end)
+    bag = str(tmp_path / 'case2')
+    proc = procs(idle_force=150.0, real_time_factor=0.0, exit_on_engaged=True, record=bag,
+                 start_paused=True)
+    start_when_connected(probe, proc)
+    assert proc.wait(60) == 0, proc.output()
+    spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10], proc=None)
+    assert probe.msgs['guard'][1:] == [t.guard for t in offline]
+    assert probe.msgs['location'][-1] == 4
+    live = [(t, m.data) for topic, _, t, m in read_messages(bag) if topic == '/guard']
+    assert [g for _, g in live[1:]] == [t.guard for t in offline]
+    for (t_ns, _), tr in zip(live[1:], offline):
+        assert abs(t_ns * 1e-9 - tr.t) < 1e-9
+
+
+def test_clock_lockstep_at_rtf_0(probe, procs):
+    proc = procs(real_time_factor=0.0, idle_force=150.0, t_end=0.3, start_paused=True)
+    start_when_connected(probe, proc)
+    assert proc.wait(60) == 0, proc.output()
+    spin_until(probe.node, lambda: len(probe.msgs['clock']) >= 300 and
+               len(probe.msgs['joint_states']) >= 300, timeout=10)
+    clock = [st.sec * 10**9 + st.nanosec for st in probe.msgs['clock']]
+    assert all(b - a == 1_000_000 for a, b in zip(clock, clock[1:]))
+    js = {st.header.stamp.sec * 10**9 + st.header.stamp.nanosec
+          for st in probe.msgs['joint_states']}
+    assert js <= set(clock) and clock[-1] == 300_000_000
+
+
+def test_pause_and_reset(probe, procs):
+    from std_srvs.srv import SetBool, Trigger
+    proc = procs(idle_force=150.0)
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 50, proc=proc)
+    r = probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=True), proc)
+    assert r.success and r.message == 'paused'
+    n = len(probe.msgs['diagnostics'])
+    spin_until(probe.node, lambda: len(probe.msgs['diagnostics']) > n + 1, proc=proc)
+    t_paused = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
+    n = len(probe.msgs['diagnostics'])
+    spin_until(probe.node, lambda: len(probe.msgs['diagnostics']) > n, proc=proc)
+    assert stamp_s(probe.msgs['joint_states'][-1].header.stamp) == t_paused
+    assert probe.diag('paused') == 'True'
+    probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+    spin_until(probe.node, lambda: stamp_s(probe.msgs['joint_states'][-1].header.stamp) >
+               t_paused + 0.01, proc=proc)
+    r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
+    assert r.success
+    n = len(probe.msgs['joint_states'])
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > n + 5, proc=proc)
+    assert min(stamp_s(m.header.stamp) for m in probe.msgs['joint_states'][n:]) < t_paused
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])
+def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
+    proc = procs()
+    spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
+    probe.send(150.0)
+
+    def rejected():
+        probe.send(bad)
+        return probe.diag('rejected_commands') not in (None, '0')
+    spin_until(probe.node, rejected, proc=proc)
+    n = len(probe.msgs['joint_states'])
+
+    def valid_then_bad():
+        probe.send(150.0)
+        probe.send(bad)
+        return len(probe.msgs['joint_states']) > n + 100
+    spin_until(probe.node, valid_then_bad, proc=proc)
+    assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
+    # the bad value never became the force: the last valid one holds
+    assert {js.effort[0] for js in probe.msgs['joint_states'][n + 20:]} == {150.0}
+    assert 'rejected actuator_force' in proc.output()
+
+
+@pytest.mark.parametrize('over,words', [
+    ({'m': -6.0}, ["'m'", '-6', '> 0']),
+    ({'z': 2.5}, ["'z'", 'integer']),
+    ({'Phi_b_deg': 50.0}, ["'Phi_b_deg'", 'pitch']),
+    ({'rate_hz': 0.0}, ["'rate_hz'", '> 0']),
+    ({'contact': 'sticky'}, ["'contact'", 'unilateral']),
+])
+def test_bad_parameters_end_startup_with_the_message(procs, over, words):
+    proc = procs(**over)
+    assert proc.wait(30) == 2
+    out = proc.output()
+    assert 'sim_node: error:' in out and 'Traceback' not in out
+    for w in words:
+        assert w in out
+
+
+def test_invalid_runtime_change_is_refused(probe, procs):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    proc = procs()
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 5, proc=proc)
+
+    def setp(name, value):
+        v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+        return probe.call(SetParameters, '/sim_node/set_parameters', req, proc).results[0]
+    r = setp('m', -1.0)
+    assert not r.successful and "'m'" in r.reason
+    r = setp('rate_hz', 500.0)
+    assert not r.successful and 'read-only' in r.reason
+    assert setp('max_force', 100.0).successful
+
+
+def test_existing_recording_is_never_overwritten(procs, tmp_path):
+    bag = tmp_path / 'exists'
+    bag.mkdir()
+    (bag / 'keep').write_text('precious')
+    proc = procs(record=str(bag))
+    assert proc.wait(30) == 2
+    assert 'already exists' in proc.output()
+    assert (bag / 'keep').read_text() == 'precious'
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_recording_stopped_by_signal_opens_in_rosbags_and_mcap(probe, procs, tmp_path, sig):
+    from pathlib import Path
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / 'run'
+    proc = procs(record=str(bag), idle_force=150.0)
+    spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 100, proc=proc)
+    probe.send(120.0)
+    spin_until(probe.node, lambda: probe.msgs['joint_states'][-1].effort[0] == 120.0,
+               proc=proc)
+    assert proc.stop(sig) == 0, proc.output()
+    assert (bag / 'metadata.yaml').exists()
+    with AnyReader([Path(bag)]) as r:
+        topics = {c.topic: c.msgcount for c in r.connections}
+        forces = [r.deserialize(raw, c.msgtype).data for c, _, raw in r.messages()
+                  if c.topic == '/actuator_force']
+    assert topics['/joint_states'] > 100 and 120.0 in forces
+    for t in ('/location', '/guard', '/stage', '/xi_wrapped', '/dw', '/contact_force',
+              '/contact_torque', '/diagnostics', '/actuator_force'):
+        assert t in topics
+    got = {m.channel.topic for m in read_ros2_messages(str(bag / 'run_0.mcap'))}
+    assert '/joint_states' in got and '/actuator_force' in got
+
+
+def test_recording_killed_by_sigkill_is_readable(probe, procs, tmp_path):
+    bag = tmp_path / 'killed'
+    proc = procs(record=str(bag), idle_force=150.0)
+    spin_until(probe.node, lambda: probe.msgs['joint_states'] and
+               stamp_s(probe.msgs['joint_states'][-1].header.stamp) > 2.5, proc=proc,
+               timeout=60)
+    t_seen = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
+    proc.stop(signal.SIGKILL)
+    assert not (bag / 'metadata.yaml').exists()
+    ts = [t * 1e-9 for topic, _, t, _ in read_messages(str(bag)) if topic == '/joint_states']
+    assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.2
+    assert all(b > a for a, b in zip(ts, ts[1:]))
