@@ -4,6 +4,7 @@ sim_node: steps the dog clutch automaton on a steady-clock timer and publishes i
 Topics, QoS and units are listed in the README.  All model parameters (core.params.SPECS)
 and the node's own settings (NODE_SPECS) are declared ROS parameters.
 """
+import gc
 import math
 import sys
 import time
@@ -87,7 +88,7 @@ class SimNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self._period(), self._on_timer, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self._anchor()
+        self._wall0 = None                  # anchored at the first tick, not during start-up
         self._publish_events(ha.L1)
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
@@ -170,6 +171,8 @@ class SimNode(Node):
             return
         rtf = self.cfg['real_time_factor']
         start = time.monotonic()
+        if self._wall0 is None:
+            self._anchor()
         if rtf > 0:
             due = self._tick0 + int((start - self._wall0) * rtf / self.dt) - \
                 self._stats['ticks']
@@ -248,6 +251,9 @@ class SimNode(Node):
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
 
     def _publish_diagnostics(self):
+        t_gc0 = t_gc = time.perf_counter()
+        gc.collect(1)
+        t_gc = time.perf_counter() - t_gc
         st, now = self._stats, time.monotonic()
         wall = now - st['t_wall']
         rate = st['window_ticks'] / wall if wall > 0 else 0.0
@@ -265,7 +271,8 @@ class SimNode(Node):
                   'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
                   'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
                   'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
-                  'paused': str(self.paused),
+                  'paused': str(self.paused), 'gc_ms': f'{t_gc * 1e3:.3f}',
+                  'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
                   'recording': self.bag.path if self.bag else '',
                   'recording_error': (self.bag.error or '') if self.bag else ''}
         status = DiagnosticStatus(level=level, name='dogclutch_ros: sim_node',
@@ -292,6 +299,11 @@ def main(args=None):
     code = 0
     try:
         node = SimNode()
+        # Automatic collections land mid-tick and cost milliseconds (overruns at 1 kHz);
+        # start-up objects are frozen and the young generations are collected once a
+        # second from the diagnostics timer instead.
+        gc.freeze()
+        gc.disable()
         rclpy.spin_until_future_complete(node, node.done)
     except (ParameterError, BagError) as e:
         print(f'sim_node: error: {e}', file=sys.stderr)

@@ -30,10 +30,10 @@ def isolate():
 class Proc:
     """A package executable run as a user would run it, output kept for the assertions."""
 
-    def __init__(self, exe, *args, log_dir):
+    def __init__(self, exe, *args, log_dir, prefix=()):
         self.out_path = os.path.join(log_dir, f'{exe}-{time.monotonic_ns()}.log')
         self._out = open(self.out_path, 'w+')
-        self.p = subprocess.Popen([os.path.join(BIN, exe), *args], stdout=self._out,
+        self.p = subprocess.Popen([*prefix, os.path.join(BIN, exe), *args], stdout=self._out,
                                   stderr=subprocess.STDOUT, cwd=ROOT)
 
     def output(self):
@@ -57,14 +57,14 @@ class Proc:
         return self.p.returncode
 
 
-def sim_node(log_dir, params='config/case2.yaml', **over):
+def sim_node(log_dir, params='config/case2.yaml', prefix=(), **over):
     """Start sim_node with a parameter file and ``-p name:=value`` overrides."""
     args = ['--ros-args', '--params-file', os.path.join(ROOT, params)]
     over.setdefault('t_end', 0.0)                 # the case files stop at 0.5 s
     for k, v in over.items():
         v = str(v).lower() if isinstance(v, bool) else v
         args += ['-p', f'{k}:={v}']
-    return Proc('sim_node', *args, log_dir=log_dir)
+    return Proc('sim_node', *args, log_dir=log_dir, prefix=prefix)
 
 
 def spin_until(node, cond, timeout=30.0, proc=None):

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Benchmarks: `bash tools/bench.sh core` (simulator) or `bash tools/bench.sh node` (sim_node).
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+bash "$here/bootstrap.sh"
+source "$here/env.sh"
+cd "$root"
+what=${1:-core}
+shift || true
+exec python "bench/bench_$what.py" "$@"
