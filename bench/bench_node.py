@@ -16,11 +16,11 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'test'))
 
-import rosutil  # noqa: E402
+import rosutil  # noqa: E402, I100
 
 rosutil.isolate()
 
-import rclpy  # noqa: E402
+import rclpy  # noqa: E402, I100
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
@@ -89,13 +89,13 @@ def main():
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--rates', default='1000,2000,4000')
     ap.add_argument('--fifo', action='store_true',
-                    help='also run each rate with sim_node under chrt -f 50 (SCHED_FIFO)')
+                    help='also run each rate under chrt -f 50 (SCHED_FIFO)')
     args = ap.parse_args()
     rclpy.init()
     log_dir = os.path.join(HERE, '..', 'out')
     os.makedirs(log_dir, exist_ok=True)
-    print('| rate_hz | sched | achieved [Hz] | period median [ms] | p99 [ms] | max [ms] | overruns | '
-          'worst tick [ms] | node CPU [%] | cmd->state median [ms] | p99 [ms] |')
+    print('| rate_hz | sched | achieved [Hz] | period median [ms] | p99 [ms] | max [ms] | '
+          'overruns | worst tick [ms] | node CPU [%] | cmd->state median [ms] | p99 [ms] |')
     print('|---|---|---|---|---|---|---|---|---|---|---|')
     for k, rate in enumerate(int(r) for r in args.rates.split(',')):
         secs = args.seconds if k == 0 else min(args.seconds, 15.0)

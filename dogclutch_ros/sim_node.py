@@ -310,6 +310,10 @@ def main(args=None):
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if node is None or node.context.ok():
+            raise
+        # a signal shut the context down while a tick was publishing: a normal stop
     finally:
         if node is not None:
             try:
