@@ -8,6 +8,7 @@ at least once a second, so after SIGKILL or power loss at most the last second i
 """
 import os
 import re
+import struct
 import sys
 import time
 
@@ -203,15 +204,17 @@ def read_messages(path):
         stream.seek(0)
         reader = StreamReader(stream, skip_magic=False, emit_chunks=False)
         it = reader.records
+        started = False
         while True:
             try:
                 rec = next(it)
             except StopIteration:
                 return
-            except (McapError, EOFError, ValueError, KeyError) as e:
-                if 'rec' in locals():
+            except (McapError, EOFError, ValueError, KeyError, struct.error) as e:
+                if started:
                     return            # cut short: everything complete so far was yielded
                 raise BagError(f'{f} is not a readable MCAP file: {e}') from None
+            started = True
             kind = type(rec).__name__
             if kind == 'Schema':
                 schemas[rec.id] = rec
