@@ -27,3 +27,9 @@ sim_node:
     contact: unilateral
     face_friction: coulomb
     t_end: 0.5
+controller_node:
+  ros__parameters:
+    mode: constant      # constant, ramp, profile or synchronized (dogclutch demo --mode)
+    F: 150.0            # push force [N]
+    hold_force: 20.0    # once engaged [N]
+    rate_hz: 1000.0

@@ -186,9 +186,11 @@ def mcap_file(path):
     return path
 
 
-def read_messages(path):
+def read_messages(path, raw=False):
     """
     Yield ``(topic, type_name, log_time_ns, message)`` in file order, decoding CDR.
+
+    With ``raw`` the message is the CDR bytes as recorded.
 
     Reads records front to back, so a file cut short by a crash (no summary, a torn last
     chunk) yields everything before the cut and then ends quietly.
@@ -225,6 +227,9 @@ def read_messages(path):
                 if ch is None:
                     continue
                 sc = schemas[ch.schema_id]
+                if raw:
+                    yield ch.topic, sc.name, rec.log_time, bytes(rec.data)
+                    continue
                 dec = decoders.get(sc.id)
                 if dec is None:
                     dec = decoders[sc.id] = factory.decoder_for(ch.message_encoding, sc)

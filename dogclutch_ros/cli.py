@@ -5,6 +5,7 @@ import os
 import sys
 
 from . import report
+from .bag import BagError
 from .core.params import from_values, load_file, ParameterError
 
 
@@ -19,6 +20,22 @@ def _parser():
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    s.add_argument('--force-from', metavar='BAG',
+                   help='apply the force history recorded in a sim_node bag, tick by tick')
+    r = sub.add_parser('replay', help='summarise, plot or play back a sim_node recording')
+    r.add_argument('bag', help='bag directory (or its .mcap file) written by sim_node')
+    r.add_argument('--csv', help='write the recorded trajectory to this CSV file')
+    r.add_argument('--plot', help='write a PNG like `simulate --plot`')
+    r.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    r.add_argument('--publish', action='store_true',
+                   help='play the recorded topics back on ROS with their timing, and /clock')
+    r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
+    d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
+    d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
+    d.add_argument('--mode', default='constant',
+                   help='controller mode: constant, ramp, profile, synchronized')
+    d.add_argument('--out', default='out', help='folder for the bag and the plot')
+    d.add_argument('--timeout', type=float, default=120.0, help='wall seconds before stopping')
     return ap
 
 
@@ -36,7 +53,13 @@ def simulate(args):
     if not args.dt_out > 0.0:
         raise ParameterError(f'--dt-out {args.dt_out:g} s must be > 0')
     want_rows = bool(args.csv or args.plot)
-    sim, trans, rows = report.simulate(p, dt_out=args.dt_out if want_rows else None)
+    if args.force_from:
+        if want_rows:
+            raise ParameterError('--force-from gives the summary only (no --csv/--plot)')
+        from .replay import force_history
+        sim, trans, rows = report.simulate(p, forces=force_history(args.force_from))
+    else:
+        sim, trans, rows = report.simulate(p, dt_out=args.dt_out if want_rows else None)
     summ = report.summary(sim, trans)
     if args.csv:
         report.write_csv(args.csv, rows)
@@ -52,11 +75,21 @@ def simulate(args):
     return 0
 
 
+def replay(args):
+    from . import replay as rp
+    if not args.rate > 0.0:
+        raise ParameterError(f'--rate {args.rate:g} must be > 0')
+    return rp.main(args)
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     try:
-        return {'simulate': simulate}[args.cmd](args)
-    except (ParameterError, OSError) as e:
+        if args.cmd == 'demo':
+            from . import demo
+            return demo.main(args)
+        return {'simulate': simulate, 'replay': replay}[args.cmd](args)
+    except (ParameterError, BagError, OSError) as e:
         return _fail(e)
 
 

@@ -23,15 +23,23 @@ def row(s, p, F_act, guard):
             s.loc, guard, ha.stage(s, p))
 
 
-def simulate(p, t_end=None, dt_out=None):
+def simulate(p, t_end=None, dt_out=None, forces=None):
     """
-    Run the constant-force engagement; return (simulator, transitions, rows or None).
+    Run the engagement; return (simulator, transitions, rows or None).
 
-    Without ``dt_out`` the run jumps from event to event (fastest); with it, a row is kept
-    every ``dt_out`` seconds and at every transition.
+    The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F)`` held in turn
+    (a recorded history).  Without ``dt_out`` the run jumps from event to event; with it, a
+    row is kept every ``dt_out`` seconds and at every transition.
     """
     t_end = p.t_end if t_end is None else t_end
     sim = Simulator(p)
+    if forces is not None:
+        trans = []
+        for t0, t1, F in forces:
+            if sim.state.loc == ha.L4 or t0 >= t_end:
+                break
+            trans += sim.advance(min(t1, t_end) - sim.state.t, F, stop_when_done=True)
+        return sim, trans, None
     if dt_out is None:
         return sim, sim.run(t_end), None
     F = p.F_act
@@ -122,3 +130,69 @@ def write_plot(path, rows, p, title=''):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+class StreamSummary:
+    """
+    The run summary built from what sim_node publishes: live in the node, or from a bag.
+
+    Same keys as :func:`summary`; peaks are those of the published (per-tick) samples and
+    times are rounded to the nanosecond as a recording stores them, so feeding the node's
+    stream and its recording gives identical results.
+    """
+
+    def __init__(self):
+        self.trans, self.loc, self._pending = [], 1, None
+        self.face = self.side = 0
+        self.peak_F = self.peak_T = 0.0
+        self.t_end, self.dw = 0.0, None
+        self.time_in = {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0}
+        self._t_loc = 0.0
+
+    def location(self, t, loc):
+        """A ``location`` message at time t [s]; its ``guard`` message follows."""
+        self._pending = (round(t * 1e9) * 1e-9, loc)
+
+    def guard(self, t, g):
+        """A ``guard`` message: completes the transition announced by ``location``."""
+        if self._pending is None or g == 0:
+            self._pending = None
+            return
+        t, loc = self._pending
+        self._pending = None
+        if loc == self.loc:
+            return
+        self.time_in[self.loc] += t - self._t_loc
+        self._t_loc = t
+        self.trans.append({'t': t, 'from': self.loc, 'to': loc, 'guard': g})
+        self.face += loc == 2
+        self.side += loc == 3 and self.loc != 3
+        self.loc = loc
+
+    def sample(self, t, F_c=None, T_c=None, dw=None):
+        """Per-tick samples: contact force [N], torque [N m], mismatch [rad/s]."""
+        self.t_end = max(self.t_end, round(t * 1e9) * 1e-9)
+        if F_c is not None:
+            self.peak_F = max(self.peak_F, F_c)
+        if T_c is not None:
+            self.peak_T = max(self.peak_T, abs(T_c))
+        if dw is not None:
+            self.dw = dw
+
+    def result(self):
+        """Return the summary dict (keys as :func:`summary`)."""
+        time_in = dict(self.time_in)
+        time_in[self.loc] += self.t_end - self._t_loc
+        outcome = 'engaged' if self.loc == 4 else \
+            'blocked' if (self.loc == 2 and self.dw == 0.0) else 'not_engaged'
+        return {
+            'outcome': outcome,
+            't_engaged': next((tr['t'] for tr in self.trans if tr['to'] == 4), None),
+            't_end': self.t_end,
+            'transitions': list(self.trans),
+            'face_impacts': self.face,
+            'side_impacts': self.side,
+            'peak_face_force_N': self.peak_F,
+            'peak_side_torque_Nm': self.peak_T,
+            'time_in_location_s': {f'l{k}': v for k, v in time_in.items()},
+        }

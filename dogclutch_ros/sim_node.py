@@ -5,7 +5,9 @@ Topics, QoS and units are listed in the README.  All model parameters (core.para
 and the node's own settings (NODE_SPECS) are declared ROS parameters.
 """
 import gc
+import json
 import math
+import os
 import sys
 import time
 
@@ -26,6 +28,7 @@ from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
 from .bag import BagError, BagWriter, qos_profile
+from .report import StreamSummary
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator
@@ -64,6 +67,7 @@ class SimNode(Node):
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
         self._n_stage = 0
+        self.summary = StreamSummary()        # what a replay of the recording will say
         self._pubs = {}
         for topic, typ, qos in (('joint_states', JointState, STATE_QOS),
                                 ('xi_wrapped', Float64, STATE_QOS),
@@ -129,6 +133,7 @@ class SimNode(Node):
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
         self.sim = Simulator(self.p)
         self._guard, self._n_stage, self._cmd = 0, 0, None
+        self.summary = StreamSummary()
         self._anchor()
         self._publish_events(ha.L1)
         response.success, response.message = True, 'engagement restarted from t = 0'
@@ -223,6 +228,8 @@ class SimNode(Node):
         t = self.sim.state.t if t is None else t
         self._pub('location', UInt8(data=loc), t)
         self._pub('guard', UInt8(data=self._guard), t)
+        self.summary.location(t, loc)
+        self.summary.guard(t, self._guard)
 
     def _publish_stage_changes(self):
         ch = self.sim.tally.stage_changes
@@ -247,6 +254,7 @@ class SimNode(Node):
         self._pub('dw', Float64(data=s.dw), t)
         self._pub('contact_force', Float64(data=F_c), t)
         self._pub('contact_torque', Float64(data=T_c), t)
+        self.summary.sample(t, F_c, T_c, s.dw)
         if self._clock_pub is not None:
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
 
@@ -288,6 +296,8 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         if self.bag is not None:
             self.bag.close()
+            with open(os.path.join(self.bag.path, 'summary.json'), 'w') as f:
+                json.dump(self.summary.result(), f)
         if self.context.ok():                  # not after a signal shut the context down
             for topic in ('location', 'guard', 'stage'):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))

@@ -6,4 +6,4 @@ bash "$here/bootstrap.sh"
 source "$here/env.sh"
 cd "$root"
 mkdir -p out
-exec dogclutch simulate --params config/default.yaml --plot out/default.png --csv out/default.csv "$@"
+exec dogclutch demo --params config/default.yaml --out out "$@"

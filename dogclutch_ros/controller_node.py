@@ -1,0 +1,124 @@
+"""
+controller_node: commands ``actuator_force`` from the plant's measured state.
+
+Modes: constant, ramp, profile (table of time and force), synchronized (impact-free push
+timed from xi'+ and dw, Eq. 7-13 with the real arrival speed).  The plant geometry is read
+from sim_node's own parameters, so there is one source for it.
+"""
+import sys
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.srv import GetParameters
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, UInt8
+from std_srvs.srv import SetBool
+
+from .core.control import ForceLaw, MODES
+from .core.params import DEG
+from .sim_node import EVENT_QOS, STATE_QOS
+
+PARAMS = (
+    ('mode', 'constant', f'force law: {", ".join(MODES)}'),
+    ('rate_hz', 1000.0, 'command rate [Hz]'),
+    ('F', 150.0, 'push force of constant and synchronized [N]'),
+    ('ramp_rate', 5000.0, 'ramp slope [N/s]'),
+    ('ramp_limit', 150.0, 'ramp end value [N]'),
+    ('profile_t', [0.0], 'profile times from the first state [s]'),
+    ('profile_F', [150.0], 'profile forces [N], linear in between'),
+    ('hold_force', 20.0, 'force once engaged [N] (0 releases)'),
+    ('latency', 1e-3, 'command-to-plant delay the synchronized push starts early by [s]'),
+    ('sim_node', 'sim_node', 'name of the plant node (its parameters give the geometry)'),
+    ('start_sim', True, 'unpause the plant (~/pause false) once connected'),
+)
+
+
+class ControllerNode(Node):
+    """A gearshift controller for sim_node."""
+
+    def __init__(self):
+        super().__init__('controller_node')
+        for name, default, text in PARAMS:
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        g = {n: self.get_parameter(n).value for n, _, _ in PARAMS}
+        plant = self._plant(g['sim_node'])
+        self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
+                            ramp_limit=g['ramp_limit'],
+                            profile=list(zip(g['profile_t'], g['profile_F'])),
+                            hold_force=g['hold_force'], latency=g['latency'], plant=plant,
+                            tick=plant['tick'])
+        self.state = None
+        self.xi_w, self.dw, self.loc = 0.0, 0.0, 1
+        self.pub = self.create_publisher(Float64, 'actuator_force', STATE_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+        self.create_subscription(Float64, 'xi_wrapped',
+                                 lambda m: setattr(self, 'xi_w', m.data), STATE_QOS)
+        self.create_subscription(Float64, 'dw', lambda m: setattr(self, 'dw', m.data), STATE_QOS)
+        self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
+                                 EVENT_QOS)
+        self.create_timer(1.0 / g['rate_hz'], self._on_timer)
+        self._start = g['start_sim']
+        self.get_logger().info(f'mode {g["mode"]}, commanding at {g["rate_hz"]:g} Hz')
+
+    def _call(self, srv, name, req):
+        cli = self.create_client(srv, name)
+        if not cli.wait_for_service(timeout_sec=30.0):
+            raise RuntimeError(f'{name} is not available: is {name.split("/")[1]} running?')
+        fut = cli.call_async(req)
+        rclpy.spin_until_future_complete(self, fut, timeout_sec=30.0)
+        if fut.result() is None:
+            raise RuntimeError(f'{name} did not answer')
+        return fut.result()
+
+    def _plant(self, sim):
+        names = ['x0', 'x_fed', 'Phi_b_deg', 'z', 'm', 'rate_hz']
+        res = self._call(GetParameters, f'/{sim}/get_parameters', GetParameters.Request(
+            names=names)).values
+        v = {}
+        for n, pv in zip(names, res):
+            v[n] = pv.integer_value if n == 'z' else pv.double_value
+        return {'x0': v['x0'], 'x_fed': v['x_fed'], 'Phi_b': v['Phi_b_deg'] * DEG,
+                'phi': 2 * 3.141592653589793 / v['z'], 'm': v['m'], 'tick': 1.0 / v['rate_hz']}
+
+    def _on_state(self, msg):
+        self.state = msg
+
+    def _on_timer(self):
+        if self._start and self.pub.get_subscription_count() > 0:
+            self._start = False
+            self._call_async_unpause()
+        s = self.state
+        if s is None:
+            return
+        t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+        F = self.law.force(t, s.position[0], s.velocity[0], self.xi_w, self.dw, self.loc)
+        self.pub.publish(Float64(data=float(F)))
+
+    def _call_async_unpause(self):
+        cli = self.create_client(SetBool, f'/{self.get_parameter("sim_node").value}/pause')
+        cli.call_async(SetBool.Request(data=False))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (ValueError, RuntimeError) as e:
+        print(f'controller_node: error: {e}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""
+``dogclutch demo``: the main job. sim_node and controller_node as two processes over DDS,
+recording a bag; when the plant stops (engaged or t_end) the replay summary and plot.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from . import replay
+from .bag import BagError
+
+
+def _exe(name):
+    here = os.path.join(os.path.dirname(sys.executable), name)
+    return here if os.path.exists(here) else name
+
+
+def main(args):
+    """Run the two-node demo; return the exit code."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    stamp = time.strftime('%Y%m%d-%H%M%S')
+    os.makedirs(args.out, exist_ok=True)
+    bag = os.path.join(args.out, f'run-{stamp}-{args.mode}')
+    params = os.path.abspath(args.params)
+    sim = subprocess.Popen([_exe('sim_node'), '--ros-args', '--params-file', params,
+                            '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
+                            '-p', f'record:={bag}'])
+    ctl = subprocess.Popen([_exe('controller_node'), '--ros-args', '--params-file', params,
+                            '-p', f'mode:={args.mode}'])
+    try:
+        code = sim.wait(timeout=args.timeout)
+    except subprocess.TimeoutExpired:
+        sim.send_signal(signal.SIGINT)
+        code = sim.wait(30)
+    finally:
+        if ctl.poll() is None:
+            ctl.send_signal(signal.SIGINT)
+            ctl.wait(30)
+    if code != 0:
+        print(f'dogclutch: error: sim_node ended with exit code {code}', file=sys.stderr)
+        return code or 1
+    summ, rows, _ = replay.load(bag)
+    png = bag + '.png'
+    from . import report
+    from .core.params import from_values, load_file
+    report.write_plot(png, rows, from_values(load_file(params)), title=os.path.basename(bag))
+    print(report.human(summ, f'{os.path.basename(args.params)}, controller {args.mode}'))
+    print(f'  recording {bag}\n  plot {png}')
+    if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
+        raise BagError(f'{bag} was not closed cleanly')
+    return 0

@@ -1,0 +1,143 @@
+"""``dogclutch replay BAG``: summary, CSV, plot and live playback of a sim_node recording."""
+import json
+import os
+import time
+
+from . import report
+from .bag import BagError, mcap_file, read_messages
+
+EXPECTED = {'/joint_states': 'sensor_msgs/msg/JointState', '/location': 'std_msgs/msg/UInt8',
+            '/guard': 'std_msgs/msg/UInt8', '/xi_wrapped': 'std_msgs/msg/Float64',
+            '/dw': 'std_msgs/msg/Float64', '/contact_force': 'std_msgs/msg/Float64',
+            '/contact_torque': 'std_msgs/msg/Float64', '/stage': 'std_msgs/msg/UInt8'}
+REQUIRED = ('/joint_states', '/location', '/guard')
+
+
+def _topic(name):
+    """Match topics recorded in a namespace (``/ns/joint_states``) by their last part."""
+    return '/' + name.rsplit('/', 1)[-1]
+
+
+def load(path):
+    """Read a bag: return (summary, rows, cut_short). Raise BagError on bad input."""
+    summ = report.StreamSummary()
+    rows, cur, seen = [], {}, {}
+    state = {'location': 1, 'guard': 0, 'stage': 1}
+    pending = None
+
+    def flush(p):
+        js = p['js']
+        th = list(js.position) + [0.0] * 3
+        w = list(js.velocity) + [0.0] * 3
+        rows.append((p['t'], th[0], w[0], th[1], w[1], th[2], w[2], p.get('/xi_wrapped', 0.0),
+                     p.get('/dw', 0.0), list(js.effort)[0] if js.effort else 0.0,
+                     p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
+                     state['location'], state['guard'], state['stage']))
+    n = 0
+    for topic, typ, t_ns, msg in read_messages(path):
+        n += 1
+        key = _topic(topic)
+        want = EXPECTED.get(key)
+        if want is None:
+            continue
+        if typ != want:
+            raise BagError(f'topic {topic} has type {typ}, expected {want}')
+        seen[key] = True
+        t = t_ns * 1e-9
+        if key == '/location':
+            summ.location(t, msg.data)
+            state['location'] = msg.data
+        elif key == '/guard':
+            summ.guard(t, msg.data)
+            state['guard'] = msg.data
+        elif key == '/stage':
+            state['stage'] = msg.data
+        elif key == '/joint_states':
+            if pending is not None:
+                flush(pending)
+            pending = {'t': t, 'js': msg}
+            summ.sample(t)
+        else:
+            if pending is not None and abs(pending['t'] - t) < 1e-12:
+                pending[key] = msg.data
+            cur[key] = msg.data
+            summ.sample(t, F_c=msg.data if key == '/contact_force' else None,
+                        T_c=msg.data if key == '/contact_torque' else None,
+                        dw=msg.data if key == '/dw' else None)
+    if pending is not None:
+        flush(pending)
+    missing = [t for t in REQUIRED if t not in seen]
+    if missing:
+        raise BagError(f'{path} has no {", ".join(missing)} messages: not a sim_node '
+                       f'recording ({n} messages read)')
+    cut = not os.path.exists(os.path.join(path, 'metadata.yaml')) if os.path.isdir(path) \
+        else False
+    return summ.result(), rows, cut
+
+
+def force_history(path):
+    """The force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
+    out, t_prev = [], 0.0
+    for topic, _, t_ns, msg in read_messages(path):
+        if _topic(topic) == '/joint_states' and msg.effort:
+            t = t_ns * 1e-9
+            out.append((t_prev, t, msg.effort[0]))
+            t_prev = t
+    if not out:
+        raise BagError(f'{path} has no /joint_states messages with an applied force')
+    return out
+
+
+def publish(path, rate):
+    """Play the recorded topics back on ROS with their recorded timing, and /clock."""
+    import importlib
+
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from .sim_node import _stamp
+    msgs = list(read_messages(path, raw=True))
+    rclpy.init()
+    node = rclpy.create_node('dogclutch_replay')
+    pubs = {}
+    clock = node.create_publisher(Clock, '/clock', 10)
+    try:
+        t0w, t0s = time.monotonic(), msgs[0][2] * 1e-9 if msgs else 0.0
+        for topic, typ, t_ns, data in msgs:
+            if topic not in pubs:
+                pkg, _, name = typ.split('/')
+                cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
+                event = _topic(topic) in ('/location', '/guard', '/stage')
+                qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL) if event else 10
+                pubs[topic] = node.create_publisher(cls, topic, qos)
+            delay = (t_ns * 1e-9 - t0s) / rate - (time.monotonic() - t0w)
+            if delay > 0:
+                time.sleep(delay)
+            clock.publish(Clock(clock=_stamp(t_ns * 1e-9)))
+            pubs[topic].publish(data)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(args):
+    """Run ``dogclutch replay``; return the exit code."""
+    mcap_file(args.bag)
+    summ, rows, cut = load(args.bag)
+    if args.csv:
+        report.write_csv(args.csv, rows)
+    if args.plot:
+        from .core.params import from_values
+        report.write_plot(args.plot, rows, from_values({}), title=os.path.basename(args.bag))
+    if args.json:
+        print(json.dumps(summ))
+    else:
+        print(report.human(summ, os.path.basename(os.path.normpath(args.bag))))
+        if cut:
+            print('  note: the recording was cut short (no metadata.yaml); all complete '
+                  'chunks were read')
+    if args.publish:
+        publish(args.bag, args.rate)
+    return 0
