@@ -1,6 +1,8 @@
 """
-``dogclutch demo``: the main job. sim_node and controller_node as two processes over DDS,
-recording a bag; when the plant stops (engaged or t_end) the replay summary and plot.
+``dogclutch demo``: the main job.
+
+sim_node and controller_node run as two processes over DDS, recording a bag; when the plant
+stops (engaged or t_end) the replay summary is printed and the plot written.
 """
 import os
 import signal

@@ -76,7 +76,7 @@ def load(path):
 
 
 def force_history(path):
-    """The force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
+    """Return the force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
     out, t_prev = [], 0.0
     for topic, _, t_ns, msg in read_messages(path):
         if _topic(topic) == '/joint_states' and msg.effort:

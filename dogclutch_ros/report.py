@@ -150,11 +150,11 @@ class StreamSummary:
         self._t_loc = 0.0
 
     def location(self, t, loc):
-        """A ``location`` message at time t [s]; its ``guard`` message follows."""
+        """Take a ``location`` message at time t [s]; its ``guard`` message follows."""
         self._pending = (round(t * 1e9) * 1e-9, loc)
 
     def guard(self, t, g):
-        """A ``guard`` message: completes the transition announced by ``location``."""
+        """Take a ``guard`` message: it completes the transition ``location`` announced."""
         if self._pending is None or g == 0:
             self._pending = None
             return
@@ -170,7 +170,7 @@ class StreamSummary:
         self.loc = loc
 
     def sample(self, t, F_c=None, T_c=None, dw=None):
-        """Per-tick samples: contact force [N], torque [N m], mismatch [rad/s]."""
+        """Take per-tick samples: contact force [N], torque [N m], mismatch [rad/s]."""
         self.t_end = max(self.t_end, round(t * 1e9) * 1e-9)
         if F_c is not None:
             self.peak_F = max(self.peak_F, F_c)

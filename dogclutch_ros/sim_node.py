@@ -28,10 +28,10 @@ from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
 from .bag import BagError, BagWriter, qos_profile
-from .report import StreamSummary
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator
+from .report import StreamSummary
 
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -12,8 +12,8 @@ def generate_launch_description():
     share = get_package_share_directory('dogclutch_ros')
     params = LaunchConfiguration('params')
     return LaunchDescription([
-        DeclareLaunchArgument('params', default_value=os.path.join(share, 'config',
-                                                                  'default.yaml')),
+        DeclareLaunchArgument(
+            'params', default_value=os.path.join(share, 'config', 'default.yaml')),
         DeclareLaunchArgument('mode', default_value='constant'),
         DeclareLaunchArgument('record', default_value='dogclutch_run'),
         Node(package='dogclutch_ros', executable='sim_node', name='sim_node', output='screen',

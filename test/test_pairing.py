@@ -1,0 +1,101 @@
+"""The users' loop over DDS: plant + controller, recorded, replayed; bad bags refused."""
+import json
+import os
+import signal
+import subprocess
+import sys
+
+from dogclutch_ros.bag import BagWriter, qos_profile
+import pytest
+import rosutil
+
+rosutil.isolate()
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+
+
+def dogclutch(*args, timeout=180):
+    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=rosutil.ROOT)
+
+
+def demo(tmp_path, params, mode):
+    r = dogclutch('demo', '--params', params, '--mode', mode, '--out', str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
+               if d.endswith(mode) and os.path.isdir(os.path.join(tmp_path, d)))
+    rep = dogclutch('replay', bag, '--json')
+    assert rep.returncode == 0, rep.stderr
+    return bag, json.loads(rep.stdout), r.stdout
+
+
+def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
+    bag, summ, out = demo(tmp_path, 'config/case2.yaml', 'constant')
+    assert 'engaged at' in out
+    # At 500 rpm one millisecond of command delay is 3 deg of xi, so whether the first
+    # arrival meets a face depends on DDS timing; engaging does not.
+    assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
+    with open(os.path.join(bag, 'summary.json')) as f:
+        assert json.load(f) == summ                        # what the node saw live
+    sim = dogclutch('simulate', '--params', 'config/case2.yaml', '--force-from', bag, '--json')
+    offline = json.loads(sim.stdout)['transitions']
+    assert [t['guard'] for t in offline] == [t['guard'] for t in summ['transitions']]
+    for a, b in zip(offline, summ['transitions']):
+        assert abs(a['t'] - b['t']) < 1e-9
+
+
+def test_synchronized_avoids_the_face_impact_constant_hits(tmp_path):
+    _, const, _ = demo(tmp_path, 'config/default.yaml', 'constant')
+    _, sync, _ = demo(tmp_path, 'config/default.yaml', 'synchronized')
+    assert const['face_impacts'] >= 1
+    assert sync['face_impacts'] == 0 and sync['outcome'] == 'engaged'
+
+
+def test_replay_of_a_sigkilled_run(tmp_path):
+    bag = tmp_path / 'killed'
+    proc = rosutil.sim_node(str(tmp_path), record=str(bag), idle_force=150.0)
+    import rclpy
+    rclpy.init()
+    try:
+        probe = rosutil.Probe()
+        rosutil.spin_until(probe.node, lambda: probe.msgs['location'][-1:] == [4] and
+                           len(probe.msgs['joint_states']) > 1500, proc=proc, timeout=60)
+        probe.destroy()
+    finally:
+        rclpy.shutdown()
+    proc.stop(signal.SIGKILL)
+    png = tmp_path / 'k.png'
+    r = dogclutch('replay', str(bag), '--plot', str(png), '--csv', str(tmp_path / 'k.csv'))
+    assert r.returncode == 0, r.stderr
+    assert 'engaged at' in r.stdout and 'cut short' in r.stdout
+    assert png.stat().st_size > 1000
+
+
+def _bag(path, topics):
+    w = BagWriter(str(path))
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64
+    for topic, typ in topics:
+        cid = w.add_topic(topic, typ, qos_profile())
+        if typ == 'std_msgs/msg/Float64':
+            w.write(cid, serialize_message(Float64(data=1.0)), 1000)
+    w.close()
+    return str(path)
+
+
+@pytest.mark.parametrize('make,words', [
+    (lambda p: (p / 'x.mcap').write_text('not a bag') and str(p / 'x.mcap'),
+     ['not an MCAP file']),
+    (lambda p: (p / 'y.mcap').write_bytes(b'\x89MCAP0\r\n\x01\x02') and str(p / 'y.mcap'),
+     ['not a readable MCAP file']),
+    (lambda p: _bag(p / 'b', [('/dw', 'std_msgs/msg/Float64')]),
+     ['no /joint_states, /location, /guard']),
+    (lambda p: _bag(p / 'c', [('/joint_states', 'std_msgs/msg/Float64')]),
+     ['/joint_states has type std_msgs/msg/Float64', 'sensor_msgs/msg/JointState']),
+    (lambda p: str(p / 'missing'), ['no such bag']),
+])
+def test_bad_bags_end_with_one_clear_line(tmp_path, make, words):
+    r = dogclutch('replay', make(tmp_path))
+    assert r.returncode == 2
+    assert 'Traceback' not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    for w in words:
+        assert w in r.stderr
