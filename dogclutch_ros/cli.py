@@ -30,6 +30,17 @@ def _parser():
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
+    w = sub.add_parser('sweep', help='engagement statistics over mismatch speed and force')
+    w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
+    w.add_argument('--dw-rpm', required=True, help='mismatch speeds A:B:N [rpm]')
+    w.add_argument('--force', help='actuator forces A:B:N [N] (default: F_act of the file)')
+    w.add_argument('--samples', type=int, default=36,
+                   help='engagements per grid point, xi0 stratified over one pitch')
+    w.add_argument('--t-end', type=float, help='simulated time of each engagement [s]')
+    w.add_argument('--out', default='out/sweep', help='folder for sweep.csv and the plots')
+    w.add_argument('--workers', type=int, help='local processes (default: all cores)')
+    w.add_argument('--scheduler', help='Dask scheduler address (tcp://host:8786)')
+    w.add_argument('--json', action='store_true', help='print the results as JSON')
     d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
     d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
     d.add_argument('--mode', default='constant',
@@ -75,6 +86,32 @@ def simulate(args):
     return 0
 
 
+def sweep(args):
+    from . import sweep as sw
+    p = from_values(load_file(args.params))
+    if args.t_end is not None:
+        p = p.replace(t_end=args.t_end)
+    if args.samples < 1:
+        raise ParameterError(f'--samples {args.samples} must be >= 1')
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f'--workers {args.workers} must be >= 1')
+    dws = sw.grid(args.dw_rpm, '--dw-rpm')
+    Fs = sw.grid(args.force, '--force') if args.force else [p.F_act]
+    res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler)
+    os.makedirs(args.out, exist_ok=True)
+    sw.write_csv(os.path.join(args.out, 'sweep.csv'), res)
+    plots = sw.write_plots(args.out, res, dws, Fs)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for r in res:
+            print(f"dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
+                  f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
+                  f"(Eq. 12-13: {r['p_free_analytic']:.3f})  blocked {r['p_blocked']:.3f}")
+        print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))
+    return 0
+
+
 def replay(args):
     from . import replay as rp
     if not args.rate > 0.0:
@@ -88,7 +125,7 @@ def main(argv=None):
         if args.cmd == 'demo':
             from . import demo
             return demo.main(args)
-        return {'simulate': simulate, 'replay': replay}[args.cmd](args)
+        return {'simulate': simulate, 'replay': replay, 'sweep': sweep}[args.cmd](args)
     except (ParameterError, BagError, OSError) as e:
         return _fail(e)
 

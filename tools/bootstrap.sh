@@ -12,5 +12,10 @@ fi
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt"
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$root"
+  # setup.cfg puts the executables in lib/dogclutch_ros, where `ros2 run` looks in a colcon
+  # workspace; link them into .venv/bin too.
+  for exe in "$venv"/lib/dogclutch_ros/*; do
+    ln -sf "$exe" "$venv/bin/$(basename "$exe")"
+  done
   echo "$want" > "$stamp"
 fi
