@@ -50,12 +50,10 @@ class ControllerNode(Node):
                             hold_force=g['hold_force'], latency=g['latency'], plant=plant,
                             tick=plant['tick'])
         self.state = None
-        self.xi_w, self.dw, self.loc = 0.0, 0.0, 1
+        self.loc = 1
+        self.phi = plant['phi']
         self.pub = self.create_publisher(Float64, 'actuator_force', STATE_QOS)
         self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
-        self.create_subscription(Float64, 'xi_wrapped',
-                                 lambda m: setattr(self, 'xi_w', m.data), STATE_QOS)
-        self.create_subscription(Float64, 'dw', lambda m: setattr(self, 'dw', m.data), STATE_QOS)
         self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
                                  EVENT_QOS)
         self.create_timer(1.0 / g['rate_hz'], self._on_timer)
@@ -92,8 +90,11 @@ class ControllerNode(Node):
         s = self.state
         if s is None:
             return
+        # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-        F = self.law.force(t, s.position[0], s.velocity[0], self.xi_w, self.dw, self.loc)
+        xi_w = (s.position[2] - s.position[1]) % self.phi
+        dw = s.velocity[2] - s.velocity[1]
+        F = self.law.force(t, s.position[0], s.velocity[0], xi_w, dw, self.loc)
         self.pub.publish(Float64(data=float(F)))
 
     def _call_async_unpause(self):

@@ -18,14 +18,16 @@ crossing is bracketed and refined to :data:`T_TOL`.
 """
 import math
 
-T_TOL = 1e-13      # s, width of the bracket an event time is refined to
+T_TOL = 1e-12      # s, width of the bracket an event time is refined to (needed: 1e-9)
 _REL_ZERO = 1e-12  # a witness this close to zero at t=0 is the event just taken
+_DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
 
 
 class Fast:
     """Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``."""
 
-    __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h')
+    __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
+                 'C1', 'C2')
 
     def __init__(self, e0, ed0, w, zeta):
         self.w = w
@@ -38,6 +40,8 @@ class Fast:
             self.B = (ed0 + self.sig * e0) / self.wd
             r = math.hypot(self.A, self.B)
             self.decay, self.amp, self.ampd = self.sig, r, r * w
+            self.C1 = self.B * self.wd - self.sig * self.A      # e' = e^{-st}(C1 cos - C2 sin)
+            self.C2 = self.A * self.wd + self.sig * self.B
         elif zeta > 1.0 + 1e-7:                  # overdamped; s2 first avoids cancellation
             self.kind = 1
             self.s2 = -w * (zeta + math.sqrt(zeta * zeta - 1.0))
@@ -60,11 +64,10 @@ class Fast:
         k = self.kind
         if k == 0:
             x = math.exp(-self.sig * t)
-            c = math.cos(self.wd * t)
-            s = math.sin(self.wd * t)
-            A, B = self.A, self.B
-            return (x * (A * c + B * s),
-                    x * ((B * self.wd - self.sig * A) * c - (A * self.wd + self.sig * B) * s))
+            wt = self.wd * t
+            c = math.cos(wt)
+            s = math.sin(wt)
+            return x * (self.A * c + self.B * s), x * (self.C1 * c - self.C2 * s)
         if k == 1:
             e1 = self.A * math.exp(self.s1 * t)
             e2 = self.B * math.exp(self.s2 * t)
@@ -162,9 +165,12 @@ class Channel:
                 continue
             # Past t_h the transient is smaller than the polynomial part can come to zero,
             # or smaller than 1e-12 of itself: only the polynomial can then cross.
+            # (The floor is taken only where the transient is above 1e-12 of itself: a far
+            # polynomial root must not stretch the scan over the whole step.)
             t_h = T
             if fast.decay > 0.0:
-                floor = max(_quad_min_abs(*G, T), gf * 1e-12)
+                t_max = min(T, _DECADES_12 / fast.decay)
+                floor = max(_quad_min_abs(*G, t_max), gf * 1e-12)
                 t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
             scan.append([w, a, b, c, t_h, g0 < -zero, g0, G])
         if scan:

@@ -1,0 +1,90 @@
+"""dogclutch sweep: statistics, agreement with Eq. 12-13 and Bóka (Fig. 11), Dask."""
+import json
+import os
+import subprocess
+import sys
+
+from conftest import case_params, CONFIG
+from dogclutch_ros import sweep
+from dogclutch_ros.core import ParameterError
+import pytest
+
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+
+
+def test_grid():
+    assert sweep.grid('0:500:3', 'x') == [0.0, 250.0, 500.0]
+    assert sweep.grid('150', 'x') == [150.0]
+    for bad in ('0:1', '0:1:2.5', 'a:b:c', '0:1:0'):
+        with pytest.raises(ParameterError, match='A:B:N'):
+            sweep.grid(bad, '--dw-rpm')
+
+
+def test_sweep_engagement_equals_simulate(tmp_path):
+    p = case_params('case2')
+    K = 12
+    for dw, j in ((200.0, 5), (500.0, 0), (30.0, 7)):
+        (row,) = sweep.run_chunk(p, dw, 150.0, j, j + 1, K)
+        f = tmp_path / f'p{j}.yaml'
+        text = open(os.path.join(CONFIG, 'case2.yaml')).read()
+        text = text.replace('xi0_deg: 23.65', f'xi0_deg: {(j + 0.5) * 36.0 / K!r}')
+        text = text.replace('dw0_rpm: 500.0', f'dw0_rpm: {dw!r}')
+        f.write_text(text)
+        r = subprocess.run([EXE, 'simulate', '--params', str(f), '--json'],
+                           capture_output=True, text=True)
+        s = json.loads(r.stdout)
+        assert (row[2], row[3], row[4]) == (s['outcome'], s['face_impacts'], s['side_impacts'])
+        assert row[5] == pytest.approx(s['t_engaged'], abs=1e-12)
+
+
+def test_reproducible_and_independent_of_workers():
+    p = case_params('case2')
+    a = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=1, progress=False)
+    b = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=2, progress=False, chunk=3)
+    assert a == b
+
+
+def test_no_face_impact_probability_agrees_with_eq_12_13():
+    p = case_params('case2')
+    K = 72
+    for r in sweep.run(p, [100.0, 300.0, 500.0], [100.0, 200.0], K, workers=2,
+                       progress=False):
+        assert abs(r['p_engaged_free'] - r['p_free_analytic']) <= 1.5 / K, r
+
+
+def test_fig11_low_speed_probability_follows_boka():
+    p = case_params('case1', t_end=3.0)
+    K = 36
+    res = sweep.run(p, [0.0, 6.0, 12.0, 18.0, 24.0], [150.0], K, workers=2, progress=False)
+    for r in res:
+        # the face impact's own friction impulse (~1.3 rpm) puts the simulation slightly
+        # below Bóka, whose friction is mu r F_act alone
+        assert r['p_boka'] - 0.1 <= r['p_engaged'] <= r['p_boka'] + 1.0 / K, r
+    assert res[0]['p_engaged'] == pytest.approx(p.Phi_b / p.phi, abs=1.0 / K)
+    assert res[-1]['p_engaged'] == res[-1]['p_boka'] == 1.0
+
+
+def test_dask_local_cluster_gives_the_same_results():
+    from dask.distributed import Client, LocalCluster
+    p = case_params('case2')
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        d = sweep.run(p, [100.0, 400.0], [150.0, 300.0], 6, scheduler=client, progress=False,
+                      chunk=4)
+    assert d == sweep.run(p, [100.0, 400.0], [150.0, 300.0], 6, workers=1, progress=False)
+
+
+def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                        '--dw-rpm', '100:500:3', '--force', '100:200:2', '--samples', '6',
+                        '--out', str(tmp_path), '--workers', '2'],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert 'sweep [' in r.stderr and '36/36 engagements' in r.stderr
+    rows = (tmp_path / 'sweep.csv').read_text().splitlines()
+    assert rows[0].split(',') == list(sweep.FIELDS) and len(rows) == 7
+    for f in ('probability.png', 'heatmap_p_engaged_free.png', 'heatmap_p_engaged.png'):
+        assert (tmp_path / f).read_bytes()[:4] == b'\x89PNG'
+    bad = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                          '--dw-rpm', '100:500'], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--dw-rpm '100:500'" in bad.stderr
