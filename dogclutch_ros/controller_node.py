@@ -10,6 +10,7 @@ import sys
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.srv import GetParameters
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -56,8 +57,11 @@ class ControllerNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
                                  EVENT_QOS)
-        self.create_timer(1.0 / g['rate_hz'], self._on_timer)
+        self.create_timer(1.0 / g['rate_hz'], self._on_timer)        # ROS time (use_sim_time)
         self._start = g['start_sim']
+        # A paused plant publishes no /clock, so the start handshake runs on the wall clock.
+        self._start_timer = self.create_timer(
+            0.05, self._start_plant, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'mode {g["mode"]}, commanding at {g["rate_hz"]:g} Hz')
 
     def _call(self, srv, name, req):
@@ -83,10 +87,14 @@ class ControllerNode(Node):
     def _on_state(self, msg):
         self.state = msg
 
-    def _on_timer(self):
-        if self._start and self.pub.get_subscription_count() > 0:
+    def _start_plant(self):
+        if not self._start:
+            self._start_timer.cancel()
+        elif self.pub.get_subscription_count() > 0:
             self._start = False
             self._call_async_unpause()
+
+    def _on_timer(self):
         s = self.state
         if s is None:
             return

@@ -93,15 +93,17 @@ def publish(path, rate):
     import importlib
 
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
     from .sim_node import _stamp
-    msgs = list(read_messages(path, raw=True))
+    msgs = sorted(read_messages(path, raw=True), key=lambda m: m[2])
     rclpy.init()
     node = rclpy.create_node('dogclutch_replay')
     pubs = {}
-    clock = node.create_publisher(Clock, '/clock', 10)
+    clock = node.create_publisher(Clock, '/clock', 100)
+    t_clock = None
     try:
         t0w, t0s = time.monotonic(), msgs[0][2] * 1e-9 if msgs else 0.0
         for topic, typ, t_ns, data in msgs:
@@ -115,8 +117,13 @@ def publish(path, rate):
             delay = (t_ns * 1e-9 - t0s) / rate - (time.monotonic() - t0w)
             if delay > 0:
                 time.sleep(delay)
-            clock.publish(Clock(clock=_stamp(t_ns * 1e-9)))
+            if t_ns != t_clock:
+                clock.publish(Clock(clock=_stamp(t_ns * 1e-9)))
+                t_clock = t_ns
             pubs[topic].publish(data)
+        for topic, pub in list(pubs.items()) + [('/clock', clock)]:   # let the last arrive
+            if _topic(topic) in ('/location', '/guard', '/stage', '/clock'):
+                pub.wait_for_all_acked(Duration(seconds=1.0))
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -195,11 +195,19 @@ class SimNode(Node):
     def _tick(self):
         t0 = time.perf_counter()
         F = self._force()
-        for tr in self.sim.advance(self.dt, F):
-            self._guard = tr.guard
-            self._publish_events(tr.dst, tr.t)
+        trans = self.sim.advance(self.dt, F)
+        ch = self.sim.tally.stage_changes
+        stages, self._n_stage = ch[self._n_stage:], len(ch)
+        events = [(tr.t, 0, tr) for tr in trans] + [(t, 1, st) for t, st in stages]
+        if trans and stages:
+            events.sort(key=lambda e: (e[0], e[1]))     # recorded in time order
+        for t, kind, ev in events:
+            if kind == 0:
+                self._guard = ev.guard
+                self._publish_events(ev.dst, t)
+            else:
+                self._pub('stage', UInt8(data=ev), t)
         s = self.sim.state
-        self._publish_stage_changes()
         self._publish_state(s, F)
         st = self._stats
         st['ticks'] += 1
@@ -230,12 +238,6 @@ class SimNode(Node):
         self._pub('guard', UInt8(data=self._guard), t)
         self.summary.location(t, loc)
         self.summary.guard(t, self._guard)
-
-    def _publish_stage_changes(self):
-        ch = self.sim.tally.stage_changes
-        for t, stage in ch[self._n_stage:]:
-            self._pub('stage', UInt8(data=stage), t)
-        self._n_stage = len(ch)
 
     def _publish_state(self, s, F):
         p = self.p

@@ -159,6 +159,7 @@ def write_plots(out, results, dws, Fs):
                 f'{F:g} N')
         ax.plot(x, [r['p_free_analytic'] for r in rs], '--', label=f'Eq. 12-13, {F:g} N')
         ax.plot(x, [r['p_engaged'] for r in rs], 's:', label=f'simulated, engaged, {F:g} N')
+        ax.plot(x, [r['p_boka'] for r in rs], '-.', label=f'Boka (phi_ff + Phi_b) / phi, {F:g} N')
     ax.set_xlabel('mismatch speed dw0 [rpm]')
     ax.set_ylabel('probability')
     ax.set_ylim(-0.02, 1.02)

@@ -36,6 +36,9 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
     with open(os.path.join(bag, 'summary.json')) as f:
         assert json.load(f) == summ                        # what the node saw live
+    from dogclutch_ros.bag import read_messages
+    times = [t for _, _, t, _ in read_messages(bag, raw=True)]
+    assert times == sorted(times)                          # recorded in time order
     sim = dogclutch('simulate', '--params', 'config/case2.yaml', '--force-from', bag, '--json')
     offline = json.loads(sim.stdout)['transitions']
     assert [t['guard'] for t in offline] == [t['guard'] for t in summ['transitions']]
@@ -99,3 +102,41 @@ def test_bad_bags_end_with_one_clear_line(tmp_path, make, words):
     assert 'Traceback' not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     for w in words:
         assert w in r.stderr
+
+
+def test_replay_publish_plays_topics_back_with_clock(tmp_path):
+    bag, summ, _ = demo(tmp_path, 'config/case2.yaml', 'constant')
+    import rclpy
+    rclpy.init()
+    try:
+        probe = rosutil.Probe('replay_probe')
+        proc = rosutil.Proc('dogclutch', 'replay', bag, '--publish', '--rate', '2.0',
+                            log_dir=str(tmp_path))
+        rosutil.spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
+                           probe.msgs['joint_states'], proc=proc, timeout=60)
+        assert proc.wait(60) == 0, proc.output()
+        probe.destroy()
+    finally:
+        rclpy.shutdown()
+    got = [g for g in probe.msgs['guard'] if g]
+    assert got == [t['guard'] for t in summ['transitions']]
+    clock = [rosutil.stamp_s(c) for c in probe.msgs['clock']]
+    assert clock == sorted(clock) and clock[-1] == pytest.approx(summ['t_end'], abs=2e-3)
+
+
+def test_controller_honours_use_sim_time(tmp_path):
+    """Plant at 5x real time; the controller runs on /clock and still engages case 2."""
+    bag = tmp_path / 'simtime'
+    sim = rosutil.sim_node(str(tmp_path), record=str(bag), real_time_factor=5.0,
+                           start_paused=True, exit_on_engaged=True)
+    ctl = rosutil.Proc('controller_node', '--ros-args', '--params-file',
+                       os.path.join(rosutil.ROOT, 'config/case2.yaml'),
+                       '-p', 'use_sim_time:=true', log_dir=str(tmp_path))
+    try:
+        assert sim.wait(60) == 0, sim.output() + ctl.output()
+    finally:
+        ctl.stop()
+    r = dogclutch('replay', str(bag), '--json')
+    out = json.loads(r.stdout)
+    assert out['outcome'] == 'engaged'
+    assert out['t_end'] > 0.1
