@@ -75,6 +75,10 @@ def run(rate, seconds, log_dir, prefix=()):
     def diag(key):
         return [kv.value for m in diags for kv in m.status[0].values if kv.key == key]
     overruns = int(diag('tick_overruns')[-1]) - int(diag('tick_overruns')[0])
+    if overruns:
+        print(f'  (last overrun at simulated {diag("last_overrun_sim_s")[-1]} s; '
+              f'window {diag("sim_time_s")[0]} .. {diag("sim_time_s")[-1]} s)',
+              file=sys.stderr)
     worst = max(float(v) for v in diag('worst_tick_ms'))
     proc.stop()
     node.destroy_node()

@@ -63,7 +63,8 @@ class SimNode(Node):
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
         self.done = Future()
         self._cmd = None                                 # (force, sim time received)
-        self._stats = {'ticks': 0, 'overruns': 0, 'worst': 0.0, 'rejected': 0,
+        self._stats = {'ticks': 0, 'overruns': 0, 'last_overrun': None, 'worst': 0.0,
+                       'rejected': 0,
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
         self._n_stage = 0
@@ -90,7 +91,8 @@ class SimNode(Node):
         self.paused = self.cfg['start_paused']
         self._js = JointState(name=JOINTS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(self._period(), self._on_timer, clock=steady)
+        self._timer = self.create_timer(self._period(), self._on_timer, clock=steady,
+                                        autostart=not self.paused)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self._wall0 = None                  # anchored at the first tick, not during start-up
         self._publish_events(ha.L1)
@@ -141,6 +143,10 @@ class SimNode(Node):
 
     def _on_pause(self, request, response):
         self.paused = request.data
+        if self.paused:
+            self._timer.cancel()                 # a paused plant costs nothing
+        else:
+            self._timer.reset()
         self._anchor()
         response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
@@ -183,6 +189,7 @@ class SimNode(Node):
                 self._stats['ticks']
             if due > 1:
                 self._stats['overruns'] += due - 1
+                self._stats['last_overrun'] = self.sim.state.t
             if due > 50:                                 # far behind: do not race to catch up
                 self._anchor()
                 due = 1
@@ -278,6 +285,8 @@ class SimNode(Node):
             msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands')
         values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
                   'tick_overruns': str(st['overruns']),
+                  'last_overrun_sim_s': '' if st['last_overrun'] is None else
+                  f'{st["last_overrun"]:.3f}',
                   'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
                   'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
                   'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),

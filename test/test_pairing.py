@@ -136,6 +136,7 @@ def test_controller_honours_use_sim_time(tmp_path):
         assert sim.wait(60) == 0, sim.output() + ctl.output()
     finally:
         ctl.stop()
+        sim.stop()
     r = dogclutch('replay', str(bag), '--json')
     out = json.loads(r.stdout)
     assert out['outcome'] == 'engaged'

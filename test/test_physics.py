@@ -79,11 +79,12 @@ def test_angular_momentum_conserved_through_all_locations(case):
     assert sim.state.loc == 4
 
 
-@pytest.mark.parametrize('name,t_end', [('case1', 0.35), ('case2', 0.25), ('case3', 0.12)])
-def test_step_size_does_not_change_the_result(case, name, t_end):
+@pytest.mark.parametrize('name,t_end,fine', [('case1', 0.35, 1e-5), ('case2', 0.25, 1e-5),
+                                             ('case3', 0.12, 1e-5), ('case2', 0.045, 1e-6)])
+def test_step_size_does_not_change_the_result(case, name, t_end, fine):
     p = case(name)
     results = []
-    for dt in (None, 1e-3, 1e-5):
+    for dt in (None, 1e-3, fine):
         sim = Simulator(p)
         if dt is None:
             tr = sim.advance(t_end, p.F_act)
