@@ -159,7 +159,7 @@ class Channel:
             gf = 0.0 if fast is None else \
                 abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
             if gf == 0.0:
-                t = self._hi_side(_quad_upcross(*G, 0.0, T, zero), a, b, c, T)
+                t = _quad_upcross(*G, 0.0, T, zero)
                 if t is not None and (best_t is None or t < best_t):
                     best_t, best_w = t, w
                 continue
@@ -175,6 +175,8 @@ class Channel:
             scan.append([w, a, b, c, t_h, g0 < -zero, g0, G])
         if scan:
             best_t, best_w = self._scan(scan, T if best_t is None else best_t, best_t, best_w)
+        if best_t is not None:                   # only the winner needs to be past its root
+            best_t = self._hi_side(best_t, best_w[1], best_w[2], best_w[3], T)
         return best_t, best_w
 
     def _scan(self, scan, T, best_t, best_w):
@@ -193,8 +195,7 @@ class Channel:
                 gt = a * q + b * qd - c
                 if gt >= 0.0:
                     if e[5]:
-                        tr = self._hi_side(_refine(self._g(a, b, c), t_prev, e[6], t, gt),
-                                           a, b, c, T)
+                        tr = _refine(self._g(a, b, c), t_prev, e[6], t, gt)
                         if best_t is None or tr < best_t:
                             best_t, best_w = tr, e[0]
                 else:
@@ -208,7 +209,7 @@ class Channel:
                 continue
             g = self._g(a, b, c)
             if armed and g(t_h) >= 0.0:           # crossed exactly at the horizon
-                tr = self._hi_side(t_h, a, b, c, T)
+                tr = t_h
             else:
                 tr = _quad_upcross(*G, t_h, lim, 0.0)
                 if tr is None:
@@ -217,7 +218,6 @@ class Channel:
                 glo, ghi = g(lo), g(hi)
                 if glo < 0.0 <= ghi:
                     tr = _refine(g, lo, glo, hi, ghi)
-                tr = self._hi_side(tr, a, b, c, T)
             if best_t is None or tr < best_t:
                 best_t, best_w = tr, w
         return best_t, best_w
@@ -232,7 +232,7 @@ class Channel:
         """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
         if t is None:
             return None
-        step = max(abs(t) * 2.2e-16, 1e-300)
+        step = max(abs(t) * 1e-15, 1e-18)        # far below T_TOL; doubles until past
         for _ in range(1100):
             q, qd = self.at(t)
             if a * q + b * qd - c > 0.0 or t >= T:
