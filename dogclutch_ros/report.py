@@ -17,8 +17,7 @@ COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wr
 def row(s, p, F_act, guard):
     """Return the trajectory columns (SI units, see COLUMNS) of state ``s``."""
     th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-    F_c = ha.face_force(s.x, s.v, s.x_c0, p) if (s.loc == ha.L2 and s.ax_on) else 0.0
-    T_c = ha.side_torque(s.xi, s.dw, s.xi_c0, p) if (s.loc == ha.L3 and s.rel_on) else 0.0
+    F_c, T_c, _ = ha.contact_outputs(s, p, F_act)
     return (s.t, s.x, s.v, th_s, w_s, th_g, w_g, ha.wrap(s.xi, p.phi), s.dw, F_act, F_c, T_c,
             s.loc, guard, ha.stage(s, p))
 

@@ -249,9 +249,7 @@ class SimNode(Node):
     def _publish_state(self, s, F):
         p = self.p
         th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-        F_c, T_c = self.sim.outputs(F)
-        T_s = T_c if s.loc == ha.L3 else (
-            p.mu * p.r * F_c * math.copysign(1.0, s.dw) if s.dw != 0.0 else 0.0)
+        F_c, T_c, T_s = self.sim.outputs(F)
         t = s.t
         js = self._js
         js.header.stamp = _stamp(t)

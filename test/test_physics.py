@@ -117,3 +117,21 @@ def test_bad_step_input_is_refused(case):
         sim.advance(1e-3, float('nan'))
     with pytest.raises(ValueError, match='dt'):
         sim.advance(-1e-3, 0.0)
+
+
+@pytest.mark.parametrize('name,t,law,loc', [
+    ('case1', 0.08, 'coulomb', L2),       # resting on the face: friction
+    ('case1', 0.08, 'printed', L2),
+    ('case2', 0.02985, 'coulomb', L3),    # side impact: flank torque
+])
+def test_published_sleeve_torque_is_the_torque_acting(case, name, t, law, loc):
+    p = case(name, face_friction=law)
+    sim = Simulator(p)
+    sim.advance(t, p.F_act)
+    assert sim.state.loc == loc
+    _, _, T_s = sim.outputs(p.F_act)
+    _, w0, _, _ = sleeve_gear(sim.state, p)
+    h = 1e-9
+    sim.advance(h, p.F_act)
+    _, w1, _, _ = sleeve_gear(sim.state, p)
+    assert p.J_s * (w1 - w0) / h == pytest.approx(T_s, rel=1e-4, abs=1e-6)

@@ -92,6 +92,23 @@ def stop_level(s, p):
     return p.x_s_i if s.x < p.x0 else p.x_f
 
 
+def contact_outputs(s, p, F):
+    """
+    Return ``(F_c, T_c, T_s)`` acting now: face force [N], flank torque [N m], sleeve torque.
+
+    T_s is the torque on the sleeve (the gear gets -T_s): the flank torque in l3, the face
+    friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
+    """
+    F_c = face_force(s.x, s.v, s.x_c0, p) if (s.loc == L2 and s.ax_on) else 0.0
+    if s.loc == L3 and s.rel_on:
+        T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
+        return F_c, T_c, T_c
+    if F_c and s.dw != 0.0:
+        N = F_c if p.face_friction == 'coulomb' else F_c - F
+        return F_c, 0.0, p.mu * p.r * N * math.copysign(1.0, s.dw)
+    return F_c, 0.0, 0.0
+
+
 def face_force(x, v, x_c0, p):
     """Face contact force F_c = k (x_s - x_c0) + d x_s' [N] (Eq. 14, 19; x_c0 = x0 printed)."""
     return p.k * (x - x_c0) + p.d * v
@@ -206,8 +223,8 @@ def _gap_edge(s, p):
 
 def _stop_witnesses(s, p, w):
     """End stops at x_s,i and x0 + h_t: a spring-damper contact in every location (l1, l3)."""
-    front = s.x >= p.x0
-    L = p.x_f if front else p.x_s_i
+    L = stop_level(s, p)
+    front = L == p.x_f
     sg = 1.0 if front else -1.0                  # penetration is sg (x - L)
     pen = sg * (s.x - L)
     if s.ax_on:

@@ -130,11 +130,8 @@ class Simulator:
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
 
     def outputs(self, F_act):
-        """Instantaneous F_c [N] and T_c [N m] acting now (0 where no contact presses)."""
-        s, p = self.state, self.p
-        F_c = ha.face_force(s.x, s.v, s.x_c0, p) if (s.loc == L2 and s.ax_on) else 0.0
-        T_c = ha.side_torque(s.xi, s.dw, s.xi_c0, p) if (s.loc == L3 and s.rel_on) else 0.0
-        return F_c, T_c
+        """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
+        return ha.contact_outputs(self.state, self.p, F_act)
 
     def run(self, t_end, F_act=None, until_done=True):
         """Advance to ``t_end`` [s] in one go (stops early when engaged or blocked)."""
