@@ -3,7 +3,8 @@ Benchmark of sim_node in real time over DDS, with a controller commanding it at 
 
 Run:  bash tools/bench.sh node [--seconds 60] [--rates 1000,2000,4000]
 Prints one table row per rate: achieved rate, tick period median/p99/max (seen by the
-subscriber), overruns and worst tick (from the node's diagnostics), CPU % of the node
+subscriber), overruns (a tick's work longer than its period), late ticks (started more than a
+period late, caught up) and worst tick (from the node's diagnostics), CPU % of the node
 process, and command-to-state latency median/p99 (a command's send time to the first
 state whose effort carries that command's unique value).
 """
@@ -75,16 +76,13 @@ def run(rate, seconds, log_dir, prefix=()):
     def diag(key):
         return [kv.value for m in diags for kv in m.status[0].values if kv.key == key]
     overruns = int(diag('tick_overruns')[-1]) - int(diag('tick_overruns')[0])
-    if overruns:
-        print(f'  (last overrun at simulated {diag("last_overrun_sim_s")[-1]} s; '
-              f'window {diag("sim_time_s")[0]} .. {diag("sim_time_s")[-1]} s)',
-              file=sys.stderr)
+    late = int(diag('late_ticks')[-1]) - int(diag('late_ticks')[0])
     worst = max(float(v) for v in diag('worst_tick_ms'))
     proc.stop()
     node.destroy_node()
     periods = [(b - a) * 1e3 for a, b in zip(arrivals, arrivals[1:])]
     return (f'| {rate} | {len(arrivals) / wall:.1f} | {statistics.median(periods):.3f} | '
-            f'{pct(periods, 0.99):.3f} | {max(periods):.3f} | {overruns} | {worst:.3f} | '
+            f'{pct(periods, 0.99):.3f} | {max(periods):.3f} | {overruns} | {late} | {worst:.3f} | '
             f'{cpu:.0f} | {statistics.median(lat) * 1e3:.3f} | {pct(lat, 0.99) * 1e3:.3f} |')
 
 
@@ -99,8 +97,9 @@ def main():
     log_dir = os.path.join(HERE, '..', 'out')
     os.makedirs(log_dir, exist_ok=True)
     print('| rate_hz | sched | achieved [Hz] | period median [ms] | p99 [ms] | max [ms] | '
-          'overruns | worst tick [ms] | node CPU [%] | cmd->state median [ms] | p99 [ms] |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|')
+          'overruns | late ticks | worst tick [ms] | node CPU [%] | cmd->state median [ms] | '
+          'p99 [ms] |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|')
     for k, rate in enumerate(int(r) for r in args.rates.split(',')):
         secs = args.seconds if k == 0 else min(args.seconds, 15.0)
         for prefix in ((), ('chrt', '-f', '50')) if args.fifo else ((),):

@@ -63,7 +63,7 @@ class SimNode(Node):
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
         self.done = Future()
         self._cmd = None                                 # (force, sim time received)
-        self._stats = {'ticks': 0, 'overruns': 0, 'last_overrun': None, 'worst': 0.0,
+        self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
                        'rejected': 0,
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
@@ -187,9 +187,9 @@ class SimNode(Node):
         if rtf > 0:
             due = self._tick0 + int((start - self._wall0) * rtf / self.dt) - \
                 self._stats['ticks']
-            if due > 1:
-                self._stats['overruns'] += due - 1
-                self._stats['last_overrun'] = self.sim.state.t
+            if due > 1:                                  # started a period late: catch up
+                self._stats['late'] += due - 1
+                self._stats['last_late'] = self.sim.state.t
             if due > 50:                                 # far behind: do not race to catch up
                 self._anchor()
                 due = 1
@@ -219,7 +219,10 @@ class SimNode(Node):
         st = self._stats
         st['ticks'] += 1
         st['window_ticks'] += 1
-        st['worst'] = max(st['worst'], time.perf_counter() - t0)
+        work = time.perf_counter() - t0
+        st['worst'] = max(st['worst'], work)
+        if work > self.dt / max(self.cfg['real_time_factor'], 1e-300):
+            st['overruns'] += 1                          # the tick's work exceeded its period
         t_end = self.cfg['t_end']
         if (t_end > 0 and s.t >= t_end - 1e-12) or \
                 (self.cfg['exit_on_engaged'] and s.loc == ha.L4):
@@ -281,10 +284,12 @@ class SimNode(Node):
         elif st['overruns'] or st['rejected']:
             level = DiagnosticStatus.WARN
             msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands')
+        if st['late']:
+            msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
         values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
-                  'tick_overruns': str(st['overruns']),
-                  'last_overrun_sim_s': '' if st['last_overrun'] is None else
-                  f'{st["last_overrun"]:.3f}',
+                  'tick_overruns': str(st['overruns']), 'late_ticks': str(st['late']),
+                  'last_late_tick_sim_s': '' if st['last_late'] is None else
+                  f'{st["last_late"]:.3f}',
                   'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
                   'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
                   'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
