@@ -9,7 +9,9 @@ from .bag import BagError, mcap_file, read_messages
 EXPECTED = {'/joint_states': 'sensor_msgs/msg/JointState', '/location': 'std_msgs/msg/UInt8',
             '/guard': 'std_msgs/msg/UInt8', '/xi_wrapped': 'std_msgs/msg/Float64',
             '/dw': 'std_msgs/msg/Float64', '/contact_force': 'std_msgs/msg/Float64',
-            '/contact_torque': 'std_msgs/msg/Float64', '/stage': 'std_msgs/msg/UInt8'}
+            '/contact_torque': 'std_msgs/msg/Float64', '/stage': 'std_msgs/msg/UInt8',
+            '/contact_force_peak': 'std_msgs/msg/Float64',
+            '/contact_torque_peak': 'std_msgs/msg/Float64'}
 REQUIRED = ('/joint_states', '/location', '/guard')
 
 
@@ -61,8 +63,8 @@ def load(path):
             if pending is not None and abs(pending['t'] - t) < 1e-12:
                 pending[key] = msg.data
             cur[key] = msg.data
-            summ.sample(t, F_c=msg.data if key == '/contact_force' else None,
-                        T_c=msg.data if key == '/contact_torque' else None,
+            summ.sample(t, F_c=msg.data if key == '/contact_force_peak' else None,
+                        T_c=msg.data if key == '/contact_torque_peak' else None,
                         dw=msg.data if key == '/dw' else None)
     if pending is not None:
         flush(pending)

@@ -135,9 +135,9 @@ class StreamSummary:
     """
     The run summary built from what sim_node publishes: live in the node, or from a bag.
 
-    Same keys as :func:`summary`; peaks are those of the published (per-tick) samples and
-    times are rounded to the nanosecond as a recording stores them, so feeding the node's
-    stream and its recording gives identical results.
+    Same keys as :func:`summary`; peaks come from the exact per-tick peaks the node
+    publishes, and times are rounded to the nanosecond as a recording stores them, so the
+    node's stream and its recording give identical results.
     """
 
     def __init__(self):
@@ -169,7 +169,7 @@ class StreamSummary:
         self.loc = loc
 
     def sample(self, t, F_c=None, T_c=None, dw=None):
-        """Take per-tick samples: contact force [N], torque [N m], mismatch [rad/s]."""
+        """Take a tick's peak face force [N], peak |side torque| [N m], mismatch [rad/s]."""
         self.t_end = max(self.t_end, round(t * 1e9) * 1e-9)
         if F_c is not None:
             self.peak_F = max(self.peak_F, F_c)

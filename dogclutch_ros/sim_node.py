@@ -75,6 +75,8 @@ class SimNode(Node):
                                 ('dw', Float64, STATE_QOS),
                                 ('contact_force', Float64, STATE_QOS),
                                 ('contact_torque', Float64, STATE_QOS),
+                                ('contact_force_peak', Float64, STATE_QOS),
+                                ('contact_torque_peak', Float64, STATE_QOS),
                                 ('location', UInt8, EVENT_QOS),
                                 ('guard', UInt8, EVENT_QOS),
                                 ('stage', UInt8, EVENT_QOS),
@@ -264,7 +266,10 @@ class SimNode(Node):
         self._pub('dw', Float64(data=s.dw), t)
         self._pub('contact_force', Float64(data=F_c), t)
         self._pub('contact_torque', Float64(data=T_c), t)
-        self.summary.sample(t, F_c, T_c, s.dw)
+        sim = self.sim
+        self._pub('contact_force_peak', Float64(data=sim.step_peak_F), t)
+        self._pub('contact_torque_peak', Float64(data=sim.step_peak_T), t)
+        self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
         if self._clock_pub is not None:
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
 

@@ -40,10 +40,14 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     times = [t for _, _, t, _ in read_messages(bag, raw=True)]
     assert times == sorted(times)                          # recorded in time order
     sim = dogclutch('simulate', '--params', 'config/case2.yaml', '--force-from', bag, '--json')
-    offline = json.loads(sim.stdout)['transitions']
+    off = json.loads(sim.stdout)
+    offline = off['transitions']
     assert [t['guard'] for t in offline] == [t['guard'] for t in summ['transitions']]
     for a, b in zip(offline, summ['transitions']):
         assert abs(a['t'] - b['t']) < 1e-9
+    # the exact peaks between ticks are recorded, not the tick-end samples
+    assert summ['peak_side_torque_Nm'] == pytest.approx(off['peak_side_torque_Nm'], rel=1e-9)
+    assert summ['peak_face_force_N'] == pytest.approx(off['peak_face_force_N'], rel=1e-9)
 
 
 def test_synchronized_avoids_the_face_impact_constant_hits(tmp_path):

@@ -52,6 +52,9 @@ class Simulator:
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         self._stage = ha.stage(self.state, params)
+        # exact peaks of F_c [N] and |T_c| [N m] within the last advance: contacts last
+        # 0.1 ms, so samples at the step ends would miss them
+        self.step_peak_F = self.step_peak_T = 0.0
 
     def reset(self, params=None):
         """Restart from the initial conditions (of new params if given)."""
@@ -77,6 +80,7 @@ class Simulator:
         s = self.state
         t_end = s.t + dt
         out = []
+        self.step_peak_F = self.step_peak_T = 0.0
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
             ax, rel = ha.channels(s, p, F_act)
@@ -124,10 +128,12 @@ class Simulator:
         if s.loc == L2 and s.ax_on:
             f = ax.max_of(p.k, p.d, p.k * s.x_c0, T)
             tally.peak_face_force = max(tally.peak_face_force, f)
+            self.step_peak_F = max(self.step_peak_F, f)
         elif s.loc == L3 and s.rel_on:
             sd = float(s.side)
             tq = rel.max_of(sd * p.k_t, sd * p.d_t, sd * p.k_t * s.xi_c0, T)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
+            self.step_peak_T = max(self.step_peak_T, tq)
 
     def outputs(self, F_act):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
