@@ -34,7 +34,8 @@ def load(path):
         rows.append((p['t'], th[0], w[0], th[1], w[1], th[2], w[2], p.get('/xi_wrapped', 0.0),
                      p.get('/dw', 0.0), list(js.effort)[0] if js.effort else 0.0,
                      p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
-                     state['location'], state['guard'], state['stage']))
+                     state['location'], state['guard'], state['stage'],
+                     p.get('/contact_force_peak', 0.0), p.get('/contact_torque_peak', 0.0)))
     n = 0
     for topic, typ, t_ns, msg in read_messages(path):
         n += 1

@@ -12,6 +12,7 @@ from .core.simulator import Simulator
 
 COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wrapped',
            'dw', 'F_act', 'F_c', 'T_c', 'location', 'guard', 'stage')
+PEAK_COLUMNS = ('F_c_peak', 'T_c_peak')   # recordings: exact peaks within each tick
 
 
 def row(s, p, F_act, guard):
@@ -96,7 +97,7 @@ def write_csv(path, rows):
     """Write trajectory rows with the COLUMNS header."""
     with open(path, 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
-        w.writerow(COLUMNS)
+        w.writerow(COLUMNS + (PEAK_COLUMNS if rows and len(rows[0]) > len(COLUMNS) else ()))
         w.writerows(rows)
 
 
@@ -115,10 +116,11 @@ def write_plot(path, rows, p, title=''):
     ax[0].set_ylabel('x_s [mm]')
     ax[1].plot(t, a[:, 8] / RPM, 'k')
     ax[1].set_ylabel('dw [rpm]')
-    ax[2].plot(t, a[:, 10] / 1e3, 'k')
-    ax[2].set_ylabel('F_c [kN]')
-    ax[3].plot(t, a[:, 11] / 1e3, 'k')
-    ax[3].set_ylabel('T_c [kN m]')
+    peaks = a.shape[1] > len(COLUMNS)          # a recording: plot each tick's exact peak
+    ax[2].plot(t, a[:, 15 if peaks else 10] / 1e3, 'k')
+    ax[2].set_ylabel('F_c peak [kN]' if peaks else 'F_c [kN]')
+    ax[3].plot(t, a[:, 16 if peaks else 11] / 1e3, 'k')
+    ax[3].set_ylabel('|T_c| peak [kN m]' if peaks else 'T_c [kN m]')
     for i, (col, lab) in enumerate(((12, 'l'), (13, 'g'), (14, 'stage')), start=4):
         ax[i].step(t, a[:, col], 'k', where='post')
         ax[i].set_ylabel(lab)
