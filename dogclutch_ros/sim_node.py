@@ -135,7 +135,7 @@ class SimNode(Node):
 
     def _on_reset(self, request, response):
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
-        self.sim = Simulator(self.p)
+        self.sim.reset(self.p)
         self._guard, self._n_stage, self._cmd = 0, 0, None
         self.summary = StreamSummary()
         self._anchor()
@@ -206,8 +206,10 @@ class SimNode(Node):
         F = self._force()
         trans = self.sim.advance(self.dt, F)
         ch = self.sim.tally.stage_changes
-        stages, self._n_stage = ch[self._n_stage:], len(ch)
-        events = [(tr.t, 0, tr) for tr in trans] + [(t, 1, st) for t, st in stages]
+        stages = ch[self._n_stage:] if len(ch) > self._n_stage else ()
+        self._n_stage = len(ch)
+        events = [(tr.t, 0, tr) for tr in trans] + [(t, 1, st) for t, st in stages] \
+            if trans or stages else ()
         if trans and stages:
             events.sort(key=lambda e: (e[0], e[1]))     # recorded in time order
         for t, kind, ev in events:
