@@ -30,6 +30,8 @@ def _parser():
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
+    r.add_argument('--delay', type=float, default=2.0,
+                   help='seconds --publish waits for listeners to connect (default 2)')
     w = sub.add_parser('sweep', help='engagement statistics over mismatch speed and force')
     w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
     w.add_argument('--dw-rpm', required=True, help='mismatch speeds A:B:N [rpm]')

@@ -91,8 +91,14 @@ def force_history(path):
     return out
 
 
-def publish(path, rate):
-    """Play the recorded topics back on ROS with their recorded timing, and /clock."""
+def publish(path, rate, delay=2.0):
+    """
+    Play the recorded topics back on ROS with their recorded timing, and /clock.
+
+    All publishers exist before playback starts, which waits (up to ``delay`` seconds) for a
+    first subscriber and until all subscribers seen on the graph are matched, so listeners
+    started first get everything; with nobody listening it starts after ``delay``.
+    """
     import importlib
 
     import rclpy
@@ -107,16 +113,26 @@ def publish(path, rate):
     pubs = {}
     clock = node.create_publisher(Clock, '/clock', 100)
     t_clock = None
+    for topic, typ, _, _ in msgs:
+        if topic not in pubs:
+            pkg, _, name = typ.split('/')
+            cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
+            event = _topic(topic) in ('/location', '/guard', '/stage')
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL) if event else 10
+            pubs[topic] = node.create_publisher(cls, topic, qos)
+    everyone = list(pubs.items()) + [('/clock', clock)]
+    end = time.monotonic() + delay
+
+    def matched():
+        counts = [(p.get_subscription_count(), node.count_subscribers(t)) for t, p in everyone]
+        return any(m for m, _ in counts) and all(m >= g for m, g in counts)
+
+    while time.monotonic() < end and not matched():
+        rclpy.spin_once(node, timeout_sec=0.02)
     try:
         t0w, t0s = time.monotonic(), msgs[0][2] * 1e-9 if msgs else 0.0
         for topic, typ, t_ns, data in msgs:
-            if topic not in pubs:
-                pkg, _, name = typ.split('/')
-                cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
-                event = _topic(topic) in ('/location', '/guard', '/stage')
-                qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL) if event else 10
-                pubs[topic] = node.create_publisher(cls, topic, qos)
             delay = (t_ns * 1e-9 - t0s) / rate - (time.monotonic() - t0w)
             if delay > 0:
                 time.sleep(delay)
@@ -124,7 +140,7 @@ def publish(path, rate):
                 clock.publish(Clock(clock=_stamp(t_ns * 1e-9)))
                 t_clock = t_ns
             pubs[topic].publish(data)
-        for topic, pub in list(pubs.items()) + [('/clock', clock)]:   # let the last arrive
+        for topic, pub in everyone:                  # let the last messages arrive
             if _topic(topic) in ('/location', '/guard', '/stage', '/clock'):
                 pub.wait_for_all_acked(Duration(seconds=1.0))
     finally:
@@ -149,5 +165,5 @@ def main(args):
             print('  note: the recording was cut short (no metadata.yaml); all complete '
                   'chunks were read')
     if args.publish:
-        publish(args.bag, args.rate)
+        publish(args.bag, args.rate, args.delay)
     return 0
