@@ -77,9 +77,10 @@ def test_case2_engages_as_offline(probe, procs, tmp_path):
                  start_paused=True)
     start_when_connected(probe, proc)
     assert proc.wait(60) == 0, proc.output()
-    spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10], proc=None)
+    # topics have no order between them: wait for the last message of each
+    spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
+               probe.msgs['location'][-1:] == [4], proc=None)
     assert probe.msgs['guard'][1:] == [t.guard for t in offline]
-    assert probe.msgs['location'][-1] == 4
     live = [(t, m.data) for topic, _, t, m in read_messages(bag) if topic == '/guard']
     assert [g for _, g in live[1:]] == [t.guard for t in offline]
     for (t_ns, _), tr in zip(live[1:], offline):
