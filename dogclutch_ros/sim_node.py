@@ -30,7 +30,7 @@ from std_srvs.srv import SetBool, Trigger
 from .bag import BagError, BagWriter, qos_profile
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
-from .core.simulator import Simulator
+from .core.simulator import Simulator, StageChange
 from .report import StreamSummary
 
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -67,7 +67,6 @@ class SimNode(Node):
                        'rejected': 0,
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
-        self._n_stage = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         self._pubs = {}
         for topic, typ, qos in (('joint_states', JointState, STATE_QOS),
@@ -136,7 +135,7 @@ class SimNode(Node):
     def _on_reset(self, request, response):
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
         self.sim.reset(self.p)
-        self._guard, self._n_stage, self._cmd = 0, 0, None
+        self._guard, self._cmd = 0, None
         self.summary = StreamSummary()
         self._anchor()
         self._publish_events(ha.L1)
@@ -204,20 +203,13 @@ class SimNode(Node):
     def _tick(self):
         t0 = time.perf_counter()
         F = self._force()
-        trans = self.sim.advance(self.dt, F)
-        ch = self.sim.tally.stage_changes
-        stages = ch[self._n_stage:] if len(ch) > self._n_stage else ()
-        self._n_stage = len(ch)
-        events = [(tr.t, 0, tr) for tr in trans] + [(t, 1, st) for t, st in stages] \
-            if trans or stages else ()
-        if trans and stages:
-            events.sort(key=lambda e: (e[0], e[1]))     # recorded in time order
-        for t, kind, ev in events:
-            if kind == 0:
-                self._guard = ev.guard
-                self._publish_events(ev.dst, t)
+        self.sim.advance(self.dt, F)
+        for ev in self.sim.step_events:                  # in the order they happened
+            if isinstance(ev, StageChange):
+                self._pub('stage', UInt8(data=ev.stage), ev.t)
             else:
-                self._pub('stage', UInt8(data=ev), t)
+                self._guard = ev.guard
+                self._publish_events(ev.dst, ev.t)
         s = self.sim.state
         self._publish_state(s, F)
         st = self._stats

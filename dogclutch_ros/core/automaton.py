@@ -109,6 +109,32 @@ def contact_outputs(s, p, F):
     return F_c, 0.0, 0.0
 
 
+def spring_law(p, L, sg=1.0):
+    """
+    Axial contact force ``sg (k (x - L) + d x')`` as ``(a, b, c)`` of ``a x + b x' - c`` [N].
+
+    The face (Eq. 14, 19; L = x_c0) and the end stops (L = x0 + h_t, sg = +1; L = x_s,i,
+    sg = -1) share this law; witnesses and peaks are written with it.
+    """
+    return sg * p.k, sg * p.d, sg * p.k * L
+
+
+def flank_law(p, xi_c0, side):
+    """Flank torque ``side * T_c`` of Eq. 21 as ``(a, b, c)`` of ``a xi + b dw - c`` [N m]."""
+    sd = float(side)
+    return sd * p.k_t, sd * p.d_t, sd * p.k_t * xi_c0
+
+
+def _pressing(law, on, unilateral, w):
+    """Witness of a contact letting go (force to 0, unilateral) or pressing again."""
+    ch, (a, b, c) = law
+    if on:
+        if unilateral:
+            w.append((ch, -a, -b, -c, 'rel_release' if ch else 'ax_release', None))
+    else:
+        w.append((ch, a, b, c, 'rel_contact' if ch else 'ax_contact', None))
+
+
 def face_force(x, v, x_c0, p):
     """Face contact force F_c = k (x_s - x_c0) + d x_s' [N] (Eq. 14, 19; x_c0 = x0 printed)."""
     return p.k * (x - x_c0) + p.d * v
@@ -180,22 +206,13 @@ def witnesses(s, p):
         w.append((0, 1.0, 0.0, xfed, 'g45', None))
         if s.dw != 0.0:
             w.append(_gap_edge(s, p))
-        if s.ax_on:
-            if p.unilateral:
-                w.append((0, -p.k, -p.d, -p.k * s.x_c0, 'ax_release', None))
-            if s.dw != 0.0:
-                w.append((1, 0.0, -math.copysign(1.0, s.dw), 0.0, 'stick', None))
-        else:
-            w.append((0, p.k, p.d, p.k * s.x_c0, 'ax_contact', None))
+        _pressing((0, spring_law(p, s.x_c0)), s.ax_on, p.unilateral, w)
+        if s.ax_on and s.dw != 0.0:
+            w.append((1, 0.0, -math.copysign(1.0, s.dw), 0.0, 'stick', None))
     elif s.loc == L3:
         sd = float(s.side)
         w.append((1, -sd, 0.0, -sd * s.xi_c0, 'g7', None))
-        if s.rel_on:
-            if p.unilateral:
-                w.append((1, -sd * p.k_t, -sd * p.d_t, -sd * p.k_t * s.xi_c0,
-                          'rel_release', None))
-        else:
-            w.append((1, sd * p.k_t, sd * p.d_t, sd * p.k_t * s.xi_c0, 'rel_contact', None))
+        _pressing((1, flank_law(p, s.xi_c0, s.side)), s.rel_on, p.unilateral, w)
         w.append((0, -1.0, 0.0, -xfed, 'g9', None))
         _stop_witnesses(s, p, w)
     return w
@@ -227,15 +244,11 @@ def _stop_witnesses(s, p, w):
     front = L == p.x_f
     sg = 1.0 if front else -1.0                  # penetration is sg (x - L)
     pen = sg * (s.x - L)
-    if s.ax_on:
-        if p.unilateral:
-            w.append((0, -sg * p.k, -sg * p.d, -sg * p.k * L, 'ax_release', None))
-        else:
-            w.append((0, -sg, 0.0, -sg * L, 'ax_exit', None))
-    elif pen < 0.0:
+    if not s.ax_on and pen < 0.0:
         w.append((0, sg, 0.0, sg * L, 'xf_arrive' if front else 'xi_arrive', None))
-    else:
-        w.append((0, sg * p.k, sg * p.d, sg * p.k * L, 'ax_contact', None))
+        return
+    _pressing((0, spring_law(p, L, sg)), s.ax_on, p.unilateral, w)
+    if not (s.ax_on and p.unilateral):           # leaving the stop's overlap
         w.append((0, -sg, 0.0, -sg * L, 'ax_exit', None))
 
 

@@ -163,10 +163,9 @@ class Channel:
                 if t is not None and (best_t is None or t < best_t):
                     best_t, best_w = t, w
                 continue
-            # Past t_h the transient is smaller than the polynomial part can come to zero,
-            # or smaller than 1e-12 of itself: only the polynomial can then cross.
-            # (The floor is taken only where the transient is above 1e-12 of itself: a far
-            # polynomial root must not stretch the scan over the whole step.)
+            # Past t_h the transient is smaller than the polynomial part can come to zero
+            # (judged only where the transient is above 1e-12 of itself, so a far root of
+            # the polynomial does not stretch the scan): only the polynomial can then cross.
             t_h = T
             if fast.decay > 0.0:
                 t_max = min(T, _DECADES_12 / fast.decay)
@@ -274,14 +273,13 @@ def _quad_upcross(G0, G1, G2, t0, T, zero):
     if G2 == 0.0:
         if G1 <= 0.0:
             return None
-        r = -G0 / G1
-        return r if t0 < r <= T and not (t0 == 0.0 and abs(G0) <= zero) else None
-    disc = G1 * G1 - 4.0 * G2 * G0
-    if disc <= 0.0:
-        return None
-    sq = math.sqrt(disc)
-    qq = -0.5 * (G1 + math.copysign(sq, G1))
-    roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
+        roots = (-G0 / G1,)
+    else:
+        disc = G1 * G1 - 4.0 * G2 * G0
+        if disc <= 0.0:
+            return None
+        qq = -0.5 * (G1 + math.copysign(math.sqrt(disc), G1))
+        roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
     for r in roots:
         if t0 < r <= T and G1 + 2.0 * G2 * r > 0.0:
             if t0 == 0.0 and abs(G0) <= zero and r < 1e-9:

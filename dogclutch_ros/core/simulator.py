@@ -6,6 +6,7 @@ the offline run with whatever span it likes; the result does not depend on the s
 """
 from dataclasses import dataclass, field
 import math
+from typing import NamedTuple
 
 from . import automaton as ha
 from .automaton import L2, L3, L4
@@ -26,6 +27,13 @@ class Transition:
     state: object = None
 
 
+class StageChange(NamedTuple):
+    """The positional stage (1-4) changed at time t [s]."""
+
+    t: float
+    stage: int
+
+
 @dataclass
 class Tally:
     """What a run did so far: impacts, peaks, time per location (for summaries)."""
@@ -35,7 +43,10 @@ class Tally:
     peak_face_force: float = 0.0        # N
     peak_side_torque: float = 0.0       # N m
     time_in: dict = field(default_factory=lambda: {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0})
-    stage_changes: list = field(default_factory=list)   # (t, stage)
+
+
+def _blocked(s):
+    return s.loc == L2 and s.dw == 0.0
 
 
 class ZenoError(RuntimeError):
@@ -52,8 +63,10 @@ class Simulator:
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         self._stage = ha.stage(self.state, params)
-        # exact peaks of F_c [N] and |T_c| [N m] within the last advance: contacts last
-        # 0.1 ms, so samples at the step ends would miss them
+        # Of the last advance: its Transitions and StageChanges in the order they happened,
+        # and the exact peaks of F_c [N] and |T_c| [N m] (contacts last 0.1 ms, so samples
+        # at the step ends would miss them).
+        self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
 
     def reset(self, params=None):
@@ -63,7 +76,7 @@ class Simulator:
     @property
     def blocked(self):
         """Resting on a face with the mismatch stuck at zero: nothing can change dw."""
-        return self.state.loc == L2 and self.state.dw == 0.0
+        return _blocked(self.state)
 
     def advance(self, dt, F_act, stop_when_done=False):
         """
@@ -80,6 +93,7 @@ class Simulator:
         s = self.state
         t_end = s.t + dt
         out = []
+        events = self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
@@ -104,6 +118,7 @@ class Simulator:
             s, guard = ha.jump(s, hit[4], hit[5], p)
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
+                events.append(out[-1])
                 if s.loc == L2:
                     tally.face_impacts += 1
                 elif s.loc == L3 and src != L3:
@@ -111,8 +126,8 @@ class Simulator:
             st = ha.stage(s, p)
             if st != self._stage:
                 self._stage = st
-                tally.stage_changes.append((s.t, st))
-            if stop_when_done and (s.loc == L4 or (s.loc == L2 and s.dw == 0.0)):
+                events.append(StageChange(s.t, st))
+            if stop_when_done and (s.loc == L4 or _blocked(s)):
                 break
         else:
             self.state = s
@@ -126,12 +141,11 @@ class Simulator:
         p, tally = self.p, self.tally
         tally.time_in[s.loc] += T
         if s.loc == L2 and s.ax_on:
-            f = ax.max_of(p.k, p.d, p.k * s.x_c0, T)
+            f = ax.max_of(*ha.spring_law(p, s.x_c0), T)
             tally.peak_face_force = max(tally.peak_face_force, f)
             self.step_peak_F = max(self.step_peak_F, f)
         elif s.loc == L3 and s.rel_on:
-            sd = float(s.side)
-            tq = rel.max_of(sd * p.k_t, sd * p.d_t, sd * p.k_t * s.xi_c0, T)
+            tq = rel.max_of(*ha.flank_law(p, s.xi_c0, s.side), T)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
 
