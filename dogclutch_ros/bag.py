@@ -55,10 +55,10 @@ def definition(type_name):
             out.append(f'{_SEP}\nMSG: {pkg}/{name}')
         out.append(text.rstrip('\n'))
         for line in text.splitlines():
-            line = line.split('#', 1)[0].strip()
-            if not line or '=' in line.split()[1 if len(line.split()) > 1 else 0]:
+            parts = line.split('#', 1)[0].split()
+            if len(parts) < 2 or '=' in parts[1]:    # blank, comment or a constant
                 continue
-            typ = re.sub(r'\[.*\]$', '', line.split()[0])
+            typ = re.sub(r'\[.*\]$', '', parts[0])
             typ = re.sub(r'<=\d+$', '', typ)
             if typ in _PRIMITIVES:
                 continue

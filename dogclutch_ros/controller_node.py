@@ -5,6 +5,7 @@ Modes: constant, ramp, profile (table of time and force), synchronized (impact-f
 timed from xi'+ and dw, Eq. 7-13 with the real arrival speed).  The plant geometry is read
 from sim_node's own parameters, so there is one source for it.
 """
+import math
 import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -82,7 +83,7 @@ class ControllerNode(Node):
         for n, pv in zip(names, res):
             v[n] = pv.integer_value if n == 'z' else pv.double_value
         return {'x0': v['x0'], 'x_fed': v['x_fed'], 'Phi_b': v['Phi_b_deg'] * DEG,
-                'phi': 2 * 3.141592653589793 / v['z'], 'm': v['m'], 'tick': 1.0 / v['rate_hz']}
+                'phi': 2.0 * math.pi / v['z'], 'm': v['m'], 'tick': 1.0 / v['rate_hz']}
 
     def _on_state(self, msg):
         self.state = msg

@@ -23,7 +23,7 @@ def _topic(name):
 def load(path):
     """Read a bag: return (summary, rows, cut_short). Raise BagError on bad input."""
     summ = report.StreamSummary()
-    rows, cur, seen = [], {}, {}
+    rows, seen = [], {}
     state = {'location': 1, 'guard': 0, 'stage': 1}
     pending = None
 
@@ -63,7 +63,6 @@ def load(path):
         else:
             if pending is not None and abs(pending['t'] - t) < 1e-12:
                 pending[key] = msg.data
-            cur[key] = msg.data
             summ.sample(t, F_c=msg.data if key == '/contact_force_peak' else None,
                         T_c=msg.data if key == '/contact_torque_peak' else None,
                         dw=msg.data if key == '/dw' else None)

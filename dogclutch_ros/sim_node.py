@@ -61,6 +61,7 @@ class SimNode(Node):
         self.sim = Simulator(self.p)
         self.dt = 1.0 / self.cfg['rate_hz']
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
+        self._bag_err_logged = False
         self.done = Future()
         self._cmd = None                                 # (force, sim time received)
         self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
@@ -166,17 +167,20 @@ class SimNode(Node):
 
     # --- stepping --------------------------------------------------------------------------
     def _period(self):
+        """Timer period [s]; sets the tick's work budget (none when as fast as possible)."""
         rtf = self.cfg['real_time_factor']
+        self._budget = self.dt / rtf if rtf > 0 else math.inf
         return self.dt / rtf if rtf > 0 else 1e-3
 
     def _anchor(self):
         self._wall0, self._tick0 = time.monotonic(), self._stats['ticks']
 
+    def _command_fresh(self):
+        return self._cmd is not None and \
+            self.sim.state.t - self._cmd[1] <= self.cfg['command_timeout']
+
     def _force(self):
-        if self._cmd is not None and self.sim.state.t - self._cmd[1] <= \
-                self.cfg['command_timeout']:
-            return self._cmd[0]
-        return self.cfg['idle_force']
+        return self._cmd[0] if self._command_fresh() else self.cfg['idle_force']
 
     def _on_timer(self):
         if self.paused or self.done.done():
@@ -217,7 +221,7 @@ class SimNode(Node):
         st['window_ticks'] += 1
         work = time.perf_counter() - t0
         st['worst'] = max(st['worst'], work)
-        if work > self.dt / max(self.cfg['real_time_factor'], 1e-300):
+        if work > self._budget:
             st['overruns'] += 1                          # the tick's work exceeded its period
         t_end = self.cfg['t_end']
         if (t_end > 0 and s.t >= t_end - 1e-12) or \
@@ -228,10 +232,10 @@ class SimNode(Node):
     def _record(self, cid, msg, t):
         if self.bag is None:
             return
-        if not self.bag.write(cid, serialize_message(msg), int(round(t * 1e9))):
-            if not getattr(self, '_bag_err_logged', False):
-                self._bag_err_logged = True
-                self.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
+        if not self.bag.write(cid, serialize_message(msg), int(round(t * 1e9))) and \
+                not self._bag_err_logged:
+            self._bag_err_logged = True
+            self.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
 
     def _pub(self, topic, msg, t):
         pub, cid = self._pubs[topic]
@@ -275,7 +279,7 @@ class SimNode(Node):
         wall = now - st['t_wall']
         rate = st['window_ticks'] / wall if wall > 0 else 0.0
         rtf = (self.sim.state.t - st['t_sim']) / wall if wall > 0 else 0.0
-        stale = self._force() != (self._cmd[0] if self._cmd else None)
+        stale = not self._command_fresh()
         level = DiagnosticStatus.OK
         msgs = []
         if self.bag is not None and self.bag.error:

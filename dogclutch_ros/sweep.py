@@ -12,7 +12,7 @@ import statistics
 import sys
 import time
 
-from .core.control import arrival
+from .core.control import arrival, free_window
 from .core.params import ParameterError, RPM
 from .core.simulator import Simulator
 
@@ -57,8 +57,8 @@ def p_free_analytic(p, dw, F):
     """Probability of passing x0 without a face impact, Eq. 12-13 with the real speed."""
     if F <= 0.0:
         return 0.0
-    t21 = arrival(F, p.m, p.x0 - p.x_s_i, p.x_fed)[2]
-    return max(0.0, p.Phi_b - abs(dw) * t21) / p.phi
+    lo, hi = free_window(dw, arrival(F, p.m, p.x0 - p.x_s_i, p.x_fed)[2], p.Phi_b)
+    return max(0.0, hi - lo) / p.phi
 
 
 def p_boka(p, dw, F):

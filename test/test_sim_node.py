@@ -227,3 +227,16 @@ def test_recording_killed_by_sigkill_is_readable(probe, procs, tmp_path):
     ts = [t * 1e-9 for topic, _, t, _ in read_messages(str(bag)) if topic == '/joint_states']
     assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.2
     assert all(b > a for a, b in zip(ts, ts[1:]))
+
+
+def test_command_stale_even_when_it_equals_the_idle_force(probe, procs):
+    proc = procs(idle_force=150.0, command_timeout=0.05)
+    spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
+
+    def fresh():
+        probe.send(150.0)
+        return probe.diag('command_stale') == 'False'
+    spin_until(probe.node, fresh, proc=proc)
+    n = len(probe.msgs['diagnostics'])               # no more commands: 0.05 s later, stale
+    spin_until(probe.node, lambda: len(probe.msgs['diagnostics']) > n, proc=proc)
+    assert probe.diag('command_stale') == 'True'

@@ -9,6 +9,8 @@ decision 4) instead of Eq. 11, and starts it ``latency`` seconds early.
 import bisect
 import math
 
+from .automaton import L4, wrap
+
 MODES = ('constant', 'ramp', 'profile', 'synchronized')
 
 
@@ -41,6 +43,7 @@ class ForceLaw:
             raise ValueError('profile needs at least one (t, F) point')
         self.mode, self.F, self.ramp_rate, self.ramp_limit = mode, F, ramp_rate, ramp_limit
         self.profile = sorted(profile)
+        self._profile_t = [pt for pt, _ in self.profile]
         self.hold_force, self.latency, self.plant, self.tick = hold_force, latency, plant, tick
         self.t_push = None
         self.F_push = F
@@ -48,7 +51,7 @@ class ForceLaw:
 
     def force(self, t, x, v, xi_w, dw, loc):
         """Force to command now; ``loc`` 4 (engaged) switches to the hold force."""
-        if loc == 4:
+        if loc == L4:
             return self.hold_force
         if self.t0 is None:
             self.t0 = t
@@ -58,11 +61,10 @@ class ForceLaw:
         if self.mode == 'ramp':
             return math.copysign(min(abs(self.ramp_limit), self.ramp_rate * tr), self.ramp_limit)
         if self.mode == 'profile':
-            ts = [p[0] for p in self.profile]
-            i = bisect.bisect_right(ts, tr)
+            i = bisect.bisect_right(self._profile_t, tr)
             if i == 0:
                 return self.profile[0][1]
-            if i == len(ts):
+            if i == len(self.profile):
                 return self.profile[-1][1]
             (ta, fa), (tb, fb) = self.profile[i - 1], self.profile[i]
             return fa + (fb - fa) * (tr - ta) / (tb - ta)
@@ -94,10 +96,9 @@ class ForceLaw:
 
 def closed_loop(sim, law, t_end, dt=1e-3):
     """Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do."""
-    from .automaton import wrap
     p = sim.p
     trans = []
-    while sim.state.t < t_end - 1e-12 and sim.state.loc != 4:
+    while sim.state.t < t_end - 1e-12 and sim.state.loc != L4:
         s = sim.state
         F = law.force(s.t, s.x, s.v, wrap(s.xi, p.phi), s.dw, s.loc)
         trans += sim.advance(dt, F)
