@@ -10,11 +10,14 @@ The continuous state is kept in three channels (SI units):
 No external torque acts in any location, so ``w_c`` never changes: angular momentum
 ``J_g w_g + J_s w_s`` is conserved exactly.  Contacts (face, end stops, flanks) carry a
 flag saying whether their spring-damper is pressing; see ``docs/model.md`` for the decisions.
+
+Dynamics, witnesses and jumps are written once for one state or a batch of them: ``xp`` is
+:data:`~dogclutch_ros.core.xp.SCALAR` or :data:`~dogclutch_ros.core.xp.ARRAY`.
 """
 import math
 from typing import NamedTuple
 
-from .channel import Channel
+from .xp import SCALAR
 
 L1, L2, L3, L4 = 1, 2, 3, 4
 LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged'}
@@ -63,17 +66,15 @@ def sleeve_gear(s, p):
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
 
 
-def wrap(xi, phi):
+def wrap(xi, phi, xp=SCALAR):
     """``xi'+`` in [0, phi) [rad] (Eq. 4-5)."""
-    w = math.fmod(xi, phi)
-    if w < 0.0:
-        w += phi
-    return 0.0 if w >= phi else w
+    w = xi % phi
+    return xp.where(w >= phi, 0.0, w)            # a tiny negative xi rounds up to phi
 
 
-def in_tooth(xi, p):
+def in_tooth(xi, p, xp=SCALAR):
     """Eq. 17: a gear tooth is under the sleeve tooth, ``Phi_b <= xi'+ <= phi``."""
-    return wrap(xi, p.phi) >= p.Phi_b
+    return wrap(xi, p.phi, xp) >= p.Phi_b
 
 
 def stage(s, p):
@@ -85,11 +86,9 @@ def stage(s, p):
     return 2 if s.x < p.x0 + p.x_fed else 3
 
 
-def stop_level(s, p):
+def stop_level(s, p, xp=SCALAR):
     """Level [m] of the axial contact that can press in this state (face or end stop)."""
-    if s.loc == L2:
-        return s.x_c0
-    return p.x_s_i if s.x < p.x0 else p.x_f
+    return xp.where(s.loc == L2, s.x_c0, xp.where(s.x < p.x0, p.x_s_i, p.x_f))
 
 
 def contact_outputs(s, p, F):
@@ -121,18 +120,7 @@ def spring_law(p, L, sg=1.0):
 
 def flank_law(p, xi_c0, side):
     """Flank torque ``side * T_c`` of Eq. 21 as ``(a, b, c)`` of ``a xi + b dw - c`` [N m]."""
-    sd = float(side)
-    return sd * p.k_t, sd * p.d_t, sd * p.k_t * xi_c0
-
-
-def _pressing(law, on, unilateral, w):
-    """Witness of a contact letting go (force to 0, unilateral) or pressing again."""
-    ch, (a, b, c) = law
-    if on:
-        if unilateral:
-            w.append((ch, -a, -b, -c, 'rel_release' if ch else 'ax_release', None))
-    else:
-        w.append((ch, a, b, c, 'rel_contact' if ch else 'ax_contact', None))
+    return side * p.k_t, side * p.d_t, side * p.k_t * xi_c0
 
 
 def face_force(x, v, x_c0, p):
@@ -140,174 +128,154 @@ def face_force(x, v, x_c0, p):
     return p.k * (x - x_c0) + p.d * v
 
 
-def _face_entry(s, p):
-    """Enter l2 (g1, g9): the face spring starts where the contact begins (sound law)."""
-    x_c0 = p.x0 if not p.unilateral else max(p.x0, s.x)
-    return s._replace(loc=L2, rel_on=False, x_c0=x_c0,
-                      ax_on=face_force(s.x, s.v, x_c0, p) >= 0.0)
-
-
 def side_torque(xi, dw, xi_c0, p):
     """Side contact torque T_c = k_t (xi - xi'0) + d_t dw [N m] (Eq. 21)."""
     return p.k_t * (xi - xi_c0) + p.d_t * dw
 
 
-def channels(s, p, F):
-    """Exact trajectories of the axial and relative channels from ``s`` with force F [N]."""
-    if s.loc == L4:
-        return Channel(s.x, 0.0, 0.0), Channel(s.xi, 0.0, 0.0)
-    if s.ax_on:
-        # Face and both stops obey m x'' + d x' + k (x - L) = F while pressing.
-        ax = Channel.spring(s.x, s.v, p.m, p.d, p.k, stop_level(s, p), F)
-    else:
-        ax = Channel.free(s.x, s.v, F / p.m)
-    if s.loc == L3 and s.rel_on:
-        rel = Channel.spring(s.xi, s.dw, p.J_red, p.d_t, p.k_t, s.xi_c0, 0.0)
-    elif s.loc == L2 and s.ax_on and s.dw != 0.0:
-        rel = _face_friction(s, p, F, ax)
-    else:
-        rel = Channel.free(s.xi, s.dw, 0.0)
+def oscillators(p):
+    """``(w, zeta)`` [rad/s, -] of the axial contact spring (Eq. 14, 19) and the flank's (21)."""
+    return ((math.sqrt(p.k / p.m), p.d / (2.0 * math.sqrt(p.k * p.m))),
+            (math.sqrt(p.k_t / p.J_red), p.d_t / (2.0 * math.sqrt(p.k_t * p.J_red))))
+
+
+def channels(s, p, F, xp=SCALAR):
+    """
+    Exact trajectories of both channels from ``s`` with the actuator force F [N] held.
+
+    Each is ``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` with ``e`` a transient of one of the
+    :func:`oscillators` started at ``(e0, e0')``.  Returns ``(p0, p1, p2, kappa, e0, e0')``
+    of the axial channel (its own oscillator) and ``(p0, p1, p2, kappa_ax, kappa_fl, e0,
+    e0')`` of the relative one (kappa_ax on the axial transient, kappa_fl on the flank's).
+
+    While pressing, face and both stops obey m x'' + d x' + k (x - L) = F (Eq. 14, 19).  Face
+    friction (Eq. 26-27, l2) couples dw to the axial spring: J_red dw' = -mu r N sign(dw)
+    with N = F_c = F - m x'' (coulomb), so int N = F t - m (v - v0) and xi is a parabola plus
+    (mu r m / J_red) times the axial transient; 'printed' uses F_c - F, without the F t term.
+    """
+    w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
+    l4 = loc == L4
+    on = s.ax_on & xp.not_(l4)
+    qe = stop_level(s, p, xp) + F / p.k
+    still = on | l4
+    ax = (w(on, qe, x), w(still, 0.0, v), w(still, 0.0, 0.5 * (F / p.m)), w(on, 1.0, 0.0),
+          w(on, x - qe, 0.0), w(on, v, 0.0))
+    flank = (loc == L3) & s.rel_on
+    friction = (loc == L2) & on & (dw != 0.0)
+    c_f = p.mu * p.r * xp.copysign(1.0, dw) / p.J_red
+    kappa = c_f * p.m
+    p2 = -0.5 * c_f * F if p.face_friction == 'coulomb' else 0.0 * c_f
+    rel = (w(flank, s.xi_c0, w(friction, xi + kappa * (qe - x), xi)),
+           w(flank | l4, 0.0, w(friction, dw - kappa * v, dw)),
+           w(friction, p2, 0.0), w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
+           w(flank, xi - s.xi_c0, 0.0), w(flank, dw, 0.0))
     return ax, rel
 
 
-def _face_friction(s, p, F, ax):
+# Witness slots: each location arms some of them (Table 2 and the contact flags).  A witness
+# is ``g = a q + b q' - c`` on its slot's channel (0 axial, 1 relative); its event is g
+# crossing zero upward, and its tag says which jump follows (0: the slot is not armed).
+SLOT_CHANNEL = (0, 0, 0, 0, 1, 1)
+(BOUNDARY, X0_UP, G45, G8, G9, XF_ARRIVE, XI_ARRIVE, AX_CONTACT, AX_RELEASE, AX_EXIT,
+ FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE) = range(1, 17)
+
+
+def witnesses(s, p, xp=SCALAR):
     """
-    Relative channel under face friction (Eq. 26-27), exact via the axial channel.
+    Armed witnesses of ``s``: six ``(a, b, c, tag)``, one per slot (``SLOT_CHANNEL``).
 
-    Coulomb: J_red dw' = -mu r F_c sign(dw) with F_c = F - m x'', so int F_c = F t - m (v - v0)
-    and xi is a parabola plus (mu r m / J_red) times the axial transient.  'printed' uses
-    (F_c - F_act) instead of F_c, which removes the F t term.
+    Slots: x rising through a boundary (x0 in stage 1, x0 + x_fed in stage 2 or l2: g45);
+    x falling through one (g8, g9); the axial spring (face in l2, end stops in l1 and l3:
+    arriving, pressing, letting go); leaving an end stop's overlap; the flank or gap edge
+    xi reaches (g1-g3, g6) or g7; face sticking (dw to 0) or the flank spring of l3.
+    A unilateral spring lets go when its force comes to 0; a printed one never does.
     """
-    c_f = p.mu * p.r * math.copysign(1.0, s.dw) / p.J_red
-    kappa = c_f * p.m
-    p2 = -0.5 * c_f * F if p.face_friction == 'coulomb' else 0.0
-    return Channel(s.xi + kappa * (ax.p0 - s.x), s.dw - kappa * s.v, p2, kappa, ax.fast)
-
-
-# A witness is (channel 0=axial 1=relative, a, b, c, tag, arg): the event is a q + b q' - c
-# crossing zero upward; arg is what the jump needs (the flank edge for 'flank').
-def witnesses(s, p):
-    """Armed witness functions of the current location (Table 2 and the contact flags)."""
-    w = []
-    x, xfed = s.x, p.x0 + p.x_fed
-    if s.loc == L1:
-        if x < p.x0:
-            w.append((0, 1.0, 0.0, p.x0, 'x0_up', None))
-        elif x < xfed:
-            w.append((0, 1.0, 0.0, xfed, 'stage', None))
-            w.append((0, -1.0, 0.0, -p.x0, 'stage', None))
-        else:
-            w.append((0, -1.0, 0.0, -xfed, 'stage', None))
-        if x >= p.x0 and s.dw != 0.0:
-            w.append(_next_flank(s, p))
-        _stop_witnesses(s, p, w)
-    elif s.loc == L2:
-        w.append((0, -1.0, 0.0, -p.x0, 'g8', None))
-        w.append((0, 1.0, 0.0, xfed, 'g45', None))
-        if s.dw != 0.0:
-            w.append(_gap_edge(s, p))
-        _pressing((0, spring_law(p, s.x_c0)), s.ax_on, p.unilateral, w)
-        if s.ax_on and s.dw != 0.0:
-            w.append((1, 0.0, -math.copysign(1.0, s.dw), 0.0, 'stick', None))
-    elif s.loc == L3:
-        sd = float(s.side)
-        w.append((1, -sd, 0.0, -sd * s.xi_c0, 'g7', None))
-        _pressing((1, flank_law(p, s.xi_c0, s.side)), s.rel_on, p.unilateral, w)
-        w.append((0, -1.0, 0.0, -xfed, 'g9', None))
-        _stop_witnesses(s, p, w)
-    return w
-
-
-def _next_flank(s, p):
-    """Next edge of the backlash window xi'+ in [0, Phi_b] that xi reaches (l1)."""
-    xw = wrap(s.xi, p.phi)
-    base = s.xi - xw
-    if s.dw > 0.0:
-        edge = p.Phi_b if xw < p.Phi_b else p.phi
-        return (1, 1.0, 0.0, base + edge, 'flank', (base + edge, edge == p.Phi_b))
-    edge = p.Phi_b if xw > p.Phi_b else 0.0
-    return (1, -1.0, 0.0, -(base + edge), 'flank', (base + edge, edge == 0.0))
-
-
-def _gap_edge(s, p):
-    """g6 witness: the gap arrives under the sleeve tooth (l2)."""
-    xw = wrap(s.xi, p.phi)
-    base = s.xi - xw
-    if s.dw > 0.0:
-        return (1, 1.0, 0.0, base + p.phi, 'g6', None)
-    return (1, -1.0, 0.0, -(base + p.Phi_b), 'g6', None)
-
-
-def _stop_witnesses(s, p, w):
-    """End stops at x_s,i and x0 + h_t: a spring-damper contact in every location (l1, l3)."""
-    L = stop_level(s, p)
-    front = L == p.x_f
-    sg = 1.0 if front else -1.0                  # penetration is sg (x - L)
-    pen = sg * (s.x - L)
-    if not s.ax_on and pen < 0.0:
-        w.append((0, sg, 0.0, sg * L, 'xf_arrive' if front else 'xi_arrive', None))
-        return
-    _pressing((0, spring_law(p, L, sg)), s.ax_on, p.unilateral, w)
-    if not (s.ax_on and p.unilateral):           # leaving the stop's overlap
-        w.append((0, -sg, 0.0, -sg * L, 'ax_exit', None))
+    w, x, dw, loc, on = xp.where, s.x, s.dw, s.loc, s.ax_on
+    l1, l2, l3 = loc == L1, loc == L2, loc == L3
+    xfed = p.x0 + p.x_fed
+    below = x < p.x0
+    inside = xp.not_(below) & (x < xfed)
+    moving = dw != 0.0
+    uni = p.unilateral
+    up = (1.0, 0.0, w(l1 & below, p.x0, xfed),
+          w(l1, w(below, X0_UP, w(inside, BOUNDARY, 0)), w(l2, G45, 0)))
+    down = (-1.0, 0.0, w(l1 & inside | l2, -p.x0, -xfed),
+            w(l1, w(below, 0, BOUNDARY), w(l2, G8, w(l3, G9, 0))))
+    # axial spring: the face (level x_c0) in l2, else the end stop on this side of x0
+    L = stop_level(s, p, xp)
+    stops = l1 | l3
+    sg = w(l2 | xp.not_(below), 1.0, -1.0)       # penetration is sg (x - L)
+    arrive = stops & xp.not_(on) & (sg * (x - L) < 0.0)
+    ka, kb, kc = spring_law(p, L, sg)
+    rs = w(on, -1.0, 1.0)                        # pressing: armed for letting go
+    spring = (w(arrive, sg, rs * ka), w(arrive, 0.0, rs * kb), w(arrive, sg * L, rs * kc),
+              w(arrive, w(sg > 0.0, XF_ARRIVE, XI_ARRIVE),
+                w(stops | l2, w(on, AX_RELEASE if uni else 0, AX_CONTACT), 0)))
+    exits = stops & xp.not_(arrive) & xp.not_(on & uni)
+    leave = (-sg, 0.0, -sg * L, w(exits, AX_EXIT, 0))
+    # relative: the edge xi reaches (l1 beyond x0: a flank; l2: the gap), or g7 in l3
+    xw = wrap(s.xi, p.phi, xp)
+    pos = dw > 0.0
+    sgn = w(pos, 1.0, -1.0)
+    edge = w(l1, w(pos, w(xw < p.Phi_b, p.Phi_b, p.phi), w(xw > p.Phi_b, p.Phi_b, 0.0)),
+             w(pos, p.phi, p.Phi_b))
+    entering = w(pos, xw < p.Phi_b, xw <= p.Phi_b)   # from the gap onto a gear tooth
+    sd = 1.0 * s.side
+    edges = (w(l3, -sd, sgn), 0.0, w(l3, -sd * s.xi_c0, sgn * (s.xi - xw + edge)),
+             w(l1 & xp.not_(below) & moving, w(entering, FLANK_IN, BOUNDARY),
+               w(l2 & moving, G6, w(l3, G7, 0))))
+    fa, fb, fc = flank_law(p, s.xi_c0, sd)
+    rf = w(s.rel_on, -1.0, 1.0)
+    fric = l2 & on & moving
+    second = (w(fric, 0.0, rf * fa), w(fric, -sgn, rf * fb), w(fric, 0.0, rf * fc),
+              w(fric, STICK, w(l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0)))
+    return up, down, spring, leave, edges, second
 
 
 def engaged_now(s, p):
     """g10 (Table 2): x_s >= x0 + h_t and |dw| <= omega_tol."""
-    return s.x >= p.x_f and abs(s.dw) <= p.omega_tol
+    return (s.x >= p.x_f) & (abs(s.dw) <= p.omega_tol)
 
 
-def _engage(s, p):
-    """Enter l4: Inv(l4) x_s = x0 + h_t, omega_s = omega_g (momentum kept in w_c)."""
-    return s._replace(loc=L4, x=p.x_f, v=0.0, dw=0.0, ax_on=False, rel_on=False)
+def jump(s, tag, a, c, p, xp=SCALAR):
+    """
+    Jump of the witness ``(a, ., c, tag)`` that fired at ``s``: ``(state, guard or 0)``.
 
-
-def jump(s, tag, arg, p):
-    """Apply the jump of witness ``tag`` at state ``s``; return (state, guard number or 0)."""
-    if tag == 'x0_up':
-        if in_tooth(s.xi, p):
-            return _face_entry(s, p), 1
-        return s, 0
-    if tag == 'flank':
-        edge, entering = arg
-        if not entering or s.x < p.x0:
-            return s, 0
-        if s.x <= p.x0 + p.x_fed:                 # flank met before the overlap: g1
-            return _face_entry(s, p), 1
-        side = 1 if s.dw > 0.0 else -1
-        return s._replace(loc=L3, rel_on=True, xi_c0=edge, side=side), 2 if side > 0 else 3
-    if tag == 'g8':
-        return s._replace(loc=L1, ax_on=False), 8
-    if tag == 'g6':
-        return s._replace(loc=L1, ax_on=False), 6
-    if tag == 'g45':
-        xw = wrap(s.xi, p.phi)
-        if s.dw >= 0.0:
-            return s._replace(loc=L3, ax_on=False, rel_on=True, side=1,
-                              xi_c0=s.xi - xw + p.Phi_b), 4
-        return s._replace(loc=L3, ax_on=False, rel_on=True, side=-1,
-                          xi_c0=s.xi - xw + p.phi), 5
-    if tag == 'stick':
-        return s._replace(dw=0.0), 0
-    if tag == 'g7':
-        if not p.unilateral and engaged_now(s, p):
-            return _engage(s, p), 10
-        return s._replace(loc=L1, rel_on=False), 7
-    if tag == 'rel_release':
-        if engaged_now(s, p):
-            return _engage(s, p), 10
-        return s._replace(rel_on=False), 0
-    if tag == 'rel_contact':
-        return s._replace(rel_on=True), 0
-    if tag == 'g9':
-        return _face_entry(s, p), 9
-    if tag == 'xf_arrive':
-        s = s._replace(ax_on=True)
-        if (s.loc == L1 or not s.rel_on) and engaged_now(s, p):
-            return _engage(s, p), 10
-        return s, 0
-    if tag in ('xi_arrive', 'ax_contact'):
-        return s._replace(ax_on=True), 0
-    if tag in ('ax_release', 'ax_exit'):
-        return s._replace(ax_on=False), 0
-    return s, 0                                   # 'stage': a positional stage boundary
+    g1 enters l2 (x0 reached over a tooth, or a flank met before the overlap ends), g2/g3 l3
+    (a flank met inside the overlap), g4/g5 l3 from l2, g6/g8 leave l2 for l1, g7 leaves l3,
+    g9 falls back from l3 onto the face, g10 engages (Table 2).  In l2 the face spring starts
+    where the contact begins (unilateral, docs/model.md decision 2) or at x0 (printed).
+    """
+    w, x, dw, loc = xp.where, s.x, s.dw, s.loc
+    xfed = p.x0 + p.x_fed
+    uni = p.unilateral
+    engaged = engaged_now(s, p)
+    flank = (tag == FLANK_IN) & (x >= p.x0)
+    face = ((tag == X0_UP) & in_tooth(s.xi, p, xp)) | (flank & (x <= xfed)) | (tag == G9)
+    side = flank & (x > xfed)
+    g45 = tag == G45
+    leave_face = (tag == G8) | (tag == G6)
+    g7 = tag == G7
+    xf = tag == XF_ARRIVE
+    rel_release = tag == REL_RELEASE
+    eng = ((g7 & (not uni) & engaged) | (rel_release & engaged)
+           | (xf & ((loc == L1) | xp.not_(s.rel_on)) & engaged))
+    g7 = g7 & xp.not_(eng)
+    x_c0 = xp.maximum(p.x0, x) if uni else p.x0 + 0.0 * x
+    xw = wrap(s.xi, p.phi, xp)
+    lead = dw >= 0.0
+    ax_on = w(eng | leave_face | g45 | (tag == AX_RELEASE) | (tag == AX_EXIT), False,
+              w(face, face_force(x, s.v, x_c0, p) >= 0.0,
+                w((tag == XI_ARRIVE) | (tag == AX_CONTACT) | xf, True, s.ax_on)))
+    new = State(s.t, w(eng, p.x_f, x), w(eng, 0.0, s.v), s.xi,
+                w(eng | (tag == STICK), 0.0, dw), s.th_c, s.w_c,
+                w(eng, L4, w(face, L2, w(side | g45, L3, w(leave_face | g7, L1, loc)))),
+                ax_on,
+                w(eng | face | g7 | rel_release, False,
+                  w(side | g45 | (tag == REL_CONTACT), True, s.rel_on)),
+                w(side, a * c, w(g45, s.xi - xw + w(lead, p.Phi_b, p.phi), s.xi_c0)),
+                w(side, w(dw > 0.0, 1, -1), w(g45, w(lead, 1, -1), s.side)),
+                w(face, x_c0, s.x_c0))
+    guard = w(eng, 10, w(face, w(tag == G9, 9, 1), w(side, w(dw > 0.0, 2, 3),
+              w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(g7, 7, 0)))))))
+    return new, guard

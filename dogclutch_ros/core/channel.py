@@ -118,18 +118,6 @@ class Channel:
     def __init__(self, p0, p1, p2, kappa=0.0, fast=None):
         self.p0, self.p1, self.p2, self.kappa, self.fast = p0, p1, p2, kappa, fast
 
-    @classmethod
-    def free(cls, q0, qd0, acc):
-        """``q'' = acc`` (Eq. 22-24, 28): a parabola, no transient."""
-        return cls(q0, qd0, 0.5 * acc)
-
-    @classmethod
-    def spring(cls, q0, qd0, M, C, K, L, F):
-        """``M q'' + C q' + K (q - L) = F``: the spring-damper contact of Eq. 14, 19, 21."""
-        qe = L + F / K
-        w = math.sqrt(K / M)
-        return cls(qe, 0.0, 0.0, 1.0, Fast(q0 - qe, qd0, w, C / (2.0 * math.sqrt(K * M))))
-
     def at(self, t):
         """Return ``(q(t), q'(t))``."""
         q = self.p0 + t * (self.p1 + t * self.p2)

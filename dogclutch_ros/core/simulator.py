@@ -9,7 +9,8 @@ import math
 from typing import NamedTuple
 
 from . import automaton as ha
-from .automaton import L2, L3, L4
+from .automaton import L2, L3, L4, SLOT_CHANNEL
+from .channel import Channel, Fast
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,7 @@ class Simulator:
 
     def __init__(self, params, state=None):
         self.p = params
+        self._osc = ha.oscillators(params)
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         self._stage = ha.stage(self.state, params)
@@ -97,8 +99,8 @@ class Simulator:
         self.step_peak_F = self.step_peak_T = 0.0
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
-            ax, rel = ha.channels(s, p, F_act)
-            ws = ha.witnesses(s, p)
+            ax, rel = self._channels(s, F_act)
+            ws = [(ch,) + w for ch, w in zip(SLOT_CHANNEL, ha.witnesses(s, p)) if w[3]]
             t_ev, hit = ax.first_event([w for w in ws if w[0] == 0], T)
             t_rel, w_rel = rel.first_event([w for w in ws if w[0] == 1],
                                            T if t_ev is None else t_ev)
@@ -115,7 +117,7 @@ class Simulator:
             if hit is None:
                 break
             src = s.loc
-            s, guard = ha.jump(s, hit[4], hit[5], p)
+            s, guard = ha.jump(s, hit[4], hit[1], hit[3], p)
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
@@ -135,6 +137,16 @@ class Simulator:
                             f'{dt:g} s at t = {s.t:.9f} s (location l{s.loc})')
         self.state = s
         return out
+
+    def _channels(self, s, F):
+        """Return the automaton's two channels from ``s`` (automaton.channels) as Channels."""
+        (p0, p1, p2, ka, e0, ed0), (r0, r1, r2, kra, krf, f0, fd0) = ha.channels(s, self.p, F)
+        fast = Fast(e0, ed0, *self._osc[0]) if ka else None
+        if krf:
+            rel = Channel(r0, r1, r2, krf, Fast(f0, fd0, *self._osc[1]))
+        else:
+            rel = Channel(r0, r1, r2, kra, fast if kra else None)
+        return Channel(p0, p1, p2, ka, fast), rel
 
     def _account(self, s, ax, rel, T):
         """Time in location and exact peaks of F_c and T_c over a segment of length T."""
