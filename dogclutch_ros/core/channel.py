@@ -18,18 +18,26 @@ crossing is bracketed and refined to :data:`T_TOL`.
 """
 import math
 
+from .xp import SCALAR
+
 T_TOL = 1e-12      # s, width of the bracket an event time is refined to (needed: 1e-9)
 _REL_ZERO = 1e-12  # a witness this close to zero at t=0 is the event just taken
 _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
 
 
 class Fast:
-    """Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``."""
+    """
+    Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``.
+
+    ``w`` [rad/s] and ``zeta`` are numbers; ``e0``, ``ed0`` and the times may be arrays of a
+    batch (``xp`` ARRAY), except for :meth:`extrema`.
+    """
 
     __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
-                 'C1', 'C2')
+                 'C1', 'C2', 'xp')
 
-    def __init__(self, e0, ed0, w, zeta):
+    def __init__(self, e0, ed0, w, zeta, xp=SCALAR):
+        self.xp = xp
         self.w = w
         self.h = 0.5 / w                         # scan step: ~12 samples per period
         if zeta < 1.0 - 1e-7:                    # underdamped
@@ -38,7 +46,7 @@ class Fast:
             self.wd = w * math.sqrt(1.0 - zeta * zeta)
             self.A = e0
             self.B = (ed0 + self.sig * e0) / self.wd
-            r = math.hypot(self.A, self.B)
+            r = xp.hypot(self.A, self.B)
             self.decay, self.amp, self.ampd = self.sig, r, r * w
             self.C1 = self.B * self.wd - self.sig * self.A      # e' = e^{-st}(C1 cos - C2 sin)
             self.C2 = self.A * self.wd + self.sig * self.B
@@ -61,18 +69,18 @@ class Fast:
 
     def at(self, t):
         """Return ``(e(t), e'(t))``."""
-        k = self.kind
+        k, xp = self.kind, self.xp
         if k == 0:
-            x = math.exp(-self.sig * t)
+            x = xp.exp(-self.sig * t)
             wt = self.wd * t
-            c = math.cos(wt)
-            s = math.sin(wt)
+            c = xp.cos(wt)
+            s = xp.sin(wt)
             return x * (self.A * c + self.B * s), x * (self.C1 * c - self.C2 * s)
         if k == 1:
-            e1 = self.A * math.exp(self.s1 * t)
-            e2 = self.B * math.exp(self.s2 * t)
+            e1 = self.A * xp.exp(self.s1 * t)
+            e2 = self.B * xp.exp(self.s2 * t)
             return e1 + e2, self.s1 * e1 + self.s2 * e2
-        x = math.exp(-self.w * t)
+        x = xp.exp(-self.w * t)
         return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
 
     def extrema(self, a, b, T, most=4):

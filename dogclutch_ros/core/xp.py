@@ -17,6 +17,7 @@ def _where(cond, a, b):
     return a if cond else b
 
 
-SCALAR = SimpleNamespace(where=_where, copysign=math.copysign, maximum=max, not_=operator.not_)
+SCALAR = SimpleNamespace(where=_where, copysign=math.copysign, maximum=max, not_=operator.not_,
+                         exp=math.exp, cos=math.cos, sin=math.sin, hypot=math.hypot)
 ARRAY = SimpleNamespace(where=np.where, copysign=np.copysign, maximum=np.maximum,
-                        not_=np.logical_not)
+                        not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot)
