@@ -42,6 +42,8 @@ def _parser():
     w.add_argument('--out', default='out/sweep', help='folder for sweep.csv and the plots')
     w.add_argument('--workers', type=int, help='local processes (default: all cores)')
     w.add_argument('--scheduler', help='Dask scheduler address (tcp://host:8786)')
+    w.add_argument('--engine', default='batch', choices=('batch', 'scalar'),
+                   help='batch: numpy across engagements (default); scalar: one at a time')
     w.add_argument('--json', action='store_true', help='print the results as JSON')
     d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
     d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
@@ -99,7 +101,8 @@ def sweep(args):
         raise ParameterError(f'--workers {args.workers} must be >= 1')
     dws = sw.grid(args.dw_rpm, '--dw-rpm')
     Fs = sw.grid(args.force, '--force') if args.force else [p.F_act]
-    res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler)
+    res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler,
+                 engine=args.engine)
     os.makedirs(args.out, exist_ok=True)
     sw.write_csv(os.path.join(args.out, 'sweep.csv'), res)
     plots = sw.write_plots(args.out, res, dws, Fs)

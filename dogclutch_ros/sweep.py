@@ -3,7 +3,9 @@
 
 At each grid point K engagements are simulated to their outcome with the initial relative
 angle stratified over one pitch (``xi0_j = (j + 1/2) phi / K``: reproducible, no seed).
-Work is split into chunks of engagements and run on local processes or a Dask cluster.
+The engagements, in grid order, are split into chunks; a chunk is one batch of
+:mod:`dogclutch_ros.core.batch` (or, with ``engine='scalar'``, a loop over
+:class:`Simulator`), run on local processes or a Dask cluster.
 """
 import csv
 import math
@@ -12,9 +14,14 @@ import statistics
 import sys
 import time
 
+import numpy as np
+
+from .core import batch
 from .core.control import arrival, free_window
 from .core.params import ParameterError, RPM
 from .core.simulator import Simulator
+
+ENGINES = ('batch', 'scalar')
 
 FIELDS = ('dw_rpm', 'F_act', 'samples', 'p_engaged_free', 'p_engaged', 'p_blocked',
           't_engage_median', 't_engage_p90', 'face_impacts_mean', 'side_impacts_mean',
@@ -46,11 +53,21 @@ def engagement(p):
         sim.state.t if out == 'engaged' else None
 
 
-def run_chunk(p, dw_rpm, F, j0, j1, K):
-    """Engagements j0..j1-1 of K at one grid point (picklable unit of work)."""
-    base = p.replace(dw0=dw_rpm * RPM, F_act=F)
-    return [(dw_rpm, F) + engagement(base.replace(xi0=(j + 0.5) * p.phi / K))
-            for j in range(j0, j1)]
+def run_chunk(p, items, K, engine='batch'):
+    """
+    Engagements ``items`` = [(dw_rpm, F, j), ...], j of K (picklable unit of work).
+
+    Returns rows ``(dw_rpm, F, outcome, face_impacts, side_impacts, t_engaged or None)``.
+    """
+    if engine == 'scalar':
+        return [(dw, F) + engagement(p.replace(dw0=dw * RPM, F_act=F,
+                                                xi0=(j + 0.5) * p.phi / K))
+                for dw, F, j in items]
+    dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
+    r = batch.run(p, (j + 0.5) * p.phi / K, dw * RPM, F)
+    return [(d, f, batch.OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
+            for d, f, o, nf, ns, t in zip(dw.tolist(), F.tolist(), r.outcome, r.face_impacts,
+                                          r.side_impacts, r.t)]
 
 
 def p_free_analytic(p, dw, F):
@@ -87,8 +104,9 @@ def aggregate(p, dw_rpm, F, rows):
 
 
 def chunks(dws, Fs, K, size):
-    """Split the grid into (dw, F, j0, j1) pieces of at most ``size`` engagements."""
-    return [(dw, F, j, min(K, j + size)) for dw in dws for F in Fs for j in range(0, K, size)]
+    """Split the grid's engagements (dw, F, j), in grid order, into lists of ``size``."""
+    items = [(dw, F, j) for dw in dws for F in Fs for j in range(K)]
+    return [items[i:i + size] for i in range(0, len(items), size)]
 
 
 def _progress(done, total, t0, stream=sys.stderr):
@@ -102,13 +120,21 @@ def _progress(done, total, t0, stream=sys.stderr):
     stream.flush()
 
 
-def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None):
-    """Run the sweep; return the list of per-point result dicts (grid order)."""
+def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None,
+        engine='batch'):
+    """
+    Run the sweep; return the list of per-point result dicts (grid order).
+
+    ``chunk``: engagements per unit of work (default: a quarter of each worker's share, at
+    most 16384: a batch runs faster the wider it is, and the progress bar still moves).
+    """
+    if engine not in ENGINES:
+        raise ParameterError(f'engine {engine!r} must be one of {", ".join(ENGINES)}')
     total = len(dws) * len(Fs) * K
-    size = chunk or max(1, min(K, total // (8 * (workers or os.cpu_count() or 1)) or 1))
+    size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(dws, Fs, K, size)
     by_point, done, t0 = {}, 0, time.monotonic()
-    for rows in _execute(p, K, tasks, workers, scheduler):
+    for rows in _execute(p, K, tasks, workers, scheduler, engine):
         for r in rows:
             by_point.setdefault((r[0], r[1]), []).append(r)
         done += len(rows)
@@ -117,22 +143,21 @@ def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None):
     return [aggregate(p, dw, F, by_point[(dw, F)]) for dw in dws for F in Fs]
 
 
-def _execute(p, K, tasks, workers, scheduler):
+def _execute(p, K, tasks, workers, scheduler, engine):
     if scheduler is not None:
         from dask.distributed import as_completed, Client
         client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-        futs = [client.submit(run_chunk, p, dw, F, j0, j1, K, pure=False)
-                for dw, F, j0, j1 in tasks]
+        futs = [client.submit(run_chunk, p, items, K, engine, pure=False) for items in tasks]
         for fut in as_completed(futs):
             yield fut.result()
         return
     if workers == 1:
-        for dw, F, j0, j1 in tasks:
-            yield run_chunk(p, dw, F, j0, j1, K)
+        for items in tasks:
+            yield run_chunk(p, items, K, engine)
         return
     from concurrent.futures import as_completed, ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = [ex.submit(run_chunk, p, dw, F, j0, j1, K) for dw, F, j0, j1 in tasks]
+        futs = [ex.submit(run_chunk, p, items, K, engine) for items in tasks]
         for fut in as_completed(futs):
             yield fut.result()
 

@@ -23,8 +23,11 @@ def test_grid():
 def test_sweep_engagement_equals_simulate(tmp_path):
     p = case_params('case2')
     K = 12
-    for dw, j in ((200.0, 5), (500.0, 0), (30.0, 7)):
-        (row,) = sweep.run_chunk(p, dw, 150.0, j, j + 1, K)
+    points = ((200.0, 5), (500.0, 0), (30.0, 7))
+    rows = sweep.run_chunk(p, [(dw, 150.0, j) for dw, j in points], K)
+    for r, s in zip(rows, sweep.run_chunk(p, [(dw, 150.0, j) for dw, j in points], K, 'scalar')):
+        assert r[:5] == s[:5] and r[5] == pytest.approx(s[5], abs=1e-12)
+    for (dw, j), row in zip(points, rows):
         f = tmp_path / f'p{j}.yaml'
         text = open(os.path.join(CONFIG, 'case2.yaml')).read()
         text = text.replace('xi0_deg: 23.65', f'xi0_deg: {(j + 0.5) * 36.0 / K!r}')
@@ -41,7 +44,10 @@ def test_reproducible_and_independent_of_workers():
     p = case_params('case2')
     a = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=1, progress=False)
     b = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=2, progress=False, chunk=3)
-    assert a == b
+    assert a == b                                        # exactly: members do not interact
+    c = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=1, progress=False, engine='scalar')
+    for ra, rc in zip(a, c):                             # the scalar path: to rounding
+        assert ra == pytest.approx(rc, abs=1e-12)
 
 
 def test_no_face_impact_probability_agrees_with_eq_12_13():

@@ -24,7 +24,7 @@ from .simulator import ZenoError
 from .xp import ARRAY
 
 OUTCOMES = ('engaged', 'blocked', 'not_engaged')
-BLOCK = 16                       # transient samples per pass of the scan
+BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
 _SLOT_CH = np.array(SLOT_CHANNEL)
 
 
@@ -37,32 +37,33 @@ class BatchResult(NamedTuple):
     t: np.ndarray
 
 
-def run(p, xi0, dw0, F, t_end=None, max_events=100000):
+def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
     """
     Simulate each member from rest at x_s,i (``initial_state``) to its outcome.
 
     ``xi0`` [rad], ``dw0`` [rad/s] and ``F`` [N] broadcast to the batch; the other initial
     conditions and all parameters come from ``p``.  Runs to ``t_end`` [s] (``p.t_end``) at
     most; a member stops early when engaged (g10) or blocked (resting on a face, dw = 0).
+    At most ``width`` members run at once; a finished one makes room for the next, so the
+    work per pass stays large while the slow members finish (each pass costs ~2 ms of
+    Python whatever its width).
     """
-    xi0, dw0, F = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(xi0, dw0, F))
+    xi0, dw0, F = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(xi0, dw0, F))
     n = xi0.size
-    xi0, dw0, F = xi0.ravel(), dw0.ravel(), F.ravel()
     t_end = p.t_end if t_end is None else t_end
-    s0 = ha.initial_state(p)
-    J = p.J_s + p.J_g
-    s = ha.State(np.zeros(n), np.full(n, s0.x), np.full(n, s0.v), xi0.copy(), dw0.copy(),
-                 p.J_g * xi0 / J, (p.J_s * p.omega_s0 + p.J_g * (p.omega_s0 + dw0)) / J,
-                 np.full(n, s0.loc), np.zeros(n, bool), np.zeros(n, bool), np.zeros(n),
-                 np.zeros(n, int), np.full(n, s0.x_c0))
     osc = ha.oscillators(p)
     out = BatchResult(np.full(n, 2), np.zeros(n, int), np.zeros(n, int), np.full(n, t_end))
-    live = np.arange(n)
-    for _ in range(max_events):
-        if live.size == 0:
-            return out
+    live, s, f, events = np.arange(0), _start(p, xi0[:0], dw0[:0]), F[:0], np.zeros(0, int)
+    queued = 0
+    while live.size or queued < n:
+        if queued < n and live.size < 0.75 * width:
+            new = np.arange(queued, min(n, queued + width - live.size))
+            queued = new[-1] + 1
+            s = ha.State(*(np.concatenate(v) for v in zip(s, _start(p, xi0[new], dw0[new]))))
+            live, f = np.concatenate((live, new)), np.concatenate((f, F[new]))
+            events = np.concatenate((events, np.zeros(new.size, int)))
         T = t_end - s.t
-        ax, rel = ha.channels(s, p, F, ARRAY)
+        ax, rel = ha.channels(s, p, f, ARRAY)
         t_ev, tag, a, c = _next_events(ax, rel, ha.witnesses(s, p, ARRAY), T, osc)
         hit = tag != 0
         dt = np.where(hit, t_ev, T)
@@ -73,6 +74,11 @@ def run(p, xi0, dw0, F, t_end=None, max_events=100000):
         s, guard = ha.jump(s, tag, a, c, p, ARRAY)
         out.face_impacts[live] += (guard != 0) & (s.loc == L2)
         out.side_impacts[live] += (guard != 0) & (s.loc == L3) & (src != L3)
+        events += 1
+        if events.max() > max_events:
+            i = live[np.argmax(events)]
+            raise ZenoError(f'more than {max_events} events in engagement {i} (xi0 = '
+                            f'{xi0[i]:g} rad, dw0 = {dw0[i]:g} rad/s, F = {F[i]:g} N)')
         engaged = s.loc == L4
         blocked = (s.loc == L2) & (s.dw == 0.0)
         done = engaged | blocked | ~hit
@@ -81,9 +87,18 @@ def run(p, xi0, dw0, F, t_end=None, max_events=100000):
             out.outcome[live[blocked]] = 1
             out.t[live[done]] = s.t[done]
             keep = ~done
-            live, F = live[keep], F[keep]
-            s = ha.State(*(f[keep] for f in s))
-    raise ZenoError(f'more than {max_events} events in a batch member before t = {t_end} s')
+            live, f, events = live[keep], f[keep], events[keep]
+            s = ha.State(*(v[keep] for v in s))
+    return out
+
+
+def _start(p, xi0, dw0):
+    """Batch state at t = 0 (automaton.initial_state with each member's xi0, dw0)."""
+    n, s0, J = xi0.size, ha.initial_state(p), p.J_s + p.J_g
+    return ha.State(np.zeros(n), np.full(n, s0.x), np.full(n, s0.v), xi0.copy(), dw0.copy(),
+                    p.J_g * xi0 / J, (p.J_s * p.omega_s0 + p.J_g * (p.omega_s0 + dw0)) / J,
+                    np.full(n, s0.loc), np.zeros(n, bool), np.zeros(n, bool), np.zeros(n),
+                    np.zeros(n, int), np.full(n, s0.x_c0))
 
 
 def _channels_at(ax, rel, osc, t):
@@ -221,7 +236,7 @@ class _Pairs:
             ghi = np.where(ok, g(np.where(ok, hi, 0.0)), 0.0)
             br = ok & (glo < 0.0) & (ghi >= 0.0)
             if br.any():
-                t[br] = _refine(self._g(k[br]), lo[br], glo[br], hi[br], ghi[br])
+                t[br] = self._refine(k[br], lo[br], glo[br], hi[br], ghi[br])
             t = np.where(at_h, th, np.where(ok, t, np.inf))
             out[k] = np.minimum(out[k], t)
         return out
@@ -234,9 +249,10 @@ class _Pairs:
         t_prev, g_prev = np.zeros(tr.size), self.g0[tr].copy()
         act = np.nonzero(stop > 0.0)[0]
         bracketed = np.zeros(tr.size, bool)
-        i0 = 0
-        j = np.arange(1, BLOCK + 1)
+        i0, n_pass = 0, 0
         while act.size:
+            B = BLOCKS[min(n_pass, len(BLOCKS) - 1)]
+            j = np.arange(1, B + 1)
             k = tr[act]
             tt = np.minimum((i0 + j) * h, stop[act, None])
             q, qd = self._channel(k, (-1, 1)).at(tt)
@@ -260,23 +276,56 @@ class _Pairs:
             armed[act] = before[:, -1] | neg[:, -1]
             t_prev[act], g_prev[act] = tt[:, -1], G[:, -1]
             act = act[~has & valid[:, -1] & (tt[:, -1] < stop[act])]
-            i0 += BLOCK
+            i0 += B
+            n_pass += 1
         b = np.nonzero(bracketed)[0]
         if b.size:
-            found[b] = _refine(self._g(tr[b]), lo[b], glo[b], hi[b], ghi[b])
+            found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
         return found, armed
 
     def past_root(self, k, t):
         """Nudge each root up until its witness is > 0 there (Channel._hi_side)."""
-        T, g = self.T[k], self._g(k)
+        k, t = np.nonzero(k)[0], t.copy()
         step = np.maximum(np.abs(t) * 1e-15, 1e-18)
+        act = np.arange(k.size)
         for _ in range(1100):
-            need = (g(t) <= 0.0) & (t < T)
-            if not need.any():
+            a = act[(self._g(k[act])(t[act]) <= 0.0) & (t[act] < self.T[k[act]])]
+            if a.size == 0:
                 break
-            t = np.where(need, np.minimum(T, t + step), t)
-            step = np.where(need, 2.0 * step, step)
+            t[a] = np.minimum(self.T[k[a]], t[a] + step[a])
+            step[a] *= 2.0
+            act = a
         return t
+
+    def _refine(self, k, lo, glo, hi, ghi):
+        """Illinois regula falsi on brackets g(lo) < 0 <= g(hi) of pairs k (channel._refine)."""
+        lo, glo, hi, ghi = lo.copy(), glo.copy(), hi.copy(), ghi.copy()
+        side = np.zeros(lo.size, int)
+        act = np.nonzero(hi - lo > T_TOL)[0]
+        cur, g = act, self._g(k[act])          # g is built for cur; act shrinks inside it
+        pos = np.arange(act.size)
+        for _ in range(200):
+            if act.size == 0:
+                break
+            if act.size < 0.5 * cur.size:      # rebuilding costs about two evaluations
+                cur, g, pos = act, self._g(k[act]), np.arange(act.size)
+            L, GL, H, GH, S = lo[act], glo[act], hi[act], ghi[act], side[act]
+            with np.errstate(all='ignore'):
+                t = (L * GH - H * GL) / (GH - GL)
+            t = np.where((L < t) & (t < H), t, 0.5 * (L + H))
+            tc = hi[cur].copy()
+            tc[pos] = t
+            gt = g(tc)[pos]
+            up = gt >= 0.0
+            H, GH = np.where(up, t, H), np.where(up, gt, GH)
+            L, GL = np.where(up, L, t), np.where(up, GL, gt)
+            GL = np.where(up & (S == -1), 0.5 * GL, GL)
+            GH = np.where(~up & (S == 1), 0.5 * GH, GH)
+            lo[act], glo[act], hi[act], ghi[act] = L, GL, H, GH
+            side[act] = np.where(up, -1, 1)
+            keep = H - L > T_TOL
+            act, pos = act[keep], pos[keep]
+        return hi
 
 
 def _quad_min_abs(G0, G1, G2, T):
@@ -308,24 +357,3 @@ def _upcross(G0, G1, G2, t0, T, zero):
 
     first, second = np.fmin(ra, rb), np.fmax(ra, rb)
     return np.where(ok(first), first, np.where(ok(second), second, np.inf))
-
-
-def _refine(g, lo, glo, hi, ghi):
-    """Illinois regula falsi on brackets g(lo) < 0 <= g(hi) (channel._refine, vectorised)."""
-    side = np.zeros(lo.size, int)
-    for _ in range(200):
-        act = hi - lo > T_TOL
-        if not act.any():
-            break
-        with np.errstate(all='ignore'):
-            t = (lo * ghi - hi * glo) / (ghi - glo)
-        t = np.where((lo < t) & (t < hi), t, 0.5 * (lo + hi))
-        gt = g(t)
-        up = act & (gt >= 0.0)
-        down = act & (gt < 0.0)
-        hi, ghi = np.where(up, t, hi), np.where(up, gt, ghi)
-        lo, glo = np.where(down, t, lo), np.where(down, gt, glo)
-        glo = np.where(up & (side == -1), 0.5 * glo, glo)
-        ghi = np.where(down & (side == 1), 0.5 * ghi, ghi)
-        side = np.where(up, -1, np.where(down, 1, side))
-    return hi

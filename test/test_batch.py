@@ -1,0 +1,51 @@
+"""The batch path gives each engagement the result the scalar Simulator gives it."""
+from conftest import case_params
+from dogclutch_ros.core import batch, Simulator
+from dogclutch_ros.core.params import RPM
+from dogclutch_ros.core.simulator import ZenoError
+import numpy as np
+import pytest
+
+VARIANTS = [('case1', {}), ('case2', {}), ('case3', {}), ('case1', {'contact': 'printed'}),
+            ('case2', {'face_friction': 'printed'}),
+            ('case2', {'contact': 'printed', 'face_friction': 'printed', 'mu': 0.3})]
+
+
+def scalar(p):
+    sim = Simulator(p)
+    tr = sim.run(p.t_end)
+    return sim.outcome(), sim.tally.face_impacts, sim.tally.side_impacts, sim.state.t, tr
+
+
+@pytest.mark.parametrize('name,over', VARIANTS)
+def test_batch_equals_scalar_engagement_by_engagement(name, over):
+    p = case_params(name, **over)
+    K = 9
+    dws, Fs = (0.0, 12.0, 150.0, 500.0, -300.0), (40.0, 150.0, 400.0)
+    grid = [(dw, F, (j + 0.5) * p.phi / K) for dw in dws for F in Fs for j in range(K)]
+    dw, F, xi0 = (np.array(v) for v in zip(*grid))
+    res = batch.run(p, xi0, dw * RPM, F)
+    outcomes = set()
+    for i, (d, f, x) in enumerate(grid):
+        out, face, side, t, _ = scalar(p.replace(dw0=d * RPM, F_act=f, xi0=x))
+        assert (batch.OUTCOMES[res.outcome[i]], res.face_impacts[i], res.side_impacts[i]) == \
+            (out, face, side), (d, f, x)
+        assert res.t[i] == pytest.approx(t, abs=1e-12)
+        outcomes.add(out)
+    assert 'engaged' in outcomes
+
+
+def test_batch_covers_all_outcomes_and_times():
+    # resting on a face with dw = 0 is blocked; no push is never engaged (t = t_end)
+    p = case_params('case2', t_end=0.3)
+    res = batch.run(p, [0.5 * p.phi, 0.5 * p.phi, p.xi0], [0.0, 0.0, p.dw0], [150.0, 0.0, 150.0])
+    assert [batch.OUTCOMES[o] for o in res.outcome] == ['blocked', 'not_engaged', 'engaged']
+    assert res.t[1] == 0.3 and 0.0 < res.t[0] < 0.3
+    assert res.t[2] == pytest.approx(0.199, abs=1e-3)       # case 2 (docs/model.md)
+    assert res.face_impacts[0] >= 1 and res.face_impacts[1] == 0
+
+
+def test_batch_reports_chatter_like_the_scalar_path():
+    p = case_params('case2')
+    with pytest.raises(ZenoError, match='more than 3 events in engagement 0'):
+        batch.run(p, [0.01], [500 * RPM], [150.0], max_events=3)
