@@ -60,8 +60,7 @@ def run_chunk(p, items, K, engine='batch'):
     Returns rows ``(dw_rpm, F, outcome, face_impacts, side_impacts, t_engaged or None)``.
     """
     if engine == 'scalar':
-        return [(dw, F) + engagement(p.replace(dw0=dw * RPM, F_act=F,
-                                                xi0=(j + 0.5) * p.phi / K))
+        return [(dw, F) + engagement(p.replace(dw0=dw * RPM, F_act=F, xi0=(j + 0.5) * p.phi / K))
                 for dw, F, j in items]
     dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
     r = batch.run(p, (j + 0.5) * p.phi / K, dw * RPM, F)
