@@ -4,7 +4,8 @@ Model parameters: one table (:data:`SPECS`) for validation, config files and ROS
 Names follow the paper (Table 3 and the nomenclature).  Files and the command line use
 degrees and rpm where the name says so (``Phi_b_deg``, ``dw0_rpm``); :class:`Params` holds SI.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from functools import cached_property
 import math
 
 import yaml
@@ -144,28 +145,28 @@ class Params:
     face_friction: str
     t_end: float
 
-    @property
+    @cached_property
     def phi(self):
         """Angular pitch phi = 2 pi / z [rad] (Eq. 1)."""
         return 2.0 * math.pi / self.z
 
-    @property
+    @cached_property
     def x_f(self):
         """Return the final position x_s,f = x0 + h_t [m]."""
         return self.x0 + self.h_t
 
-    @property
+    @cached_property
     def J_red(self):
         """Reduced inertia J_s J_g / (J_s + J_g) [kg m^2] of the relative rotation."""
         return self.J_s * self.J_g / (self.J_s + self.J_g)
 
-    @property
+    @cached_property
     def unilateral(self):
         return self.contact == 'unilateral'
 
     def replace(self, **si):
         """Return a copy with SI fields changed (validated again)."""
-        d = dict(self.__dict__)
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
         d.update(si)
         return Params(**d)._checked()
 
