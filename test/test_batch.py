@@ -1,4 +1,6 @@
 """The batch path gives each engagement the result the scalar Simulator gives it."""
+import math
+
 from conftest import case_params
 from dogclutch_ros.core import batch, Simulator
 from dogclutch_ros.core.params import RPM
@@ -8,7 +10,13 @@ import pytest
 
 VARIANTS = [('case1', {}), ('case2', {}), ('case3', {}), ('case1', {'contact': 'printed'}),
             ('case2', {'face_friction': 'printed'}),
-            ('case2', {'contact': 'printed', 'face_friction': 'printed', 'mu': 0.3})]
+            ('case2', {'contact': 'printed', 'face_friction': 'printed', 'mu': 0.3}),
+            # critically damped face (d = 2 sqrt(k m)) and flank springs, no friction,
+            # underdamped face with overdamped flank, a moving start
+            ('case2', {'d': 2.0 * math.sqrt(3e9 * 6.0)}),
+            ('case2', {'d_t': 2.0 * math.sqrt(6.711927e6 * 0.2 * 2.0 / 2.2)}),
+            ('case2', {'mu': 0.0}), ('case2', {'d': 8e4, 'd_t': 3300.0}),
+            ('case2', {'omega_s0_rpm': 1000.0, 'v_s0': 0.2})]
 
 
 def scalar(p):
