@@ -286,15 +286,19 @@ class _Pairs:
     def past_root(self, k, t):
         """Nudge each root up until its witness is > 0 there (Channel._hi_side)."""
         k, t = np.nonzero(k)[0], t.copy()
-        step = np.maximum(np.abs(t) * 1e-15, 1e-18)
-        act = np.arange(k.size)
+        a = np.nonzero((self._g(k)(t) <= 0.0) & (t < self.T[k]))[0]
+        if a.size == 0:                        # most roots from a bracket already are
+            return t
+        g, ta, T = self._g(k[a]), t[a], self.T[k[a]]
+        step = np.maximum(np.abs(ta) * 1e-15, 1e-18)
+        need = np.ones(a.size, bool)
         for _ in range(1100):
-            a = act[(self._g(k[act])(t[act]) <= 0.0) & (t[act] < self.T[k[act]])]
-            if a.size == 0:
+            ta = np.where(need, np.minimum(T, ta + step), ta)
+            step = np.where(need, 2.0 * step, step)
+            need = (g(ta) <= 0.0) & (ta < T)
+            if not need.any():
                 break
-            t[a] = np.minimum(self.T[k[a]], t[a] + step[a])
-            step[a] *= 2.0
-            act = a
+        t[a] = ta
         return t
 
     def _refine(self, k, lo, glo, hi, ghi):
