@@ -108,14 +108,15 @@ def chunks(dws, Fs, K, size):
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
-def _progress(done, total, t0, stream=sys.stderr):
-    if not stream.isatty() and done not in (total,) and done % max(1, total // 10):
+def _progress(done, prev, total, t0, stream=sys.stderr):
+    """Draw the bar; off a terminal only when a tenth more is done (logs stay short)."""
+    tty = stream.isatty()
+    if not tty and done < total and 10 * done // total == 10 * prev // total:
         return
     rate = done / max(1e-9, time.monotonic() - t0)
     bar = '#' * int(30 * done / total)
-    stream.write(f'\rsweep [{bar:<30}] {done}/{total} engagements, {rate:,.0f}/s ')
-    if done == total:
-        stream.write('\n')
+    start, end = ('\r', '\n' if done == total else ' ') if tty else ('', '\n')
+    stream.write(f'{start}sweep [{bar:<30}] {done}/{total} engagements, {rate:,.0f}/s{end}')
     stream.flush()
 
 
@@ -138,7 +139,7 @@ def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None,
             by_point.setdefault((r[0], r[1]), []).append(r)
         done += len(rows)
         if progress:
-            _progress(done, total, t0)
+            _progress(done, done - len(rows), total, t0)
     return [aggregate(p, dw, F, by_point[(dw, F)]) for dw in dws for F in Fs]
 
 
