@@ -6,7 +6,8 @@ import sys
 
 from . import report
 from .bag import BagError
-from .core.params import from_values, load_file, ParameterError
+from .core.params import check_value, from_values, load_file, ParameterError
+from .core.simulator import ZenoError
 
 
 def _parser():
@@ -35,7 +36,8 @@ def _parser():
     w = sub.add_parser('sweep', help='engagement statistics over mismatch speed and force')
     w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
     w.add_argument('--dw-rpm', required=True, help='mismatch speeds A:B:N [rpm]')
-    w.add_argument('--force', help='actuator forces A:B:N [N] (default: F_act of the file)')
+    w.add_argument('--force', help='actuator forces A:B:N [N] (default: F_act of the file; '
+                   'negative: --force=-50:50:3)')
     w.add_argument('--samples', type=int, default=36,
                    help='engagements per grid point, xi0 stratified over one pitch')
     w.add_argument('--t-end', type=float, help='simulated time of each engagement [s]')
@@ -62,9 +64,7 @@ def _fail(msg):
 def simulate(args):
     p = from_values(load_file(args.params))
     if args.t_end is not None:
-        if not args.t_end > 0.0:
-            raise ParameterError(f'--t-end {args.t_end:g} s must be > 0')
-        p = p.replace(t_end=args.t_end)
+        p = p.replace(t_end=check_value('t_end', args.t_end))
     if not args.dt_out > 0.0:
         raise ParameterError(f'--dt-out {args.dt_out:g} s must be > 0')
     want_rows = bool(args.csv or args.plot)
@@ -94,7 +94,7 @@ def sweep(args):
     from . import sweep as sw
     p = from_values(load_file(args.params))
     if args.t_end is not None:
-        p = p.replace(t_end=args.t_end)
+        p = p.replace(t_end=check_value('t_end', args.t_end))
     if args.samples < 1:
         raise ParameterError(f'--samples {args.samples} must be >= 1')
     if args.workers is not None and args.workers < 1:
@@ -131,7 +131,7 @@ def main(argv=None):
             from . import demo
             return demo.main(args)
         return {'simulate': simulate, 'replay': replay, 'sweep': sweep}[args.cmd](args)
-    except (ParameterError, BagError, OSError) as e:
+    except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)
 
 

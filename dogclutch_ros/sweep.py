@@ -18,7 +18,7 @@ import numpy as np
 
 from .core import batch
 from .core.control import arrival, free_window
-from .core.params import ParameterError, RPM
+from .core.params import check_value, ParameterError, RPM
 from .core.simulator import Simulator
 
 ENGINES = ('batch', 'scalar')
@@ -130,6 +130,10 @@ def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None,
     """
     if engine not in ENGINES:
         raise ParameterError(f'engine {engine!r} must be one of {", ".join(ENGINES)}')
+    for dw in dws:                   # the batch takes them as they are: check them here
+        check_value('dw0_rpm', dw)
+    for F in Fs:
+        check_value('F_act', F)
     total = len(dws) * len(Fs) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(dws, Fs, K, size)

@@ -91,6 +91,11 @@ def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
     assert rows[0].split(',') == list(sweep.FIELDS) and len(rows) == 7
     for f in ('probability.png', 'heatmap_p_engaged_free.png', 'heatmap_p_engaged.png'):
         assert (tmp_path / f).read_bytes()[:4] == b'\x89PNG'
-    bad = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
-                          '--dw-rpm', '100:500'], capture_output=True, text=True)
-    assert bad.returncode == 2 and "--dw-rpm '100:500'" in bad.stderr
+    for args, words in ((('--dw-rpm', '100:500'), ("--dw-rpm '100:500'",)),
+                        (('--dw-rpm', 'nan'), ('dw0_rpm', 'nan', 'not finite')),
+                        (('--dw-rpm', '100', '--force', 'inf'), ('F_act', 'inf', 'not finite')),
+                        (('--dw-rpm', '100', '--t-end', '0'), ('t_end', 'out of range', '> 0'))):
+        bad = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                              '--out', str(tmp_path), *args], capture_output=True, text=True)
+        assert bad.returncode == 2 and 'Traceback' not in bad.stderr, bad.stderr
+        assert all(w in bad.stderr for w in words), bad.stderr
