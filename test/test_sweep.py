@@ -52,7 +52,7 @@ def test_reproducible_and_independent_of_workers():
 
 def test_no_face_impact_probability_agrees_with_eq_12_13():
     p = case_params('case2')
-    K = 72
+    K = 360
     for r in sweep.run(p, [100.0, 300.0, 500.0], [100.0, 200.0], K, workers=2,
                        progress=False):
         assert abs(r['p_engaged_free'] - r['p_free_analytic']) <= 1.5 / K, r
@@ -60,7 +60,7 @@ def test_no_face_impact_probability_agrees_with_eq_12_13():
 
 def test_fig11_low_speed_probability_follows_boka():
     p = case_params('case1', t_end=3.0)
-    K = 36
+    K = 180
     res = sweep.run(p, [0.0, 6.0, 12.0, 18.0, 24.0], [150.0], K, workers=2, progress=False)
     for r in res:
         # the face impact's own friction impulse (~1.3 rpm) puts the simulation slightly
