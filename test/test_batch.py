@@ -57,3 +57,29 @@ def test_batch_reports_chatter_like_the_scalar_path():
     p = case_params('case2')
     with pytest.raises(ZenoError, match='more than 3 events in engagement 0'):
         batch.run(p, [0.01], [500 * RPM], [150.0], max_events=3)
+
+
+def test_batch_agrees_on_random_parameter_sets():
+    # Long bouncing runs are chaotic: 1e-16 of rounding (np.exp vs math.exp) grows until the
+    # impact counts differ, as between two step sizes of the scalar path (docs/model.md).
+    # Outcomes agree; engaged runs agree in counts and time.
+    rng = np.random.default_rng(7)
+    for _ in range(12):
+        k, d = 10 ** rng.uniform(7, 10), 10 ** rng.uniform(2, 6)
+        p = case_params('case2', k=k, d=d, m=rng.uniform(1, 10), J_g=rng.uniform(0.05, 1),
+                        J_s=rng.uniform(0.5, 3), mu=rng.uniform(0, 0.4),
+                        z=int(rng.choice([6, 10, 24])), Phi_b_deg=rng.uniform(1, 5), t_end=0.3,
+                        contact=str(rng.choice(['unilateral', 'printed'])),
+                        face_friction=str(rng.choice(['coulomb', 'printed'])),
+                        v_s0=rng.uniform(-0.1, 0.3), omega_s0_rpm=rng.uniform(-500, 500),
+                        k_t=k * 0.0473 ** 2 * rng.uniform(0.3, 3),
+                        d_t=d * 0.0473 ** 2 * rng.uniform(0.3, 3))
+        xi0, dw0 = rng.uniform(-1, 1, 16), rng.uniform(-800, 800, 16) * RPM
+        F = np.where(rng.random(16) < 0.5, 150.0, rng.uniform(-50, 500, 16))
+        res = batch.run(p, xi0, dw0, F)
+        for i in range(16):
+            out, face, side, t, _ = scalar(p.replace(xi0=xi0[i], dw0=dw0[i], F_act=F[i]))
+            assert batch.OUTCOMES[res.outcome[i]] == out
+            if out == 'engaged':
+                assert (res.face_impacts[i], res.side_impacts[i]) == (face, side)
+                assert res.t[i] == pytest.approx(t, abs=1e-9)
