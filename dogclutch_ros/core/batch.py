@@ -100,7 +100,8 @@ def _start(p, xi0, dw0):
 
 def _channels_at(ax, rel, osc, t):
     """``(x, v, xi, dw)`` of each member at its own time t [s] (automaton.channels)."""
-    x, v = Channel(*ax[:4], Fast(ax[4], ax[5], *osc[0], ARRAY)).at(t)
-    xi, dw = Channel(*rel[:4], Fast(ax[4], ax[5], *osc[0], ARRAY)).at(t)
+    fast = Fast(ax[4], ax[5], *osc[0], ARRAY)     # face friction rides on the axial transient
+    x, v = Channel(*ax[:4], fast).at(t)
+    xi, dw = Channel(*rel[:4], fast).at(t)
     e, ed = Fast(rel[5], rel[6], *osc[1], ARRAY).at(t)
     return x, v, xi + rel[4] * e, dw + rel[4] * ed
