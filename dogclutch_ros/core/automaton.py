@@ -49,13 +49,19 @@ class State(NamedTuple):
     x_c0: float = 0.0
 
 
-def initial_state(p):
-    """State at t = 0 from the parameters' initial conditions (sleeve at x_s,i)."""
+def initial_state(p, xi0=None, dw0=None):
+    """
+    State at t = 0 from the parameters' initial conditions (sleeve at x_s,i).
+
+    ``xi0`` [rad] and ``dw0`` [rad/s] replace the parameters' (arrays for a batch).
+    """
+    xi0 = p.xi0 if xi0 is None else xi0
+    dw0 = p.dw0 if dw0 is None else dw0
     w_s = p.omega_s0
-    w_g = w_s + p.dw0
+    w_g = w_s + dw0
     J = p.J_s + p.J_g
-    return State(0.0, p.x_s_i, p.v_s0, p.xi0, p.dw0,
-                 (p.J_g * p.xi0) / J,            # theta_s = 0, theta_g = xi0
+    return State(0.0, p.x_s_i, p.v_s0, xi0, dw0,
+                 (p.J_g * xi0) / J,              # theta_s = 0, theta_g = xi0
                  (p.J_s * w_s + p.J_g * w_g) / J, x_c0=p.x0)
 
 
@@ -70,11 +76,6 @@ def wrap(xi, phi, xp=SCALAR):
     """``xi'+`` in [0, phi) [rad] (Eq. 4-5)."""
     w = xi % phi
     return xp.where(w >= phi, 0.0, w)            # a tiny negative xi rounds up to phi
-
-
-def in_tooth(xi, p, xp=SCALAR):
-    """Eq. 17: a gear tooth is under the sleeve tooth, ``Phi_b <= xi'+ <= phi``."""
-    return wrap(xi, p.phi, xp) >= p.Phi_b
 
 
 def stage(s, p):
@@ -232,6 +233,17 @@ def witnesses(s, p, xp=SCALAR):
     return up, down, spring, leave, edges, second
 
 
+def blocked(s):
+    """Resting on a face with the mismatch stuck at zero: nothing can change dw (l2)."""
+    return (s.loc == L2) & (s.dw == 0.0)
+
+
+def impacts(src, dst, guard):
+    """``(face, side)``: whether a jump is a face impact (into l2) or a side impact (into l3)."""
+    hit = guard != 0
+    return hit & (dst == L2), hit & (dst == L3) & (src != L3)
+
+
 def engaged_now(s, p):
     """g10 (Table 2): x_s >= x0 + h_t and |dw| <= omega_tol."""
     return (s.x >= p.x_f) & (abs(s.dw) <= p.omega_tol)
@@ -251,7 +263,9 @@ def jump(s, tag, a, c, p, xp=SCALAR):
     uni = p.unilateral
     engaged = engaged_now(s, p)
     flank = (tag == FLANK_IN) & (x >= p.x0)
-    face = ((tag == X0_UP) & in_tooth(s.xi, p, xp)) | (flank & (x <= xfed)) | (tag == G9)
+    xw = wrap(s.xi, p.phi, xp)
+    tooth = xw >= p.Phi_b                        # Eq. 17: a gear tooth under the sleeve's
+    face = ((tag == X0_UP) & tooth) | (flank & (x <= xfed)) | (tag == G9)
     side = flank & (x > xfed)
     g45 = tag == G45
     leave_face = (tag == G8) | (tag == G6)
@@ -262,7 +276,6 @@ def jump(s, tag, a, c, p, xp=SCALAR):
            | (xf & ((loc == L1) | xp.not_(s.rel_on)) & engaged))
     g7 = g7 & xp.not_(eng)
     x_c0 = xp.maximum(p.x0, x) if uni else p.x0 + 0.0 * x
-    xw = wrap(s.xi, p.phi, xp)
     lead = dw >= 0.0
     ax_on = w(eng | leave_face | g45 | (tag == AX_RELEASE) | (tag == AX_EXIT), False,
               w(face, face_force(x, s.v, x_c0, p) >= 0.0,

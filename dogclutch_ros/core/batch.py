@@ -16,13 +16,13 @@ from typing import NamedTuple
 import numpy as np
 
 from . import automaton as ha
-from .automaton import L2, L3, L4
+from .automaton import L4
 from .batch_events import next_events
 from .channel import Channel, Fast
-from .simulator import ZenoError
+from .simulator import OUTCOMES, ZenoError
 from .xp import ARRAY
 
-OUTCOMES = ('engaged', 'blocked', 'not_engaged')
+__all__ = ['BatchResult', 'OUTCOMES', 'run']
 
 
 class BatchResult(NamedTuple):
@@ -69,15 +69,16 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
         s = s._replace(t=np.where(hit, s.t + dt, t_end), x=x, v=v, xi=xi, dw=dw,
                        th_c=s.th_c + s.w_c * dt)
         s, guard = ha.jump(s, tag, a, c, p, ARRAY)
-        out.face_impacts[live] += (guard != 0) & (s.loc == L2)
-        out.side_impacts[live] += (guard != 0) & (s.loc == L3) & (src != L3)
+        face, side = ha.impacts(src, s.loc, guard)
+        out.face_impacts[live] += face
+        out.side_impacts[live] += side
         events += 1
         if events.max() > max_events:
             i = live[np.argmax(events)]
             raise ZenoError(f'more than {max_events} events in engagement {i} (xi0 = '
                             f'{xi0[i]:g} rad, dw0 = {dw0[i]:g} rad/s, F = {F[i]:g} N)')
         engaged = s.loc == L4
-        blocked = (s.loc == L2) & (s.dw == 0.0)
+        blocked = ha.blocked(s)
         done = engaged | blocked | ~hit
         if done.any():
             out.outcome[live[engaged]] = 0
@@ -90,12 +91,9 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
 
 
 def _start(p, xi0, dw0):
-    """Batch state at t = 0 (automaton.initial_state with each member's xi0, dw0)."""
-    n, s0, J = xi0.size, ha.initial_state(p), p.J_s + p.J_g
-    return ha.State(np.zeros(n), np.full(n, s0.x), np.full(n, s0.v), xi0.copy(), dw0.copy(),
-                    p.J_g * xi0 / J, (p.J_s * p.omega_s0 + p.J_g * (p.omega_s0 + dw0)) / J,
-                    np.full(n, s0.loc), np.zeros(n, bool), np.zeros(n, bool), np.zeros(n),
-                    np.zeros(n, int), np.full(n, s0.x_c0))
+    """Batch state at t = 0: automaton.initial_state with each member's xi0, dw0."""
+    return ha.State(*(np.full(xi0.size, f) if np.ndim(f) == 0 else f.copy()
+                      for f in ha.initial_state(p, xi0, dw0)))
 
 
 def _channels_at(ax, rel, osc, t):

@@ -46,8 +46,7 @@ class Tally:
     time_in: dict = field(default_factory=lambda: {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0})
 
 
-def _blocked(s):
-    return s.loc == L2 and s.dw == 0.0
+OUTCOMES = ('engaged', 'blocked', 'not_engaged')
 
 
 class ZenoError(RuntimeError):
@@ -78,7 +77,7 @@ class Simulator:
     @property
     def blocked(self):
         """Resting on a face with the mismatch stuck at zero: nothing can change dw."""
-        return _blocked(self.state)
+        return ha.blocked(self.state)
 
     def advance(self, dt, F_act, stop_when_done=False):
         """
@@ -121,15 +120,14 @@ class Simulator:
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
-                if s.loc == L2:
-                    tally.face_impacts += 1
-                elif s.loc == L3 and src != L3:
-                    tally.side_impacts += 1
+                face, side = ha.impacts(src, s.loc, guard)
+                tally.face_impacts += face
+                tally.side_impacts += side
             st = ha.stage(s, p)
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or _blocked(s)):
+            if stop_when_done and (s.loc == L4 or ha.blocked(s)):
                 break
         else:
             self.state = s
@@ -171,7 +169,7 @@ class Simulator:
         return self.advance(max(0.0, t_end - self.state.t), F, stop_when_done=until_done)
 
     def outcome(self):
-        """'engaged', 'blocked' or 'not_engaged'."""
+        """One of OUTCOMES: 'engaged', 'blocked' or 'not_engaged'."""
         if self.state.loc == L4:
-            return 'engaged'
-        return 'blocked' if self.blocked else 'not_engaged'
+            return OUTCOMES[0]
+        return OUTCOMES[1] if self.blocked else OUTCOMES[2]
