@@ -19,7 +19,7 @@ import numpy as np
 from .core import batch
 from .core.control import arrival, free_window
 from .core.params import check_value, ParameterError, RPM
-from .core.simulator import Simulator
+from .core.simulator import OUTCOMES, Simulator
 
 ENGINES = ('batch', 'scalar')
 
@@ -50,7 +50,7 @@ def engagement(p):
     sim.run(p.t_end)
     out = sim.outcome()
     return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        sim.state.t if out == 'engaged' else None
+        sim.state.t if out == OUTCOMES[0] else None
 
 
 def run_chunk(p, items, K, engine='batch'):
@@ -59,12 +59,13 @@ def run_chunk(p, items, K, engine='batch'):
 
     Returns rows ``(dw_rpm, F, outcome, face_impacts, side_impacts, t_engaged or None)``.
     """
-    if engine == 'scalar':
-        return [(dw, F) + engagement(p.replace(dw0=dw * RPM, F_act=F, xi0=(j + 0.5) * p.phi / K))
-                for dw, F, j in items]
     dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
-    r = batch.run(p, (j + 0.5) * p.phi / K, dw * RPM, F)
-    return [(d, f, batch.OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
+    xi0 = (j + 0.5) * p.phi / K
+    if engine == 'scalar':
+        return [(d, f) + engagement(p.replace(dw0=d * RPM, F_act=f, xi0=x))
+                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
+    r = batch.run(p, xi0, dw * RPM, F)
+    return [(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
             for d, f, o, nf, ns, t in zip(dw.tolist(), F.tolist(), r.outcome, r.face_impacts,
                                           r.side_impacts, r.t)]
 

@@ -20,7 +20,7 @@ _SLOT_CH = np.array(SLOT_CHANNEL)
 
 def next_events(ax, rel, ws, T, osc):
     """
-    Each member's next event within (0, T]: time [s], tag (0: none), and the witness' a, c.
+    Each member's next event within (0, T]: time [s] (inf: none), tag (0: none), witness a, c.
 
     Pairs (member, armed slot) fall into three groups by the transient their channel carries:
     none, the axial spring's, or the flank spring's (each group one oscillator).
@@ -67,7 +67,7 @@ def next_events(ax, rel, ws, T, osc):
             if w.any():
                 t_ev[mi[rows_by[g][w]]] = chans[g].past_root(w, t_ev[mi[rows_by[g][w]]])
     rows = np.arange(n)
-    return (np.where(hit, t_ev, 0.0), np.where(hit, tag[rows, slot], 0),
+    return (t_ev, np.where(hit, tag[rows, slot], 0),
             a[rows, slot], c[rows, slot])
 
 
