@@ -5,7 +5,6 @@ Modes: constant, ramp, profile (table of time and force), synchronized (impact-f
 timed from xi'+ and dw, Eq. 7-13 with the real arrival speed).  The plant geometry is read
 from sim_node's own parameters, so there is one source for it.
 """
-import math
 import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -18,8 +17,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool
 
+from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
-from .core.params import DEG
+from .core.params import check_value, NODE_SPEC, pitch
 from .sim_node import EVENT_QOS, STATE_QOS
 
 PARAMS = (
@@ -79,11 +79,11 @@ class ControllerNode(Node):
         names = ['x0', 'x_fed', 'Phi_b_deg', 'z', 'm', 'rate_hz']
         res = self._call(GetParameters, f'/{sim}/get_parameters', GetParameters.Request(
             names=names)).values
-        v = {}
-        for n, pv in zip(names, res):
-            v[n] = pv.integer_value if n == 'z' else pv.double_value
-        return {'x0': v['x0'], 'x_fed': v['x_fed'], 'Phi_b': v['Phi_b_deg'] * DEG,
-                'phi': 2.0 * math.pi / v['z'], 'm': v['m'], 'tick': 1.0 / v['rate_hz']}
+        si = {n: check_value(n, pv.integer_value if n == 'z' else pv.double_value,
+                             NODE_SPEC if n == 'rate_hz' else None)    # file units to SI
+              for n, pv in zip(names, res)}
+        return {'x0': si['x0'], 'x_fed': si['x_fed'], 'Phi_b': si['Phi_b_deg'],
+                'phi': pitch(si['z']), 'm': si['m'], 'tick': 1.0 / si['rate_hz']}
 
     def _on_state(self, msg):
         self.state = msg
@@ -101,7 +101,7 @@ class ControllerNode(Node):
             return
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-        xi_w = (s.position[2] - s.position[1]) % self.phi
+        xi_w = wrap(s.position[2] - s.position[1], self.phi)
         dw = s.velocity[2] - s.velocity[1]
         F = self.law.force(t, s.position[0], s.velocity[0], xi_w, dw, self.loc)
         self.pub.publish(Float64(data=float(F)))

@@ -116,6 +116,11 @@ NODE_SPECS = (
 NODE_SPEC = {s.name: s for s in NODE_SPECS}
 
 
+def pitch(z):
+    """Angular pitch phi = 2 pi / z [rad] of z teeth (Eq. 1)."""
+    return 2.0 * math.pi / z
+
+
 @dataclass(frozen=True)
 class Params:
     """Validated parameters in SI units (rad, rad/s, m, N, kg)."""
@@ -148,7 +153,7 @@ class Params:
     @cached_property
     def phi(self):
         """Angular pitch phi = 2 pi / z [rad] (Eq. 1)."""
-        return 2.0 * math.pi / self.z
+        return pitch(self.z)
 
     @cached_property
     def x_f(self):
