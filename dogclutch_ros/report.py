@@ -8,7 +8,7 @@ import math
 
 from .core import automaton as ha
 from .core.params import RPM
-from .core.simulator import Simulator
+from .core.simulator import outcome_of, Simulator
 
 COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wrapped',
            'dw', 'F_act', 'F_c', 'T_c', 'location', 'guard', 'stage')
@@ -166,8 +166,9 @@ class StreamSummary:
         self.time_in[self.loc] += t - self._t_loc
         self._t_loc = t
         self.trans.append({'t': t, 'from': self.loc, 'to': loc, 'guard': g})
-        self.face += loc == 2
-        self.side += loc == 3 and self.loc != 3
+        face, side = ha.impacts(self.loc, loc, g)
+        self.face += face
+        self.side += side
         self.loc = loc
 
     def sample(self, t, F_c=None, T_c=None, dw=None):
@@ -184,10 +185,8 @@ class StreamSummary:
         """Return the summary dict (keys as :func:`summary`)."""
         time_in = dict(self.time_in)
         time_in[self.loc] += self.t_end - self._t_loc
-        outcome = 'engaged' if self.loc == 4 else \
-            'blocked' if (self.loc == 2 and self.dw == 0.0) else 'not_engaged'
         return {
-            'outcome': outcome,
+            'outcome': outcome_of(self.loc, self.dw),
             't_engaged': next((tr['t'] for tr in self.trans if tr['to'] == 4), None),
             't_end': self.t_end,
             'transitions': list(self.trans),

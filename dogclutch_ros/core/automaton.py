@@ -233,9 +233,9 @@ def witnesses(s, p, xp=SCALAR):
     return up, down, spring, leave, edges, second
 
 
-def blocked(s):
-    """Resting on a face with the mismatch stuck at zero: nothing can change dw (l2)."""
-    return (s.loc == L2) & (s.dw == 0.0)
+def blocked(loc, dw):
+    """Resting on a face (l2) with the mismatch dw [rad/s] stuck at zero: nothing moves it."""
+    return (loc == L2) & (dw == 0.0)
 
 
 def impacts(src, dst, guard):

@@ -78,7 +78,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
             raise ZenoError(f'more than {max_events} events in engagement {i} (xi0 = '
                             f'{xi0[i]:g} rad, dw0 = {dw0[i]:g} rad/s, F = {F[i]:g} N)')
         engaged = s.loc == L4
-        blocked = ha.blocked(s)
+        blocked = ha.blocked(s.loc, s.dw)
         done = engaged | blocked | ~hit
         if done.any():
             out.outcome[live[engaged]] = 0

@@ -49,6 +49,13 @@ class Tally:
 OUTCOMES = ('engaged', 'blocked', 'not_engaged')
 
 
+def outcome_of(loc, dw):
+    """One of OUTCOMES for the location and mismatch dw [rad/s] a run ended with."""
+    if loc == L4:
+        return OUTCOMES[0]
+    return OUTCOMES[1] if ha.blocked(loc, dw) else OUTCOMES[2]
+
+
 class ZenoError(RuntimeError):
     """Too many events inside one advance: the model would chatter."""
 
@@ -77,7 +84,7 @@ class Simulator:
     @property
     def blocked(self):
         """Resting on a face with the mismatch stuck at zero: nothing can change dw."""
-        return ha.blocked(self.state)
+        return ha.blocked(self.state.loc, self.state.dw)
 
     def advance(self, dt, F_act, stop_when_done=False):
         """
@@ -127,7 +134,7 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or ha.blocked(s)):
+            if stop_when_done and (s.loc == L4 or ha.blocked(s.loc, s.dw)):
                 break
         else:
             self.state = s
@@ -170,6 +177,4 @@ class Simulator:
 
     def outcome(self):
         """One of OUTCOMES: 'engaged', 'blocked' or 'not_engaged'."""
-        if self.state.loc == L4:
-            return OUTCOMES[0]
-        return OUTCOMES[1] if self.blocked else OUTCOMES[2]
+        return outcome_of(self.state.loc, self.state.dw)
