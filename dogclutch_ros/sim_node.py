@@ -8,6 +8,7 @@ import gc
 import json
 import math
 import os
+import signal
 import sys
 import time
 
@@ -17,10 +18,10 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -63,6 +64,7 @@ class SimNode(Node):
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
         self._bag_err_logged = False
         self.done = Future()
+        self._stop_requested = False
         self._cmd = None                                 # (force, sim time received)
         self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
                        'rejected': 0,
@@ -182,8 +184,24 @@ class SimNode(Node):
     def _force(self):
         return self._cmd[0] if self._command_fresh() else self.cfg['idle_force']
 
+    def request_stop(self, signum=None, frame=None):
+        """
+        SIGINT/SIGTERM handler: stop after the current tick, never inside one.
+
+        A KeyboardInterrupt can land on any line, also inside the MCAP writer; a second
+        signal still stops at once.
+        """
+        if self._stop_requested:
+            raise KeyboardInterrupt
+        self._stop_requested = True
+
+    def _stopping(self):
+        if self._stop_requested and not self.done.done():
+            self.done.set_result(True)
+        return self.done.done()
+
     def _on_timer(self):
-        if self.paused or self.done.done():
+        if self._stopping() or self.paused:
             return
         rtf = self.cfg['real_time_factor']
         start = time.monotonic()
@@ -272,6 +290,8 @@ class SimNode(Node):
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
 
     def _publish_diagnostics(self):
+        if self._stopping():                   # a paused plant has no tick timer
+            return
         t_gc0 = t_gc = time.perf_counter()
         gc.collect(1)
         t_gc = time.perf_counter() - t_gc
@@ -315,17 +335,19 @@ class SimNode(Node):
             self.bag.close()
             with open(os.path.join(self.bag.path, 'summary.json'), 'w') as f:
                 json.dump(self.summary.result(), f)
-        if self.context.ok():                  # not after a signal shut the context down
+        if self.context.ok() and not self._stop_requested:   # a signal wants out now
             for topic in ('location', 'guard', 'stage'):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = SimNode()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, node.request_stop)
         # Automatic collections land mid-tick and cost milliseconds (overruns at 1 kHz);
         # start-up objects are frozen and the young generations are collected once a
         # second from the diagnostics timer instead.
@@ -335,12 +357,8 @@ def main(args=None):
     except (ParameterError, BagError) as e:
         print(f'sim_node: error: {e}', file=sys.stderr)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:                  # before the handler, or a second signal
         pass
-    except Exception:
-        if node is None or node.context.ok():
-            raise
-        # a signal shut the context down while a tick was publishing: a normal stop
     finally:
         if node is not None:
             try:
