@@ -18,7 +18,7 @@ PEAK_COLUMNS = ('F_c_peak', 'T_c_peak')   # recordings: exact peaks within each 
 def row(s, p, F_act, guard):
     """Return the trajectory columns (SI units, see COLUMNS) of state ``s``."""
     th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-    F_c, T_c, _ = ha.contact_outputs(s, p, F_act)
+    F_c, T_c, _ = ha.contact_outputs(s, p, ha.Inputs(F_act, p.T_s, p.T_g))
     return (s.t, s.x, s.v, th_s, w_s, th_g, w_g, ha.wrap(s.xi, p.phi), s.dw, F_act, F_c, T_c,
             s.loc, guard, ha.stage(s, p))
 
@@ -38,7 +38,8 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
         for t0, t1, F in forces:
             if sim.state.loc == ha.L4 or t0 >= t_end:
                 break
-            trans += sim.advance(min(t1, t_end) - sim.state.t, F, stop_when_done=True)
+            trans += sim.advance(min(t1, t_end) - sim.state.t, F, stop_when_done=True,
+                                 T_s=p.T_s, T_g=p.T_g)
         return sim, trans, None
     if dt_out is None:
         return sim, sim.run(t_end), None
@@ -48,7 +49,8 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     trans = []
     n = int(math.ceil(t_end / dt_out - 1e-9))
     for i in range(1, n + 1):
-        for tr in sim.advance(min(i * dt_out, t_end) - sim.state.t, F, stop_when_done=True):
+        for tr in sim.advance(min(i * dt_out, t_end) - sim.state.t, F, stop_when_done=True,
+                              T_s=p.T_s, T_g=p.T_g):
             guard = tr.guard
             trans.append(tr)
             rows.append(row(tr.state, p, F, guard))

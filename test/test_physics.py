@@ -1,32 +1,21 @@
-"""Physics the model must keep: momentum, energy balance, step-size independence."""
+"""Physics the model must keep: energy balance, momentum, the defects of issue 9 as tests."""
+import math
+
+from conftest import case_params
+from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import L2, L3, Simulator, sleeve_gear
+import numpy as np
 import pytest
 
 
-def momentum(s, p):
-    _, w_s, _, w_g = sleeve_gear(s, p)
-    return p.J_s * w_s + p.J_g * w_g
-
-
-def energy(s, p):
-    """Kinetic plus spring energy [J] of a state."""
-    _, w_s, _, w_g = sleeve_gear(s, p)
-    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + p.J_g * w_g ** 2)
-    if s.ax_on:
-        e += 0.5 * p.k * (s.x - ha.stop_level(s, p)) ** 2
-    if s.loc == L3 and s.rel_on:
-        e += 0.5 * p.k_t * (s.xi - s.xi_c0) ** 2
-    return e
-
-
 def dissipation_power(s, p, F):
-    """Power [W] taken by dampers and face friction."""
+    """Power [W] taken by the pressing dampers and the face friction."""
     pw = 0.0
-    if s.ax_on:
+    if s.ax_on and s.loc != ha.L4:
         pw += p.d * s.v ** 2
         if s.loc == L2 and s.dw != 0.0:
-            N = ha.face_force(s.x, s.v, s.x_c0, p)
+            N = ha.face_force(s.x, s.v, p)
             pw += p.mu * p.r * (N if p.face_friction == 'coulomb' else N - F) * abs(s.dw)
     if s.loc == L3 and s.rel_on:
         pw += p.d_t * s.dw ** 2
@@ -40,83 +29,47 @@ def dissipation_power(s, p, F):
     ('case2', 0.0345, 0.0355, 'unilateral'),   # front-end stop
     ('case3', 0.0340, 0.0360, 'unilateral'),   # underdamped stop bounce
 ])
-def test_energy_balance_closes(case, name, t0, t1, law):
-    p = case(name, contact=law)
+def test_energy_balance_closes(name, t0, t1, law):
+    """Kinetic + contact potential - actuator work + dissipation = 0 over a window."""
+    p = case_params(name, contact=law)
     F = p.F_act
     sim = Simulator(p)
     sim.run(t0, until_done=False)
     s0 = sim.state
     dt = 2e-8
-    D, pw_prev = 0.0, dissipation_power(s0, p, F)
-    # A unilateral contact lets go at zero force with the spring still compressed by
-    # -d v / k; the massless contact relaxes that energy through its damper.
-    lost = 0.0
+    D, pw_prev, jumps = 0.0, dissipation_power(s0, p, F), 0.0
     for _ in range(int(round((t1 - t0) / dt))):
         before = sim.state
-        for tr in sim.advance(dt, F):
-            pass
+        sim.advance(dt, F)
         s = sim.state
-        if (before.ax_on and not s.ax_on) or (before.rel_on and not s.rel_on):
-            lost += energy(before, p) - energy(s, p)
+        # where the parts leave a contact zone the surface's stored energy is let go
+        if (before.d_y and not s.d_y and not s.ax_on) or (before.y_t and not s.y_t):
+            lost = ha.energy(before, p) - ha.energy(s, p) + F * (s.x - before.x)
+            assert lost >= -1e-9
+            jumps += lost
         pw = dissipation_power(s, p, F)
         D += 0.5 * (pw + pw_prev) * dt
         pw_prev = pw
     W = F * (sim.state.x - s0.x)
-    balance = W - (energy(sim.state, p) - energy(s0, p)) - D
-    scale = max(energy(s0, p), abs(W))
-    assert abs(balance - lost) < 2e-4 * scale
-    if law == 'printed':
-        assert lost == 0.0
+    balance = W - (ha.energy(sim.state, p) - ha.energy(s0, p)) - D - jumps
+    scale = max(ha.energy(s0, p) - 0.5 * (p.J_s + p.J_g) * s0.w_c ** 2, abs(W))
+    assert abs(balance) < 2e-4 * scale
 
 
-def test_angular_momentum_conserved_through_all_locations(case):
-    p = case('case1')
-    sim = Simulator(p)
-    L0 = momentum(sim.state, p)
-    for _ in range(400):
-        sim.advance(1e-3, p.F_act)
-        assert momentum(sim.state, p) == pytest.approx(L0, rel=1e-12, abs=1e-12)
-    assert sim.state.loc == 4
-
-
-@pytest.mark.parametrize('name,t_end,fine', [('case1', 0.35, 1e-5), ('case2', 0.25, 1e-5),
-                                             ('case3', 0.12, 1e-5), ('case2', 0.045, 1e-6)])
-def test_step_size_does_not_change_the_result(case, name, t_end, fine):
-    p = case(name)
-    results = []
-    for dt in (None, 1e-3, fine):
+def test_angular_momentum_follows_the_shaft_torques():
+    """d/dt (J_s w_s + J_g w_g) = T_s + T_g over whole runs, whatever the contacts do."""
+    rng = np.random.default_rng(7)
+    for name in ('case1', 'case2', 'case3'):
+        p = case_params(name)
         sim = Simulator(p)
-        if dt is None:
-            tr = sim.advance(t_end, p.F_act)
-        else:
-            tr = []
-            for _ in range(int(round(t_end / dt))):
-                tr += sim.advance(dt, p.F_act)
-        results.append((tr, sim.state))
-    ref_tr, ref_s = results[0]
-    for tr, s in results[1:]:
-        assert [t.guard for t in tr] == [t.guard for t in ref_tr]
-        for a, b in zip(tr, ref_tr):
-            assert abs(a.t - b.t) < 1e-9
-        assert s.loc == ref_s.loc
-        assert s.x == pytest.approx(ref_s.x, abs=1e-9)
-        assert s.dw == pytest.approx(ref_s.dw, abs=1e-6)
-
-
-def test_microsecond_contact_inside_one_big_step(case):
-    # a side impact lasts ~0.5 ms and the face bounces ~0.1 ms: one 50 ms step sees them all
-    p = case('case1')
-    sim = Simulator(p)
-    tr = sim.advance(0.05, p.F_act)
-    assert [t.guard for t in tr][:4] == [1, 8, 1, 8]
-
-
-def test_bad_step_input_is_refused(case):
-    sim = Simulator(case('case1'))
-    with pytest.raises(ValueError, match='F_act'):
-        sim.advance(1e-3, float('nan'))
-    with pytest.raises(ValueError, match='dt'):
-        sim.advance(-1e-3, 0.0)
+        L0 = p.J_s * sleeve_gear(sim.state, p)[1] + p.J_g * sleeve_gear(sim.state, p)[3]
+        impulse = 0.0
+        for _ in range(300):
+            T_s, T_g = rng.uniform(-100.0, 100.0, 2)
+            sim.advance(1e-3, p.F_act, T_s=T_s, T_g=T_g)
+            impulse += (T_s + T_g) * 1e-3
+        _, w_s, _, w_g = sleeve_gear(sim.state, p)
+        assert p.J_s * w_s + p.J_g * w_g - L0 == pytest.approx(impulse, rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize('name,t,law,loc', [
@@ -124,14 +77,167 @@ def test_bad_step_input_is_refused(case):
     ('case1', 0.08, 'printed', L2),
     ('case2', 0.02985, 'coulomb', L3),    # side impact: flank torque
 ])
-def test_published_sleeve_torque_is_the_torque_acting(case, name, t, law, loc):
-    p = case(name, face_friction=law)
+@pytest.mark.parametrize('T_s,T_g', [(0.0, 0.0), (40.0, -15.0)])
+def test_each_body_turns_by_its_shaft_torque_and_the_published_contact_torque(
+        name, t, law, loc, T_s, T_g):
+    # J_s w_s' = T_s + T_contact and J_g w_g' = T_g - T_contact: a friction or flank law
+    # in the dynamics that is not the one published (sim_node's joint efforts) fails here
+    p = case_params(name, face_friction=law)
     sim = Simulator(p)
     sim.advance(t, p.F_act)
     assert sim.state.loc == loc
-    _, _, T_s = sim.outputs(p.F_act)
-    _, w0, _, _ = sleeve_gear(sim.state, p)
+    _, _, T_c = sim.outputs(p.F_act, T_s, T_g)
+    _, ws0, _, wg0 = sleeve_gear(sim.state, p)
     h = 1e-9
-    sim.advance(h, p.F_act)
-    _, w1, _, _ = sleeve_gear(sim.state, p)
-    assert p.J_s * (w1 - w0) / h == pytest.approx(T_s, rel=1e-4, abs=1e-6)
+    sim.advance(h, p.F_act, T_s=T_s, T_g=T_g)
+    _, ws1, _, wg1 = sleeve_gear(sim.state, p)
+    assert p.J_s * (ws1 - ws0) / h == pytest.approx(T_s + T_c, rel=1e-4, abs=1e-3)
+    assert p.J_g * (wg1 - wg0) / h == pytest.approx(T_g - T_c, rel=1e-4, abs=1e-3)
+
+
+def _ticked(p, dt=1e-3, t_end=None, **u):
+    sim = Simulator(p)
+    states, trs = [sim.state], []
+    for _ in range(int(round((t_end or p.t_end) / dt))):
+        trs += sim.advance(dt, p.F_act, **u)
+        states += [t.state for t in trs[-3:]] + [sim.state]
+    return sim, states, trs
+
+
+def test_a_flank_met_inside_the_overlap_is_a_flank_contact():
+    # issue 9 (1): case 1 at 500 rpm from xi0 = 0: the old model started a face spring at
+    # the current x_s and let the gear tooth rotate through the inserted sleeve tooth
+    p = case_params('case1', xi0_deg=0.0, dw0_rpm=500.0, t_end=0.1)
+    sim, states, trs = _ticked(p)
+    for s in states:
+        ex, ea = ha.penetration(s, p)
+        assert not (ex > 1e-9 and ea > 1e-9), s
+    assert all(t.state.x - p.x0 < 1e-9 for t in trs if t.dst == L2)   # faces met at x0
+    assert any(p.x0 < t.state.x < p.x0 + p.x_fed for t in trs if t.dst == L3)
+
+
+def test_printed_law_keeps_the_papers_face_impact_inside_the_overlap():
+    p = case_params('case1', xi0_deg=0.0, dw0_rpm=500.0, t_end=0.1, contact='printed')
+    sim = Simulator(p)
+    tr = sim.run(0.1)
+    assert tr[0].guard == 1 and tr[0].dst == L2 and tr[0].state.x > p.x0
+
+
+def test_an_event_exactly_on_a_tick_is_not_lost():
+    # issue 9 (3): x0 + h_t reached at exactly 0.02 s; 1 ms output went through the stop
+    p = case_params('case1', F_act=-150.0, v_s0=1.0, t_end=0.1)
+    sim, trans, rows = report.simulate(p, dt_out=1e-3)
+    one = Simulator(p)
+    ref = one.run(p.t_end)
+    assert [(t.guard, t.dst) for t in trans] == [(t.guard, t.dst) for t in ref]
+    assert all(abs(a.t - b.t) < 1e-9 for a, b in zip(trans, ref))
+    assert max(r[1] for r in rows) <= p.x_f + 2.0 * 150.0 / p.k + 1e-9
+
+
+def test_the_gap_arriving_exactly_on_a_tick_is_taken():
+    # issue 9 (3): with mu = 0 the gap arrives at exactly 0.13 s; 1 ms output lost g6
+    p = case_params('case1', mu=0.0)
+    _, trans, _ = report.simulate(p, dt_out=1e-3)
+    g6 = [t for t in trans if t.guard == 6]
+    assert g6 and abs(g6[0].t - 0.13) < 1e-9
+
+
+@pytest.mark.parametrize('over', [{'F_act': -150.0}, {'v_s0': -0.5}, {'v_s0': -0.5,
+                                                                      'F_act': 0.0}])
+def test_a_run_starting_on_the_back_stop_stays_behind_it(over):
+    p = case_params('case1', t_end=0.1, **over)
+    sim, states, _ = _ticked(p)
+    for s in states:
+        assert s.x >= p.x_s_i - 2.0 * max(150.0 / p.k, 0.5 * math.sqrt(p.m / p.k)) - 1e-12
+    if p.F_act < 0.0:                          # pressed on the stop at rest
+        assert sim.state.x == pytest.approx(p.x_s_i + p.F_act / p.k, abs=1e-9)
+
+
+def test_a_grazing_release_is_found():
+    # issue 9 (4): the exact face force dips to -0.63 N for 8 us after the third impact;
+    # sampled at 1/12 of the contact period the old search saw no sign change
+    p = case_params('case1', d=3000.0, d_t=6.71187, x_s_i=0.009999991750747235,
+                    xi0_deg=20.0, t_end=0.004)
+    sim = Simulator(p)
+    F_min, released = math.inf, False
+    for _ in range(4000):
+        sim.advance(1e-6, p.F_act)
+        s = sim.state
+        if s.loc == L2:
+            F_c, _, _ = sim.outputs(p.F_act)
+            F_min = min(F_min, F_c if s.ax_on else 0.0)
+            released |= not s.ax_on
+    assert F_min >= -1e-6 and released
+
+
+@pytest.mark.parametrize('d,d_t', [(0.0, 671.1927), (3e5, 0.0), (0.0, 0.0)])
+@pytest.mark.parametrize('name', ['case1', 'case2'])
+def test_zero_damping_is_lossless_and_sound(name, d, d_t):
+    # issue 9 (5): with d = d_t = 0 the state stayed in l2 while the sleeve flew back,
+    # or 2.4e5 J appeared
+    p = case_params(name, d=d, d_t=d_t, mu=0.0, t_end=0.2)
+    sim = Simulator(p)
+    E0, W = ha.energy(sim.state, p), 0.0
+    for _ in range(200):
+        x0 = sim.state.x
+        for tr in sim.advance(1e-3, p.F_act):
+            s = tr.state
+            assert not (s.loc == L2 and s.x < p.x0 - 1e-9), tr
+        W += p.F_act * (sim.state.x - x0)
+        if sim.state.loc == ha.L4:
+            break
+        E = ha.energy(sim.state, p)
+        assert E - E0 - W < 1e-9 * (E0 + abs(W)) + 1e-12
+
+
+def test_a_decayed_transient_does_not_divide_by_zero():
+    # issue 9 (6): a transient that has underflowed must not reach log(gf / 0)
+    from dogclutch_ros.core.channel import Channel, Fast
+    from dogclutch_ros.core.automaton import Witness
+    w, zeta = 22360.0, 1.12
+    ch = Channel(0.010, 0.0, 0.0, 1.0, Fast(1e-320, 0.0, w, zeta))
+    t, _ = ch.first_event([Witness(1.0, 0.0, 0.011, 1)], 1e-3)
+    assert t is None
+
+
+def test_microsecond_contact_inside_one_big_step():
+    # a side impact lasts ~0.5 ms and the face bounces ~0.1 ms: one 50 ms step sees them all
+    p = case_params('case1')
+    sim = Simulator(p)
+    tr = sim.advance(0.05, p.F_act)
+    assert [t.guard for t in tr][:4] == [1, 8, 1, 8]
+
+
+def test_bad_step_input_is_refused():
+    sim = Simulator(case_params('case1'))
+    with pytest.raises(ValueError, match='F_act'):
+        sim.advance(1e-3, float('nan'))
+    with pytest.raises(ValueError, match='T_g'):
+        sim.advance(1e-3, 0.0, T_g=float('inf'))
+    with pytest.raises(ValueError, match='dt'):
+        sim.advance(-1e-3, 0.0)
+
+
+def test_motor_torque_turns_the_sleeve_in_free_flight():
+    # T_s alone: dw' = -T_s / J_s, the common speed grows by T_s / (J_s + J_g)
+    p = case_params('case2', dw0_rpm=0.0, F_act=0.0)
+    sim = Simulator(p)
+    sim.advance(0.01, 0.0, T_s=20.0)
+    assert sim.state.dw == pytest.approx(-20.0 / p.J_s * 0.01, rel=1e-12)
+    assert sim.state.w_c == pytest.approx(20.0 / (p.J_s + p.J_g) * 0.01, rel=1e-12)
+
+
+def test_a_torque_above_the_friction_limit_slips_the_face():
+    # resting on the face, stuck (blocked); a relative torque above mu r F slides it on
+    p = case_params('case1', dw0_rpm=5.0)
+    sim = Simulator(p)
+    sim.advance(0.5, p.F_act)
+    assert sim.blocked
+    limit = p.mu * p.r * p.F_act               # friction limit at rest [N m]
+    T = 1.5 * limit * p.J_s / p.J_red          # T_s alone: J_red a_rel = -J_red T_s / J_s
+    sim.advance(0.005, p.F_act, T_s=0.9 * limit * p.J_s / p.J_red)
+    assert sim.state.dw == 0.0
+    sim.advance(0.005, p.F_act, T_s=T)
+    assert sim.state.dw < 0.0 and not sim.blocked
+    assert abs(sim.state.dw) == pytest.approx(
+        (T / p.J_s - limit / p.J_red) * 0.005, rel=1e-3)

@@ -7,9 +7,11 @@ The continuous state is kept in three channels (SI units):
 - relative: ``xi = theta_g - theta_s`` [rad] (Eq. 3, unwrapped) and ``dw`` [rad/s] (Eq. 6);
 - common: ``th_c = (J_s theta_s + J_g theta_g) / (J_s + J_g)`` [rad] and ``w_c`` [rad/s].
 
-No external torque acts in any location, so ``w_c`` never changes: angular momentum
-``J_g w_g + J_s w_s`` is conserved exactly.  Contacts (face, end stops, flanks) carry a
-flag saying whether their spring-damper is pressing; see ``docs/model.md`` for the decisions.
+The shaft torques ``T_s`` (sleeve side) and ``T_g`` (gear side) [N m] drive the common
+channel (``J w_c' = T_s + T_g``) and the relative one; contact torques are internal and
+cancel in the common channel.  Contacts (face, end stops, flanks) carry a flag saying
+whether their spring-damper is pressing; see ``docs/model.md`` for the geometry and the
+decisions.
 
 Dynamics, witnesses and jumps are written once for one state or a batch of them: ``xp`` is
 :data:`~dogclutch_ros.core.xp.SCALAR` or :data:`~dogclutch_ros.core.xp.ARRAY`.
@@ -30,8 +32,9 @@ class State(NamedTuple):
     ``ax_on``: the axial spring (face in l2, an end stop in l1/l3) is pressing.
     ``rel_on``: the flank spring of l3 is pressing; ``xi_c0`` [rad] is the flank angle where
     the side contact began (Eq. 21) and ``side`` is +1 (leading flank, g2/g4) or -1 (g3/g5).
-    ``x_c0`` [m] is where the face contact began: x0, or the sleeve position when a flank is
-    met inside the overlap (docs/model.md, decision 2).
+    A unilateral spring that let go keeps its surface where it was (``d_y`` [m], ``y_t``
+    [rad] deep) until the parts leave the contact zone: pressing again starts from there,
+    so no spring energy appears or vanishes at a re-press (docs/model.md, passivity).
     """
 
     t: float
@@ -46,7 +49,16 @@ class State(NamedTuple):
     rel_on: bool = False
     xi_c0: float = 0.0
     side: int = 0
-    x_c0: float = 0.0
+    d_y: float = 0.0
+    y_t: float = 0.0
+
+
+class Inputs(NamedTuple):
+    """Inputs held over a step: actuator force ``F`` [N], shaft torques ``T_s``, ``T_g`` [N m]."""
+
+    F: float
+    T_s: float = 0.0
+    T_g: float = 0.0
 
 
 def initial_state(p, xi0=None, dw0=None):
@@ -62,7 +74,7 @@ def initial_state(p, xi0=None, dw0=None):
     J = p.J_s + p.J_g
     return State(0.0, p.x_s_i, p.v_s0, xi0, dw0,
                  (p.J_g * xi0) / J,              # theta_s = 0, theta_g = xi0
-                 (p.J_s * w_s + p.J_g * w_g) / J, x_c0=p.x0)
+                 (p.J_s * w_s + p.J_g * w_g) / J)
 
 
 def sleeve_gear(s, p):
@@ -70,6 +82,11 @@ def sleeve_gear(s, p):
     J = p.J_s + p.J_g
     return (s.th_c - p.J_g / J * s.xi, s.w_c - p.J_g / J * s.dw,
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
+
+
+def accelerations(p, u):
+    """``(a_rel, a_c)`` [rad/s^2]: free relative ``dw'`` and common ``w_c'`` under T_s, T_g."""
+    return u.T_g / p.J_g - u.T_s / p.J_s, (u.T_s + u.T_g) / (p.J_s + p.J_g)
 
 
 def wrap(xi, phi, xp=SCALAR):
@@ -88,32 +105,30 @@ def stage(s, p):
 
 
 def stop_level(s, p, xp=SCALAR):
-    """Level [m] of the axial contact that can press in this state (face or end stop)."""
-    return xp.where(s.loc == L2, s.x_c0, xp.where(s.x < p.x0, p.x_s_i, p.x_f))
+    """Level [m] of the axial contact that can press in this state (face x0 or end stop)."""
+    return xp.where(s.loc == L2, p.x0, xp.where(s.x < p.x0, p.x_s_i, p.x_f))
 
 
-def contact_outputs(s, p, F):
-    """
-    Return ``(F_c, T_c, T_s)`` acting now: face force [N], flank torque [N m], sleeve torque.
+def stop_sign(s, p, xp=SCALAR):
+    """+1 where pressing means x above the level (face, front stop), -1 at the back stop."""
+    return xp.where((s.loc == L2) | xp.not_(s.x < p.x0), 1.0, -1.0)
 
-    T_s is the torque on the sleeve (the gear gets -T_s): the flank torque in l3, the face
-    friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
-    """
-    F_c = face_force(s.x, s.v, s.x_c0, p) if (s.loc == L2 and s.ax_on) else 0.0
-    if s.loc == L3 and s.rel_on:
-        T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
-        return F_c, T_c, T_c
-    if F_c and s.dw != 0.0:
-        N = F_c if p.face_friction == 'coulomb' else F_c - F
-        return F_c, 0.0, p.mu * p.r * N * math.copysign(1.0, s.dw)
-    return F_c, 0.0, 0.0
+
+def face_force(x, v, p):
+    """Face contact force F_c = k (x_s - x0) + d x_s' [N] (Eq. 14, 19)."""
+    return p.k * (x - p.x0) + p.d * v
+
+
+def side_torque(xi, dw, xi_c0, p):
+    """Side contact torque T_c = k_t (xi - xi'0) + d_t dw [N m] (Eq. 21)."""
+    return p.k_t * (xi - xi_c0) + p.d_t * dw
 
 
 def spring_law(p, L, sg=1.0):
     """
     Axial contact force ``sg (k (x - L) + d x')`` as ``(a, b, c)`` of ``a x + b x' - c`` [N].
 
-    The face (Eq. 14, 19; L = x_c0) and the end stops (L = x0 + h_t, sg = +1; L = x_s,i,
+    The face (Eq. 14, 19; L = x0) and the end stops (L = x0 + h_t, sg = +1; L = x_s,i,
     sg = -1) share this law; witnesses and peaks are written with it.
     """
     return sg * p.k, sg * p.d, sg * p.k * L
@@ -124,14 +139,71 @@ def flank_law(p, xi_c0, side):
     return side * p.k_t, side * p.d_t, side * p.k_t * xi_c0
 
 
-def face_force(x, v, x_c0, p):
-    """Face contact force F_c = k (x_s - x_c0) + d x_s' [N] (Eq. 14, 19; x_c0 = x0 printed)."""
-    return p.k * (x - x_c0) + p.d * v
+def normal_force(s, p, F):
+    """Return the normal force [N] of the face friction (Eq. 26-27); 0 off the face."""
+    F_c = face_force(s.x, s.v, p)
+    N = F_c if p.face_friction == 'coulomb' else F_c - F
+    return N if (s.loc == L2 and s.ax_on) else 0.0
 
 
-def side_torque(xi, dw, xi_c0, p):
-    """Side contact torque T_c = k_t (xi - xi'0) + d_t dw [N m] (Eq. 21)."""
-    return p.k_t * (xi - xi_c0) + p.d_t * dw
+def holds(s, p, u, xp=SCALAR):
+    """Face friction can hold the relative torque J_red a_rel at rest (|.| <= mu r N)."""
+    a_rel, _ = accelerations(p, u)
+    F_c = face_force(s.x, s.v, p)
+    N = F_c if p.face_friction == 'coulomb' else F_c - u.F
+    return abs(p.J_red * a_rel) <= p.mu * p.r * xp.maximum(N, 0.0)
+
+
+def rest_side(s, p, u, xp=SCALAR):
+    """On a pressing face with dw = 0: 0 where the friction holds, else the slip direction."""
+    a_rel, _ = accelerations(p, u)
+    slip = xp.where(a_rel > 0.0, 1, xp.where(a_rel < 0.0, -1, 0))
+    return xp.where(holds(s, p, u, xp), 0, slip)
+
+
+def settle(s, p, u, xp=SCALAR):
+    """
+    Return the state as the inputs ``u`` of a new step find it.
+
+    Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them.
+    """
+    rest = (s.loc == L2) & s.ax_on & (s.dw == 0.0)
+    return s._replace(side=xp.where(rest, rest_side(s, p, u, xp), s.side))
+
+
+def slip_sign(s, p, u, xp=SCALAR):
+    """
+    Return the direction of face sliding (+1, -1, or 0: stuck).
+
+    sign(dw); at dw = 0 on a pressing face the slip direction kept in ``side`` (State),
+    off it the torque's direction.
+    """
+    a_rel, _ = accelerations(p, u)
+    return xp.where(s.dw != 0.0, xp.copysign(1.0, s.dw),
+                    xp.where(s.ax_on, 1.0 * s.side,
+                             xp.where(a_rel == 0.0, 0.0, xp.copysign(1.0, a_rel))))
+
+
+def contact_outputs(s, p, u):
+    """
+    Return ``(F_c, T_c, T_s)`` acting now: face force [N], flank torque [N m], sleeve torque.
+
+    T_s is the contact torque on the sleeve (the gear gets -T_s): the flank torque in l3,
+    the face friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
+    """
+    if not isinstance(u, Inputs):
+        u = Inputs(u)
+    F_c = face_force(s.x, s.v, p) if (s.loc == L2 and s.ax_on) else 0.0
+    if s.loc == L3 and s.rel_on:
+        T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
+        return F_c, T_c, T_c
+    if F_c:
+        sgn = slip_sign(s, p, u)
+        if sgn:
+            return F_c, 0.0, p.mu * p.r * normal_force(s, p, u.F) * sgn
+        a_rel, _ = accelerations(p, u)
+        return F_c, 0.0, p.J_red * a_rel      # sticking: friction holds the relative torque
+    return F_c, 0.0, 0.0
 
 
 def oscillators(p):
@@ -140,9 +212,9 @@ def oscillators(p):
             (math.sqrt(p.k_t / p.J_red), p.d_t / (2.0 * math.sqrt(p.k_t * p.J_red))))
 
 
-def channels(s, p, F, xp=SCALAR):
+def channels(s, p, u, xp=SCALAR):
     """
-    Exact trajectories of both channels from ``s`` with the actuator force F [N] held.
+    Exact trajectories of both channels from ``s`` with the inputs ``u`` held.
 
     Each is ``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` with ``e`` a transient of one of the
     :func:`oscillators` started at ``(e0, e0')``.  Returns ``(p0, p1, p2, kappa, e0, e0')``
@@ -150,11 +222,15 @@ def channels(s, p, F, xp=SCALAR):
     e0')`` of the relative one (kappa_ax on the axial transient, kappa_fl on the flank's).
 
     While pressing, face and both stops obey m x'' + d x' + k (x - L) = F (Eq. 14, 19).  Face
-    friction (Eq. 26-27, l2) couples dw to the axial spring: J_red dw' = -mu r N sign(dw)
-    with N = F_c = F - m x'' (coulomb), so int N = F t - m (v - v0) and xi is a parabola plus
-    (mu r m / J_red) times the axial transient; 'printed' uses F_c - F, without the F t term.
+    friction (Eq. 26-27, l2) couples dw to the axial spring: J_red dw' = J_red a_rel -
+    mu r N sign(dw) with N = F_c = F - m x'' (coulomb), so int N = F t - m (v - v0) and xi
+    is a parabola plus (mu r m / J_red) times the axial transient; 'printed' uses F_c - F,
+    without the F t term.  The flank (Eq. 21, 29-30): J_red xi'' + d_t xi' + k_t (xi - xi'0)
+    = J_red a_rel.
     """
     w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
+    F = u.F
+    a_rel, _ = accelerations(p, u)
     l4 = loc == L4
     on = s.ax_on & xp.not_(l4)
     qe = stop_level(s, p, xp) + F / p.k
@@ -162,14 +238,19 @@ def channels(s, p, F, xp=SCALAR):
     ax = (w(on, qe, x), w(still, 0.0, v), w(still, 0.0, 0.5 * (F / p.m)), w(on, 1.0, 0.0),
           w(on, x - qe, 0.0), w(on, v, 0.0))
     flank = (loc == L3) & s.rel_on
-    friction = (loc == L2) & on & (dw != 0.0)
-    c_f = p.mu * p.r * xp.copysign(1.0, dw) / p.J_red
+    sgn = slip_sign(s, p, u, xp)
+    face = (loc == L2) & on
+    friction = face & (sgn != 0.0)
+    stuck = face & (sgn == 0.0)
+    c_f = p.mu * p.r * sgn / p.J_red
     kappa = c_f * p.m
-    p2 = -0.5 * c_f * F if p.face_friction == 'coulomb' else 0.0 * c_f
-    rel = (w(flank, s.xi_c0, w(friction, xi + kappa * (qe - x), xi)),
-           w(flank | l4, 0.0, w(friction, dw - kappa * v, dw)),
-           w(friction, p2, 0.0), w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
-           w(flank, xi - s.xi_c0, 0.0), w(flank, dw, 0.0))
+    p2 = 0.5 * (a_rel - c_f * F) if p.face_friction == 'coulomb' else 0.5 * a_rel + 0.0 * c_f
+    xi_eq = s.xi_c0 + p.J_red * a_rel / p.k_t
+    rel = (w(flank, xi_eq, w(friction, xi + kappa * (qe - x), xi)),
+           w(flank | l4 | stuck, 0.0, w(friction, dw - kappa * v, dw)),
+           w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
+           w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
+           w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
     return ax, rel
 
 
@@ -177,64 +258,94 @@ def channels(s, p, F, xp=SCALAR):
 # is ``g = a q + b q' - c`` on its slot's channel (0 axial, 1 relative); its event is g
 # crossing zero upward, and its tag says which jump follows (0: the slot is not armed).
 SLOT_CHANNEL = (0, 0, 0, 0, 1, 1)
-(BOUNDARY, X0_UP, G45, G8, G9, XF_ARRIVE, XI_ARRIVE, AX_CONTACT, AX_RELEASE, AX_EXIT,
- FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE) = range(1, 17)
+(BOUNDARY, X0_UP, G45, G8, G9, XF_PRESS, XI_PRESS, AX_CONTACT, AX_RELEASE, AX_EXIT,
+ FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE, SLIP) = range(1, 18)
 
 
-def witnesses(s, p, xp=SCALAR):
+class Witness(NamedTuple):
+    """``g = a q + b q' - c`` on one channel; an event when it crosses zero upward."""
+
+    a: object
+    b: object
+    c: object
+    tag: object
+
+
+def witnesses(s, p, u, xp=SCALAR):
     """
-    Armed witnesses of ``s``: six ``(a, b, c, tag)``, one per slot (``SLOT_CHANNEL``).
+    Armed witnesses of ``s``: six :class:`Witness`, one per slot (``SLOT_CHANNEL``).
 
-    Slots: x rising through a boundary (x0 in stage 1, x0 + x_fed in stage 2 or l2: g45);
-    x falling through one (g8, g9); the axial spring (face in l2, end stops in l1 and l3:
-    arriving, pressing, letting go); leaving an end stop's overlap; the flank or gap edge
-    xi reaches (g1-g3, g6) or g7; face sticking (dw to 0) or the flank spring of l3.
-    A unilateral spring lets go when its force comes to 0; a printed one never does.
+    Slots: x rising through a boundary (x0 in stage 1, x0 + x_fed for the stage); x falling
+    through one (g8, g9); the axial spring (face in l2, end stops in l1 and l3: pressing,
+    letting go); leaving an end stop's zone, or slipping after the face stuck; the upper
+    flank or gap edge xi reaches (g1-g3, g6) or g7; the lower flank edge in l1, face
+    sticking (dw to 0) or the flank spring of l3.  A unilateral spring lets go when its
+    force comes to 0; a printed one never does.
     """
     w, x, dw, loc, on = xp.where, s.x, s.dw, s.loc, s.ax_on
     l1, l2, l3 = loc == L1, loc == L2, loc == L3
     xfed = p.x0 + p.x_fed
     below = x < p.x0
     inside = xp.not_(below) & (x < xfed)
-    moving = dw != 0.0
     uni = p.unilateral
-    up = (1.0, 0.0, w(l1 & below, p.x0, xfed),
-          w(l1, w(below, X0_UP, w(inside, BOUNDARY, 0)), w(l2, G45, 0)))
-    down = (-1.0, 0.0, w(l1 & inside | l2, -p.x0, -xfed),
-            w(l1, w(below, 0, BOUNDARY), w(l2, G8, w(l3, G9, 0))))
-    # axial spring: the face (level x_c0) in l2, else the end stop on this side of x0
+    # stage boundaries, and leaving the overlap (g8 face, g9 flank) or the face edge (g45)
+    up = Witness(1.0, 0.0, w(below, p.x0, xfed),
+                 w(l1, w(below, X0_UP, w(inside, BOUNDARY, 0)),
+                   w(l2, 0 if uni else G45, w(l3 & inside, BOUNDARY, 0))))
+    down = Witness(-1.0, 0.0, w(l1 & inside | l2 | (l3 & inside & uni), -p.x0, -xfed),
+                   w(l1, w(below, 0, BOUNDARY), w(l2, G8, w(l3, w(inside | (not uni), G9,
+                                                                  BOUNDARY), 0))))
+    # axial spring: the face in l2, else the end stop on this side of x0
     L = stop_level(s, p, xp)
+    sg = stop_sign(s, p, xp)
     stops = l1 | l3
-    sg = w(l2 | xp.not_(below), 1.0, -1.0)       # penetration is sg (x - L)
-    arrive = stops & xp.not_(on) & (sg * (x - L) < 0.0)
     ka, kb, kc = spring_law(p, L, sg)
-    rs = w(on, -1.0, 1.0)                        # pressing: armed for letting go
-    spring = (w(arrive, sg, rs * ka), w(arrive, 0.0, rs * kb), w(arrive, sg * L, rs * kc),
-              w(arrive, w(sg > 0.0, XF_ARRIVE, XI_ARRIVE),
-                w(stops | l2, w(on, AX_RELEASE if uni else 0, AX_CONTACT), 0)))
-    exits = stops & xp.not_(arrive) & xp.not_(on & uni)
-    leave = (-sg, 0.0, -sg * L, w(exits, AX_EXIT, 0))
-    # relative: the edge xi reaches (l1 beyond x0: a flank; l2: the gap), or g7 in l3
+    zone = sg * (x - L) > 0.0                    # inside the contact zone
+    press = xp.not_(on) & (l2 | stops)
+    # not pressing: press where x meets the surface, kept d_y deep after a release
+    printed_face = l2 & (not uni)
+    spring = Witness(w(on, -ka, w(printed_face, ka, sg)), w(on, -kb, w(printed_face, kb, 0.0)),
+                     w(on, -kc, w(printed_face, kc, sg * L + s.d_y)),
+                     w(on, AX_RELEASE if uni else 0,
+                       w(press, w(l2, AX_CONTACT, w(sg > 0.0, XF_PRESS, XI_PRESS)), 0)))
+    exits = stops & zone & xp.not_(on)
+    # l2 while stuck: slip when the friction limit mu r N falls below the relative torque
+    a_rel, _ = accelerations(p, u)
+    T_rel = abs(p.J_red * a_rel)
+    sticking = l2 & on & (dw == 0.0) & (T_rel != 0.0) & (s.side == 0)
+    fr = p.mu * p.r
+    Ncoef = (fr * p.k, fr * p.d, fr * (p.k * p.x0 + (0.0 if p.face_friction == 'coulomb'
+                                                     else u.F)))
+    leave = Witness(w(sticking, -Ncoef[0], -sg), w(sticking, -Ncoef[1], 0.0),
+                    w(sticking, -Ncoef[2] - T_rel, -sg * L),
+                    w(exits, AX_EXIT, w(sticking, SLIP, 0)))
+    # relative: in l1 beyond x0 both flanks of the gap; in l2 the gap; in l3 g7
     xw = wrap(s.xi, p.phi, xp)
-    pos = dw > 0.0
-    sgn = w(pos, 1.0, -1.0)
-    edge = w(l1, w(pos, w(xw < p.Phi_b, p.Phi_b, p.phi), w(xw > p.Phi_b, p.Phi_b, 0.0)),
-             w(pos, p.phi, p.Phi_b))
-    entering = w(pos, xw < p.Phi_b, xw <= p.Phi_b)   # from the gap onto a gear tooth
+    sgn = slip_sign(s, p, u, xp)
+    pos = sgn > 0.0
+    zone_l1 = l1 & xp.not_(below)
+    xt = w(xw <= 0.5 * p.Phi_b, xw + p.phi, xw)      # on a tooth: xi'+ in [Phi_b, phi]
+    base = s.xi - w(l2, xt, xw)
     sd = 1.0 * s.side
-    edges = (w(l3, -sd, sgn), 0.0, w(l3, -sd * s.xi_c0, sgn * (s.xi - xw + edge)),
-             w(l1 & xp.not_(below) & moving, w(entering, FLANK_IN, BOUNDARY),
-               w(l2 & moving, G6, w(l3, G7, 0))))
+    moving2 = l2 & (sgn != 0.0)
+    upper = Witness(w(l3, -sd, w(l2, sgn, 1.0)), 0.0,
+                    w(l3, -sd * s.xi_c0, w(l2, sgn * (base + w(pos, p.phi, p.Phi_b)),
+                                           base + p.Phi_b)),
+                    w(zone_l1, FLANK_IN, w(moving2, G6, w(l3, G7, 0))))
     fa, fb, fc = flank_law(p, s.xi_c0, sd)
     rf = w(s.rel_on, -1.0, 1.0)
-    fric = l2 & on & moving
-    second = (w(fric, 0.0, rf * fa), w(fric, -sgn, rf * fb), w(fric, 0.0, rf * fc),
-              w(fric, STICK, w(l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0)))
-    return up, down, spring, leave, edges, second
+    fric = l2 & on & (sgn != 0.0)
+    press_t = l3 & xp.not_(s.rel_on) & uni
+    second = Witness(w(zone_l1, -1.0, w(fric, 0.0, w(press_t, sd, rf * fa))),
+                     w(zone_l1 | press_t, 0.0, w(fric, -sgn, rf * fb)),
+                     w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
+                     w(zone_l1, FLANK_IN, w(fric, STICK, w(
+                         l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
+    return up, down, spring, leave, upper, second
 
 
 def blocked(loc, dw):
-    """Resting on a face (l2) with the mismatch dw [rad/s] stuck at zero: nothing moves it."""
+    """Resting on a face (l2) with the mismatch dw [rad/s] stuck at zero."""
     return (loc == L2) & (dw == 0.0)
 
 
@@ -249,46 +360,124 @@ def engaged_now(s, p):
     return (s.x >= p.x_f) & (abs(s.dw) <= p.omega_tol)
 
 
-def jump(s, tag, a, c, p, xp=SCALAR):
-    """
-    Jump of the witness ``(a, ., c, tag)`` that fired at ``s``: ``(state, guard or 0)``.
+CORNER = 1e-11     # rad: xi'+ this close to a tooth corner is at the corner
 
-    g1 enters l2 (x0 reached over a tooth, or a flank met before the overlap ends), g2/g3 l3
-    (a flank met inside the overlap), g4/g5 l3 from l2, g6/g8 leave l2 for l1, g7 leaves l3,
-    g9 falls back from l3 onto the face, g10 engages (Table 2).  In l2 the face spring starts
-    where the contact begins (unilateral, docs/model.md decision 2) or at x0 (printed).
+
+def on_tooth(xw, dw, p, xp=SCALAR):
+    """
+    Eq. 17: a gear tooth under the sleeve's at ``xi'+`` [rad].
+
+    At a corner (within CORNER, below which no step size can tell the two apart) the
+    direction of dw decides: onto the tooth is the tooth, into the gap is the gap.
+    """
+    at_lo = abs(xw - p.Phi_b) <= CORNER
+    at_hi = (xw <= CORNER) | (p.phi - xw <= CORNER)
+    return ((at_lo & (dw >= 0.0)) | (at_hi & (dw < 0.0))
+            | (xp.not_(at_lo | at_hi) & (xw > p.Phi_b)))
+
+
+def jump(s, w_hit, p, u, xp=SCALAR):
+    """
+    Jump of the witness ``w_hit`` that fired at ``s``: ``(state, guard or 0)``.
+
+    g1 enters l2 (x0 reached over a tooth), g2/g3 l3 (a flank met beyond x0: with the
+    unilateral law also inside the overlap, where the printed reading goes to l2), g4/g5 l3
+    from l2 (printed only), g6/g8 leave l2 for l1, g7 leaves l3, g9 leaves the flank when
+    the sleeve slides back (to l1 below x0; printed: to l2 below x0 + x_fed), g10 engages
+    (Table 2).  Every unilateral contact starts at zero compression.  On the face ``side``
+    keeps the slip direction while dw = 0 (0: stuck): set where the face is met, where dw
+    comes to 0 (STICK) and where the torque overcomes the friction (SLIP).
     """
     w, x, dw, loc = xp.where, s.x, s.dw, s.loc
+    tag, a, c = w_hit.tag, w_hit.a, w_hit.c
     xfed = p.x0 + p.x_fed
     uni = p.unilateral
     engaged = engaged_now(s, p)
     flank = (tag == FLANK_IN) & (x >= p.x0)
     xw = wrap(s.xi, p.phi, xp)
-    tooth = xw >= p.Phi_b                        # Eq. 17: a gear tooth under the sleeve's
-    face = ((tag == X0_UP) & tooth) | (flank & (x <= xfed)) | (tag == G9)
-    side = flank & (x > xfed)
+    tooth = on_tooth(xw, dw, p, xp)
+    g9 = tag == G9
+    face = ((tag == X0_UP) & tooth) | (((flank & (x <= xfed)) | g9) & (not uni))
+    side = flank & ((x > xfed) | uni)
     g45 = tag == G45
     leave_face = (tag == G8) | (tag == G6)
+    leave_flank = g9 & uni
     g7 = tag == G7
-    xf = tag == XF_ARRIVE
+    xf = tag == XF_PRESS
     rel_release = tag == REL_RELEASE
     eng = ((g7 & (not uni) & engaged) | (rel_release & engaged)
            | (xf & ((loc == L1) | xp.not_(s.rel_on)) & engaged))
     g7 = g7 & xp.not_(eng)
-    x_c0 = xp.maximum(p.x0, x) if uni else p.x0 + 0.0 * x
     lead = dw >= 0.0
-    ax_on = w(eng | leave_face | g45 | (tag == AX_RELEASE) | (tag == AX_EXIT), False,
-              w(face, face_force(x, s.v, x_c0, p) >= 0.0,
-                w((tag == XI_ARRIVE) | (tag == AX_CONTACT) | xf, True, s.ax_on)))
+    ax_release = tag == AX_RELEASE
+    ax_off = eng | leave_face | leave_flank | g45 | ax_release | (tag == AX_EXIT)
+    ax_on = w(ax_off, False,
+              w(face, face_force(x, s.v, p) >= 0.0,
+                w((tag == XI_PRESS) | (tag == AX_CONTACT) | xf, True, s.ax_on)))
+    sg = stop_sign(s, p, xp)
+    rel_off = eng | face | g7 | rel_release | leave_flank
+    a_rel, _ = accelerations(p, u)
+    slip = w(a_rel > 0.0, 1, w(a_rel < 0.0, -1, 0))
+    face_side = rest_side(s, p, u, xp)               # at dw = 0 on the face
+    l2_side = w(face, w(dw != 0.0, 0, face_side), w(tag == STICK, face_side,
+                                                    w(tag == SLIP, slip, s.side)))
     new = State(s.t, w(eng, p.x_f, x), w(eng, 0.0, s.v), s.xi,
                 w(eng | (tag == STICK), 0.0, dw), s.th_c, s.w_c,
-                w(eng, L4, w(face, L2, w(side | g45, L3, w(leave_face | g7, L1, loc)))),
+                w(eng, L4, w(face, L2, w(side | g45, L3, w(leave_face | g7 | leave_flank, L1,
+                                                           loc)))),
                 ax_on,
-                w(eng | face | g7 | rel_release, False,
-                  w(side | g45 | (tag == REL_CONTACT), True, s.rel_on)),
+                w(rel_off, False, w(side | g45 | (tag == REL_CONTACT), True, s.rel_on)),
                 w(side, a * c, w(g45, s.xi - xw + w(lead, p.Phi_b, p.phi), s.xi_c0)),
-                w(side, w(dw > 0.0, 1, -1), w(g45, w(lead, 1, -1), s.side)),
-                w(face, x_c0, s.x_c0))
-    guard = w(eng, 10, w(face, w(tag == G9, 9, 1), w(side, w(dw > 0.0, 2, 3),
-              w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(g7, 7, 0)))))))
+                w(side, w(a > 0.0, 1, -1), w(g45, w(lead, 1, -1), l2_side)),
+                w(ax_release, sg * (x - stop_level(s, p, xp)), w(ax_off | face, 0.0, s.d_y)),
+                w(rel_release, s.side * (s.xi - s.xi_c0), w(rel_off | side, 0.0, s.y_t)))
+    guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
+              w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
+                  g7, 7, w(leave_flank, 9, 0))))))))
     return new, guard
+
+
+def energy(s, p):
+    """
+    Mechanical energy [J] stored in a state: kinetic, plus every contact spring's.
+
+    A spring that let go keeps its surface ``d_y`` or ``y_t`` deep (State); that energy is
+    stored until the parts leave the contact zone, where it is dissipated.
+    """
+    _, w_s, _, w_g = sleeve_gear(s, p)
+    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + p.J_g * w_g ** 2)
+    if s.loc == L4:
+        return e
+    if s.ax_on:
+        e += 0.5 * p.k * (s.x - stop_level(s, p)) ** 2
+    else:
+        e += 0.5 * p.k * s.d_y ** 2
+    if s.loc == L3 and s.rel_on:
+        e += 0.5 * p.k_t * (s.xi - s.xi_c0) ** 2
+    else:
+        e += 0.5 * p.k_t * s.y_t ** 2
+    return e
+
+
+def penetration(s, p):
+    """
+    How far [m, rad] the sleeve tooth is inside a gear tooth beyond the active contact.
+
+    The tooth region is ``x_s > x0`` with ``xi'+`` in ``(Phi_b, phi)``.  Returns ``(axial,
+    angular)`` excess depths: inside the region the sleeve may be as deep as the compression
+    of the contact holding it, the face's axially (l2) or a flank's in angle (l3).  It is
+    inside a tooth by more than that only where both are > 0.
+    """
+    if s.loc == L4:
+        return 0.0, 0.0
+    xw = wrap(s.xi, p.phi)
+    depth_x = s.x - p.x0
+    depth_a = min(xw - p.Phi_b, p.phi - xw)
+    if depth_x <= 0.0 or depth_a <= 0.0:
+        return 0.0, 0.0
+    allow_x = allow_a = 0.0
+    if s.loc == L2:
+        allow_x = (s.x - p.x0) if s.ax_on else s.d_y
+    if s.loc == L3:
+        allow_a = abs(s.xi - s.xi_c0) if s.rel_on else s.y_t
+    return depth_x - allow_x, depth_a - allow_a

@@ -49,6 +49,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
     n = xi0.size
     t_end = p.t_end if t_end is None else t_end
     osc = ha.oscillators(p)
+    _, a_c = ha.accelerations(p, ha.Inputs(0.0, p.T_s, p.T_g))
     out = BatchResult(np.full(n, 2), np.zeros(n, int), np.zeros(n, int), np.full(n, t_end))
     live, s, f, events = np.arange(0), _start(p, xi0[:0], dw0[:0]), F[:0], np.zeros(0, int)
     queued = 0
@@ -60,15 +61,16 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
             live, f = np.concatenate((live, new)), np.concatenate((f, F[new]))
             events = np.concatenate((events, np.zeros(new.size, int)))
         T = t_end - s.t
-        ax, rel = ha.channels(s, p, f, ARRAY)
-        t_ev, tag, a, c = next_events(ax, rel, ha.witnesses(s, p, ARRAY), T, osc)
-        hit = tag != 0
+        u = ha.Inputs(f, p.T_s, p.T_g)
+        ax, rel = ha.channels(s, p, u, ARRAY)
+        t_ev, hit_w = next_events(ax, rel, ha.witnesses(s, p, u, ARRAY), T, osc)
+        hit = hit_w.tag != 0
         dt = np.where(hit, t_ev, T)
         x, v, xi, dw = _channels_at(ax, rel, osc, dt)
         src = s.loc
         s = s._replace(t=np.where(hit, s.t + dt, t_end), x=x, v=v, xi=xi, dw=dw,
-                       th_c=s.th_c + s.w_c * dt)
-        s, guard = ha.jump(s, tag, a, c, p, ARRAY)
+                       th_c=s.th_c + dt * (s.w_c + 0.5 * a_c * dt), w_c=s.w_c + a_c * dt)
+        s, guard = ha.jump(s, hit_w, p, u, ARRAY)
         face, side = ha.impacts(src, s.loc, guard)
         out.face_impacts[live] += face
         out.side_impacts[live] += side

@@ -10,8 +10,9 @@ oscillator.
 """
 import numpy as np
 
-from .automaton import SLOT_CHANNEL
-from .channel import _DECADES_12, _REL_ZERO, Channel, Fast, T_TOL
+from .automaton import SLOT_CHANNEL, Witness
+from .channel import (_DECADES_12, _REL_ZERO, _SMALLEST, _T_ZERO, _TINY, Channel, Fast,
+                      T_TOL)
 from .xp import ARRAY
 
 BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
@@ -20,7 +21,7 @@ _SLOT_CH = np.array(SLOT_CHANNEL)
 
 def next_events(ax, rel, ws, T, osc):
     """
-    Each member's next event within (0, T]: time [s] (inf: none), tag (0: none), witness a, c.
+    Each member's next event within [0, T]: time [s] (inf: none) and its Witness (tag 0: none).
 
     Pairs (member, armed slot) fall into three groups by the transient their channel carries:
     none, the axial spring's, or the flank spring's (each group one oscillator).
@@ -67,8 +68,8 @@ def next_events(ax, rel, ws, T, osc):
             if w.any():
                 t_ev[mi[rows_by[g][w]]] = chans[g].past_root(w, t_ev[mi[rows_by[g][w]]])
     rows = np.arange(n)
-    return (t_ev, np.where(hit, tag[rows, slot], 0),
-            a[rows, slot], c[rows, slot])
+    return t_ev, Witness(a[rows, slot], b[rows, slot], c[rows, slot],
+                         np.where(hit, tag[rows, slot], 0))
 
 
 class _Pairs:
@@ -83,11 +84,22 @@ class _Pairs:
         A, B = self.a, self.b
         self.G = (A * self.p0 + B * self.p1 - self.c, A * self.p1 + 2.0 * B * self.p2,
                   A * self.p2)
-        self.g0 = A * q0 + B * qd0 - self.c
-        self.zero = _REL_ZERO * (abs(A * q0) + abs(B * qd0) + abs(self.c))
+        g0 = A * q0 + B * qd0 - self.c
         f = self.ch.fast
+        qdd, qddd = 2.0 * self.p2, 0.0 * A       # Channel.first_event, per pair
+        if f is not None:
+            edd, eddd = f.higher(*f.at(0.0))
+            qdd, qddd = qdd + self.kappa * edd, self.kappa * eddd
+        up = A * qd0 + B * qdd
+        at_zero = abs(g0) <= (_REL_ZERO * (abs(A * q0) + abs(B * qd0) + abs(self.c))
+                              + abs(up) * _T_ZERO)
+        self.now = at_zero & ((up > 0.0) | ((up == 0.0) & (A * qdd + B * qddd > 0.0)))
+        self.g0 = np.where(at_zero, 0.0, g0)
         self.gf = 0.0 * A if f is None else \
             abs(self.kappa) * (abs(A) * f.amp + abs(B) * f.ampd)
+        scale = abs(self.c) + abs(self.G[0]) + abs(self.G[1]) + abs(self.G[2])
+        self.has_tr = self.gf > _TINY * scale
+        self.phase = None if f is None else f.phase(A, B)     # Channel._transient_event
 
     def _channel(self, k, shape=None):
         sh = (lambda v: v[k]) if shape is None else (lambda v: v[k].reshape(shape))
@@ -107,21 +119,27 @@ class _Pairs:
     def poly_events(self):
         """Exact first up-crossings where there is no transient (inf where none)."""
         out = np.full(self.a.size, np.inf)
-        k = self.gf == 0.0
-        out[k] = _upcross(*(G[k] for G in self.G), 0.0, self.T[k], self.zero[k])
+        k = ~self.has_tr
+        G0, G1, G2, T = (v[k] for v in (*self.G, self.T))
+        t = _upcross(G0, G1, G2, 0.0, T, self.g0[k] < 0.0)
+        end = np.isinf(t) & (self.g0[k] < 0.0)
+        if end.any():                            # evaluated as the state will be
+            end[end] = self._g(np.nonzero(k)[0][end])(T[end]) >= 0.0
+        out[k] = np.where(end, T, t)             # the root rounded just past the end
+        out[self.now] = 0.0
         return out
 
     def transient_events(self, out, bound, members):
         """First up-crossings where the transient matters: scan, refine, then polynomial."""
         out = out.copy()
         f = self.ch.fast
-        tr = np.nonzero(self.gf != 0.0)[0]
+        tr = np.nonzero(self.has_tr & ~self.now)[0]
         if tr.size == 0:
             return out
         gf, T, G = self.gf[tr], self.T[tr], [v[tr] for v in self.G]
         if f.decay > 0.0:
             t_max = np.minimum(T, _DECADES_12 / f.decay)
-            floor = np.maximum(_quad_min_abs(*G, t_max), gf * 1e-12)
+            floor = np.maximum(np.maximum(_quad_min_abs(*G, t_max), gf * 1e-12), _SMALLEST)
             with np.errstate(divide='ignore'):
                 t_h = np.where(gf > floor, np.minimum(
                     T, np.maximum(0.0, np.log(gf / floor) / f.decay)), 0.0)
@@ -137,8 +155,9 @@ class _Pairs:
             k = tr[late]
             th = t_h[late]
             g = self._g(k)
-            at_h = armed[late] & (g(th) >= 0.0)
-            t = _upcross(*(v[late] for v in G), th, lim[late], 0.0)
+            g_h = g(th)
+            at_h = armed[late] & (g_h >= 0.0)
+            t = _upcross(*(v[late] for v in G), th, lim[late], armed[late] | (g_h < 0.0))
             lo, hi = np.maximum(th, t - 1e-9), np.minimum(T[late], t + 1e-9)
             ok = np.isfinite(t)
             glo = np.where(ok, g(np.where(ok, lo, 0.0)), 0.0)
@@ -153,7 +172,8 @@ class _Pairs:
     def _scan(self, tr, stop, h, bound, mem):
         """Sample each transient pair every h [s] up to ``stop``; refine the first crossing."""
         found = np.full(tr.size, np.inf)
-        armed = self.g0[tr] < -self.zero[tr]
+        armed = self.g0[tr] < 0.0
+        ph = self.phase[tr]
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
         t_prev, g_prev = np.zeros(tr.size), self.g0[tr].copy()
         act = np.nonzero(stop > 0.0)[0]
@@ -163,7 +183,7 @@ class _Pairs:
             B = BLOCKS[min(n_pass, len(BLOCKS) - 1)]
             j = np.arange(1, B + 1)
             k = tr[act]
-            tt = np.minimum((i0 + j) * h, stop[act, None])
+            tt = np.minimum(ph[act, None] + (i0 + j - 1) * h, stop[act, None])
             q, qd = self._channel(k, (-1, 1)).at(tt)
             G = self.a[k, None] * q + self.b[k, None] * qd - self.c[k, None]
             tp = np.concatenate((t_prev[act, None], tt[:, :-1]), axis=1)
@@ -253,20 +273,20 @@ def _quad_min_abs(G0, G1, G2, T):
                     np.minimum(np.minimum(abs(G0), abs(gT)), abs(gv)))
 
 
-def _upcross(G0, G1, G2, t0, T, zero):
-    """First root in (t0, T] with positive slope (channel._quad_upcross), inf where none."""
+def _upcross(G0, G1, G2, t0, T, armed):
+    """First up-crossing in (t0, T] (channel._quad_upcross, per element), inf where none."""
     with np.errstate(all='ignore'):
         lin = G2 == 0.0
         disc = G1 * G1 - 4.0 * G2 * G0
         qq = -0.5 * (G1 + np.copysign(np.sqrt(np.maximum(disc, 0.0)), G1))
-        quad = ~lin & (disc > 0.0)
+        quad = ~lin & (disc >= 0.0)
         ra = np.where(lin, np.where(G1 > 0.0, -G0 / G1, np.nan),
                       np.where(quad, qq / G2, np.nan))
         rb = np.where(quad & (qq != 0.0), G0 / qq, np.nan)
-    just_taken = (t0 == 0.0) & (abs(G0) <= zero)
+    touch = ~lin & (disc == 0.0) & (G2 < 0.0) & armed
 
     def ok(r):
-        return (r > t0) & (r <= T) & (G1 + 2.0 * G2 * r > 0.0) & ~(just_taken & (r < 1e-9))
+        return (r > t0) & (r <= T) & ((G1 + 2.0 * G2 * r > 0.0) | touch)
 
     first, second = np.fmin(ra, rb), np.fmax(ra, rb)
     return np.where(ok(first), first, np.where(ok(second), second, np.inf))

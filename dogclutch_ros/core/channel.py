@@ -12,17 +12,21 @@ friction of l2 couples the relative angle to the axial spring; that coupling is 
 scaled copy of the axial ``e`` (``kappa``), see :mod:`dogclutch_ros.core.automaton`.
 
 Witness functions are linear: ``g(t) = a q + b q' - c``.  An event is the first instant
-``g`` crosses from negative to non-negative.  On the polynomial part roots are exact; while
-the stiff transient matters it is scanned at a fraction of its natural period and the
-crossing is bracketed and refined to :data:`T_TOL`.
+``g`` crosses from negative to non-negative (or sits at zero at the start, moving up).  On
+the polynomial part roots are exact; while the stiff transient matters the witness is cut
+at the transient's extrema into pieces where it is monotone, so every crossing is
+bracketed, and refined to :data:`T_TOL`.
 """
 import math
 
 from .xp import SCALAR
 
-T_TOL = 1e-12      # s, width of the bracket an event time is refined to (needed: 1e-9)
-_REL_ZERO = 1e-12  # a witness this close to zero at t=0 is the event just taken
+T_TOL = 1e-14      # s, width of the bracket an event time is refined to (needed: 1e-9)
+_REL_ZERO = 1e-12  # a witness this close to zero at t = 0 is on its boundary,
+_T_ZERO = 4 * T_TOL   # and so is one that its own rate takes this long [s] to reach
+_TINY = 1e-280     # a transient this small next to the polynomial part has decayed away
 _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
+_SMALLEST = 5e-324             # a floor that cannot underflow to 0
 
 
 class Fast:
@@ -30,20 +34,23 @@ class Fast:
     Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``.
 
     ``w`` [rad/s] and ``zeta`` are numbers; ``e0``, ``ed0`` and the times may be arrays of a
-    batch (``xp`` ARRAY), except for :meth:`extrema`.
+    batch (``xp`` ARRAY), except for :meth:`extrema_iter`.
     """
 
     __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
-                 'C1', 'C2', 'xp')
+                 'C1', 'C2', 'xp', '_zeta')
 
     def __init__(self, e0, ed0, w, zeta, xp=SCALAR):
         self.xp = xp
         self.w = w
-        self.h = 0.5 / w                         # scan step: ~12 samples per period
+        self._zeta = zeta
+        self.h = 0.5 / w                         # sample step: ~12 samples per period
         if zeta < 1.0 - 1e-7:                    # underdamped
             self.kind = 0
             self.sig = zeta * w
             self.wd = w * math.sqrt(1.0 - zeta * zeta)
+            half = math.pi / self.wd             # a whole number of steps between extrema
+            self.h = half / math.ceil(half / self.h)
             self.A = e0
             self.B = (ed0 + self.sig * e0) / self.wd
             r = xp.hypot(self.A, self.B)
@@ -83,8 +90,19 @@ class Fast:
         x = xp.exp(-self.w * t)
         return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
 
-    def extrema(self, a, b, T, most=4):
-        """Return the times in (0, T) where ``a e + b e'`` is stationary (``most`` at most)."""
+    def higher(self, e, ed):
+        """Return ``(e'', e''')`` from ``(e, e')`` (the oscillator's own equation)."""
+        zw2, w2 = 2.0 * self._zeta * self.w, self.w * self.w
+        edd = -zw2 * ed - w2 * e
+        return edd, -zw2 * edd - w2 * ed
+
+    def extrema_iter(self, a, b):
+        """
+        Yield, in increasing order, the times > 0 where ``a e + b e'`` is stationary.
+
+        Between two of them it is monotone.  The underdamped response has one every half
+        damped period; the others have at most one.  The last value yielded is inf.
+        """
         k = self.kind
         if k == 0:
             A, B, s, wd = self.A, self.B, self.sig, self.wd
@@ -92,30 +110,66 @@ class Fast:
             Cb = a * B - b * (A * wd + s * B)
             P = Cb * wd - s * Ca                  # f' = e^{-st}(P cos + Q sin)
             Q = -Ca * wd - s * Cb
-            if P == 0.0 and Q == 0.0:
-                return []
-            t0 = math.atan2(P, -Q) / wd           # P cos + Q sin = 0
-            while t0 <= 0.0:
-                t0 += math.pi / wd
-            out = []
-            while t0 < T and len(out) < most:
-                out.append(t0)
-                t0 += math.pi / wd
-            return out
-        if k == 1:
+            if P != 0.0 or Q != 0.0:
+                half = math.pi / wd
+                t0 = math.atan2(P, -Q) / wd       # P cos + Q sin = 0
+                t0 -= half * math.floor(t0 / half)
+                i = 0 if t0 > 0.0 else 1
+                while True:
+                    yield t0 + i * half
+                    i += 1
+        elif k == 1:
             c1 = self.A * (a + b * self.s1) * self.s1
             c2 = self.B * (a + b * self.s2) * self.s2
-            if c1 == 0.0 or c2 == 0.0 or (c1 > 0) == (c2 > 0):
-                return []
-            t0 = math.log(-c2 / c1) / (self.s1 - self.s2)
-            return [t0] if 0.0 < t0 < T else []
-        w = self.w
-        C = a * self.A + b * (self.B - w * self.A)
-        D = a * self.B - b * w * self.B
-        if D == 0.0:
-            return []
-        t0 = (D - w * C) / (w * D)
-        return [t0] if 0.0 < t0 < T else []
+            if c1 != 0.0 and c2 != 0.0 and (c1 > 0) != (c2 > 0):
+                t0 = math.log(-c2 / c1) / (self.s1 - self.s2)
+                if t0 > 0.0:
+                    yield t0
+        else:
+            w = self.w
+            C = a * self.A + b * (self.B - w * self.A)
+            D = a * self.B - b * w * self.B
+            if D != 0.0:
+                t0 = (D - w * C) / (w * D)
+                if t0 > 0.0:
+                    yield t0
+        yield math.inf
+
+    def phase(self, a, b):
+        """
+        Return the first sample time in (0, h] [s] of the witness grid.
+
+        A grid of step ``h`` from there has every extremum of ``a e + b e'`` on it
+        (:meth:`extrema_iter`), so between samples the transient part is monotone.
+        """
+        xp, h = self.xp, self.h
+        if self.kind == 0:
+            A, B, s, wd = self.A, self.B, self.sig, self.wd
+            Ca = a * A + b * (B * wd - s * A)
+            Cb = a * B - b * (A * wd + s * B)
+            t0 = xp.atan2(Cb * wd - s * Ca, Ca * wd + s * Cb) / wd
+        elif self.kind == 1:
+            c1 = self.A * (a + b * self.s1) * self.s1
+            c2 = self.B * (a + b * self.s2) * self.s2
+            ok = c1 * c2 < 0.0
+            t0 = xp.where(ok, xp.log(xp.where(ok, -c2 / xp.where(ok, c1, 1.0), 1.0))
+                          / (self.s1 - self.s2), 0.0)
+        else:
+            w = self.w
+            C = a * self.A + b * (self.B - w * self.A)
+            D = a * self.B - b * w * self.B
+            t0 = xp.where(D != 0.0, (D - w * C) / (w * xp.where(D != 0.0, D, 1.0)), 0.0)
+        ph = t0 - h * xp.floor(t0 / h)
+        return xp.where(ph > 0.0, ph, h)
+
+    def extrema(self, a, b, T, most=4):
+        """Return the times in (0, T) where ``a e + b e'`` is stationary (``most`` at most)."""
+        out = []
+        for t in self.extrema_iter(a, b):
+            if t >= T or len(out) >= most:
+                break
+            out.append(t)
+        return out
 
 
 class Channel:
@@ -135,87 +189,111 @@ class Channel:
         e, ed = self.fast.at(t)
         return q + self.kappa * e, qd + self.kappa * ed
 
+    def derivs(self, t=0.0):
+        """Return the second and third derivatives of q at t (they decide a zero witness)."""
+        qdd, qddd = 2.0 * self.p2, 0.0
+        if self.fast is not None and self.kappa != 0.0:
+            e, ed = self.fast.at(t)
+            edd, eddd = self.fast.higher(e, ed)
+            qdd += self.kappa * edd
+            qddd += self.kappa * eddd
+        return qdd, qddd
+
     def first_event(self, ws, T):
         """
-        Earliest event among witnesses ``ws`` of this channel within (0, T].
+        Earliest event among witnesses ``ws`` of this channel within [0, T].
 
-        ``ws`` holds tuples whose items 1-3 are ``a, b, c`` of ``g = a q + b q' - c``; an event
-        is ``g`` crossing from < 0 to >= 0.  Returns ``(t, w)`` or ``(None, None)``.  The
-        transient is sampled once for all witnesses.
+        ``ws`` holds records with fields ``a, b, c`` of ``g = a q + b q' - c``; an event is
+        ``g`` crossing from < 0 to >= 0, or ``g`` at zero at t = 0 with its first non-zero
+        derivative pointing up (an event exactly on a step boundary).  Between consecutive
+        extrema of the transient part the witness is monotone where the polynomial part is
+        (:meth:`Fast.extrema_iter`), so those pieces bracket every crossing, grazing ones
+        too.  Returns ``(t, w)`` or ``(None, None)``.
         """
         q0, qd0 = self.at(0.0)
+        derivs = None
         fast = self.fast
         best_t, best_w = None, None
-        scan = []                                  # [w, a, b, c, t_h, armed, g_prev, G]
         for w in ws:
-            a, b, c = w[1], w[2], w[3]
-            G = (a * self.p0 + b * self.p1 - c, a * self.p1 + 2.0 * b * self.p2, a * self.p2)
+            a, b, c = w.a, w.b, w.c
             g0 = a * q0 + b * qd0 - c
-            zero = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
+            scale = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
+            if b != 0.0 or abs(g0) <= scale + abs(a * qd0) * _T_ZERO:
+                if derivs is None:
+                    derivs = self.derivs()
+                qdd, qddd = derivs
+                up = a * qd0 + b * qdd
+                if abs(g0) <= scale + abs(up) * _T_ZERO:      # on its boundary
+                    if up > 0.0 or (up == 0.0 and a * qdd + b * qddd > 0.0):
+                        best_t, best_w = 0.0, w      # and moving in: now
+                        break
+                    g0 = 0.0
+            lim = T if best_t is None else best_t
+            G = (a * self.p0 + b * self.p1 - c, a * self.p1 + 2.0 * b * self.p2, a * self.p2)
             gf = 0.0 if fast is None else \
                 abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
-            if gf == 0.0:
-                t = _quad_upcross(*G, 0.0, T, zero)
-                if t is not None and (best_t is None or t < best_t):
-                    best_t, best_w = t, w
-                continue
-            # Past t_h the transient is smaller than the polynomial part can come to zero
-            # (judged only where the transient is above 1e-12 of itself, so a far root of
-            # the polynomial does not stretch the scan): only the polynomial can then cross.
-            t_h = T
-            if fast.decay > 0.0:
-                t_max = min(T, _DECADES_12 / fast.decay)
-                floor = max(_quad_min_abs(*G, t_max), gf * 1e-12)
-                t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
-            scan.append([w, a, b, c, t_h, g0 < -zero, g0, G])
-        if scan:
-            best_t, best_w = self._scan(scan, T if best_t is None else best_t, best_t, best_w)
+            if not gf > _TINY * (abs(c) + abs(G[0]) + abs(G[1]) + abs(G[2])):
+                t = _quad_upcross(*G, 0.0, lim, g0 < 0.0)
+                if t is None and g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0:
+                    t = lim                      # the root rounded just past the end
+            else:
+                t = self._transient_event(a, b, c, G, gf, g0, T, lim)
+            if t is not None and (best_t is None or t < best_t):
+                best_t, best_w = t, w
         if best_t is not None:                   # only the winner needs to be past its root
-            best_t = self._hi_side(best_t, best_w[1], best_w[2], best_w[3], T)
+            best_t = self._hi_side(best_t, best_w.a, best_w.b, best_w.c, T)
         return best_t, best_w
 
-    def _scan(self, scan, T, best_t, best_w):
-        """Sample the transient up to each witness' horizon, then solve the polynomial."""
-        h = self.fast.h
-        t_stop = min(T, max(e[4] for e in scan))
-        t_prev, i = 0.0, 0
-        while t_prev < t_stop and (best_t is None or t_prev < best_t):
-            i += 1
-            t = min(i * h, t_stop)
-            q, qd = self.at(t)
-            for e in scan:
-                if t_prev >= e[4]:
-                    continue
-                a, b, c = e[1], e[2], e[3]
-                gt = a * q + b * qd - c
-                if gt >= 0.0:
-                    if e[5]:
-                        tr = _refine(self._g(a, b, c), t_prev, e[6], t, gt)
-                        if best_t is None or tr < best_t:
-                            best_t, best_w = tr, e[0]
-                else:
-                    e[5] = True
-                e[6] = gt
-            t_prev = t
-        for e in scan:
-            w, a, b, c, t_h, armed, _, G = e
-            lim = T if best_t is None else best_t
-            if t_h >= lim:
-                continue
-            g = self._g(a, b, c)
-            if armed and g(t_h) >= 0.0:           # crossed exactly at the horizon
-                tr = t_h
-            else:
-                tr = _quad_upcross(*G, t_h, lim, 0.0)
-                if tr is None:
-                    continue
-                lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
-                glo, ghi = g(lo), g(hi)
-                if glo < 0.0 <= ghi:
-                    tr = _refine(g, lo, glo, hi, ghi)
-            if best_t is None or tr < best_t:
-                best_t, best_w = tr, w
-        return best_t, best_w
+    def _transient_event(self, a, b, c, G, gf, g0, T, lim):
+        """
+        First up-crossing in (0, lim] where the transient matters.
+
+        The witness is sampled on the transient's grid (:meth:`Fast.phase`, every extremum
+        on it), so each piece between samples is one where the transient part is monotone;
+        past the horizon ``t_h`` only the polynomial part can cross.
+        """
+        fast = self.fast
+        t_h = T
+        if fast.decay > 0.0:
+            # Past t_h the transient is smaller than the polynomial part can come to zero
+            # (judged only where the transient is above 1e-12 of itself, so a far root of
+            # the polynomial does not stretch the search).
+            t_max = min(T, _DECADES_12 / fast.decay)
+            floor = max(_quad_min_abs(*G, t_max), gf * 1e-12, _SMALLEST)
+            t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
+        g = self._g(a, b, c)
+        kap = self.kappa
+
+        def parts(t):                            # polynomial and transient part of g
+            e, ed = fast.at(t)
+            return G[0] + t * (G[1] + t * G[2]), kap * (a * e + b * ed)
+
+        stop = min(t_h, lim)
+        cut = -G[1] / (2.0 * G[2]) if G[2] != 0.0 else 0.0   # where the polynomial turns
+        armed = g0 < 0.0
+        prev = (0.0,) + parts(0.0)
+        ph, h = fast.phase(a, b), fast.h
+        k = 0
+        while prev[0] < stop:
+            t = min(ph + k * h, stop)
+            k += 1
+            for tc in ((cut, t) if prev[0] < cut < t else (t,)):
+                nxt = (tc,) + parts(tc)
+                hit, armed = _piece(parts, g, prev, nxt, armed)
+                if hit is not None:
+                    return hit
+                prev = nxt
+        if t_h >= lim:
+            return None
+        g_h = g(t_h)
+        if armed and g_h >= 0.0:                  # crossed exactly at the horizon
+            return t_h
+        tr = _quad_upcross(*G, t_h, lim, armed or g_h < 0.0)
+        if tr is None:
+            return None
+        lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
+        glo, ghi = g(lo), g(hi)
+        return _refine(g, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
     def _g(self, a, b, c):
         def g(t):
@@ -264,24 +342,57 @@ def _quad_min_abs(G0, G1, G2, T):
     return min(abs(v) for v in vals)
 
 
-def _quad_upcross(G0, G1, G2, t0, T, zero):
-    """First root in (t0, T] of G0 + G1 t + G2 t^2 with positive slope, or None."""
+def _quad_upcross(G0, G1, G2, t0, T, armed=True):
+    """
+    First up-crossing in (t0, T] of G0 + G1 t + G2 t^2, or None.
+
+    A root with positive slope is one; so is a double root where the parabola only touches
+    zero from below.  With ``armed`` False the parabola is at or above zero at t0, so a
+    root there that it only touches is not an event.
+    """
     if G2 == 0.0:
         if G1 <= 0.0:
             return None
-        roots = (-G0 / G1,)
-    else:
-        disc = G1 * G1 - 4.0 * G2 * G0
-        if disc <= 0.0:
-            return None
-        qq = -0.5 * (G1 + math.copysign(math.sqrt(disc), G1))
-        roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
+        r = -G0 / G1
+        return r if t0 < r <= T else None
+    disc = G1 * G1 - 4.0 * G2 * G0
+    if disc < 0.0:
+        return None
+    qq = -0.5 * (G1 + math.copysign(math.sqrt(disc), G1))
+    roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
     for r in roots:
-        if t0 < r <= T and G1 + 2.0 * G2 * r > 0.0:
-            if t0 == 0.0 and abs(G0) <= zero and r < 1e-9:
-                continue                       # the event this segment starts from
+        if t0 < r <= T and (G1 + 2.0 * G2 * r > 0.0 or (disc == 0.0 and G2 < 0.0 and armed)):
             return r
     return None
+
+
+def _piece(parts, g, lo, hi, armed, depth=0):
+    """
+    Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
+
+    ``lo``, ``hi`` are ``(t, polynomial part, transient part)``.  Where both parts move the
+    same way g is monotone and its end values decide; where they move apart the bounds of
+    their sum decide, or the piece is halved.  ``armed``: g was < 0 before ``lo``.
+    """
+    t0, P0, H0 = lo
+    t1, P1, H1 = hi
+    g0, g1 = P0 + H0, P1 + H1
+    if max(P0, P1) + max(H0, H1) < 0.0:
+        return None, True
+    if min(P0, P1) + min(H0, H1) >= 0.0:
+        return None, armed
+    if (P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL:
+        if g1 >= 0.0 and (g0 < 0.0 or armed):
+            if g0 >= 0.0:
+                return t0, armed
+            return _refine(g, t0, g0, t1, g1), armed
+        return None, armed or g1 < 0.0 or g0 < 0.0
+    tm = 0.5 * (t0 + t1)
+    mid = (tm,) + parts(tm)
+    hit, armed = _piece(parts, g, lo, mid, armed, depth + 1)
+    if hit is not None:
+        return hit, armed
+    return _piece(parts, g, mid, hi, armed, depth + 1)
 
 
 def _refine(g, lo, glo, hi, ghi):
@@ -290,7 +401,7 @@ def _refine(g, lo, glo, hi, ghi):
     for _ in range(200):
         if hi - lo <= T_TOL:
             break
-        t = (lo * ghi - hi * glo) / (ghi - glo)
+        t = (lo * ghi - hi * glo) / (ghi - glo) if ghi != glo else lo
         if not lo < t < hi:
             t = 0.5 * (lo + hi)
         gt = g(t)

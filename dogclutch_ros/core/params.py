@@ -72,6 +72,10 @@ SPECS = (
        'side contact damping d_t (Eq. 21); default d r^2'),
     _s('mu', 0.1, '-', 1, 0.0, _INF, False, 'face friction coefficient mu (Eq. 26-27)'),
     _s('F_act', 150.0, 'N', 1, _INF, _INF, False, 'actuator force F_act held constant'),
+    _s('T_s', 0.0, 'N m', 1, _INF, _INF, False,
+       'sleeve-side shaft torque T_s (drive motor) held constant'),
+    _s('T_g', 0.0, 'N m', 1, _INF, _INF, False,
+       'gear-side shaft torque T_g (drag or load) held constant'),
     _s('x_s_i', 0.0, 'm', 1, _INF, _INF, False,
        'start position x_s,i = back-end stop; must be below x0'),
     _s('v_s0', 0.0, 'm/s', 1, _INF, _INF, False, 'initial sleeve speed'),
@@ -140,6 +144,8 @@ class Params:
     d_t: float
     mu: float
     F_act: float
+    T_s: float
+    T_g: float
     x_s_i: float
     v_s0: float
     xi0: float

@@ -76,6 +76,7 @@ class Simulator:
         # at the step ends would miss them).
         self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
+        self.u = ha.Inputs(params.F_act, params.T_s, params.T_g)   # of the last advance
 
     def reset(self, params=None):
         """Restart from the initial conditions (of new params if given)."""
@@ -83,33 +84,43 @@ class Simulator:
 
     @property
     def blocked(self):
-        """Resting on a face with the mismatch stuck at zero: nothing can change dw."""
-        return ha.blocked(self.state.loc, self.state.dw)
+        """Resting on a face with the mismatch stuck at zero and no torque to move it."""
+        a_rel, _ = ha.accelerations(self.p, self.u)
+        return bool(ha.blocked(self.state.loc, self.state.dw)) and a_rel == 0.0
 
-    def advance(self, dt, F_act, stop_when_done=False):
+    def advance(self, dt, F_act, stop_when_done=False, T_s=0.0, T_g=0.0):
         """
-        Advance by ``dt`` [s] with actuator force ``F_act`` [N] held.
+        Advance by ``dt`` [s] with the inputs held.
 
+        ``F_act`` [N] is the actuator force, ``T_s`` (sleeve side) and ``T_g`` (gear side)
+        [N m] the shaft torques.
         Returns the transitions taken inside the step, each at its own time.  With
-        ``stop_when_done`` the step ends early at engagement or when blocked.
+        ``stop_when_done`` the step ends early at engagement or when blocked for good.
+        More than ``MAX_EVENTS`` events in one step raise :class:`ZenoError`.
         """
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f'step dt = {dt!r} s must be finite and >= 0')
-        if not math.isfinite(F_act):
-            raise ValueError(f'actuator force F_act = {F_act!r} N is not finite')
+        for name, val, unit in (('actuator force F_act', F_act, 'N'),
+                                ('sleeve torque T_s', T_s, 'N m'),
+                                ('gear torque T_g', T_g, 'N m')):
+            if not math.isfinite(val):
+                raise ValueError(f'{name} = {val!r} {unit} is not finite')
         p, tally = self.p, self.tally
-        s = self.state
+        u = self.u = ha.Inputs(F_act, T_s, T_g)
+        a_c = ha.accelerations(p, u)[1]
+        s = ha.settle(self.state, p, u)
         t_end = s.t + dt
         out = []
         events = self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
-            ax, rel = self._channels(s, F_act)
-            ws = [(ch,) + w for ch, w in zip(SLOT_CHANNEL, ha.witnesses(s, p)) if w[3]]
-            t_ev, hit = ax.first_event([w for w in ws if w[0] == 0], T)
-            t_rel, w_rel = rel.first_event([w for w in ws if w[0] == 1],
-                                           T if t_ev is None else t_ev)
+            ax, rel = self._channels(s, u)
+            ws = ha.witnesses(s, p, u)
+            t_ev, hit = ax.first_event([w for ch, w in zip(SLOT_CHANNEL, ws)
+                                        if w.tag and ch == 0], T)
+            t_rel, w_rel = rel.first_event([w for ch, w in zip(SLOT_CHANNEL, ws)
+                                            if w.tag and ch == 1], T if t_ev is None else t_ev)
             if t_rel is not None and (t_ev is None or t_rel < t_ev):
                 t_ev, hit = t_rel, w_rel
             if t_ev is None:
@@ -117,13 +128,13 @@ class Simulator:
             self._account(s, ax, rel, t_ev)
             x, v = ax.at(t_ev)
             xi, dw = rel.at(t_ev)
-            s = ha.State(s.t + t_ev if hit is not None else t_end, x, v, xi, dw,
-                         s.th_c + s.w_c * t_ev, s.w_c, s.loc, s.ax_on, s.rel_on,
-                         s.xi_c0, s.side, s.x_c0)
+            s = s._replace(t=s.t + t_ev if hit is not None else t_end, x=x, v=v, xi=xi, dw=dw,
+                           th_c=s.th_c + t_ev * (s.w_c + 0.5 * a_c * t_ev),
+                           w_c=s.w_c + a_c * t_ev)
             if hit is None:
                 break
             src = s.loc
-            s, guard = ha.jump(s, hit[4], hit[1], hit[3], p)
+            s, guard = ha.jump(s, hit, p, u)
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
@@ -134,7 +145,8 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or ha.blocked(s.loc, s.dw)):
+            if stop_when_done and (s.loc == L4 or self.blocked):
+                self.state = s
                 break
         else:
             self.state = s
@@ -143,9 +155,9 @@ class Simulator:
         self.state = s
         return out
 
-    def _channels(self, s, F):
+    def _channels(self, s, u):
         """Return the automaton's two channels from ``s`` (automaton.channels) as Channels."""
-        (p0, p1, p2, ka, e0, ed0), (r0, r1, r2, kra, krf, f0, fd0) = ha.channels(s, self.p, F)
+        (p0, p1, p2, ka, e0, ed0), (r0, r1, r2, kra, krf, f0, fd0) = ha.channels(s, self.p, u)
         fast = Fast(e0, ed0, *self._osc[0]) if ka else None
         if krf:
             rel = Channel(r0, r1, r2, krf, Fast(f0, fd0, *self._osc[1]))
@@ -158,7 +170,7 @@ class Simulator:
         p, tally = self.p, self.tally
         tally.time_in[s.loc] += T
         if s.loc == L2 and s.ax_on:
-            f = ax.max_of(*ha.spring_law(p, s.x_c0), T)
+            f = ax.max_of(*ha.spring_law(p, p.x0), T)
             tally.peak_face_force = max(tally.peak_face_force, f)
             self.step_peak_F = max(self.step_peak_F, f)
         elif s.loc == L3 and s.rel_on:
@@ -166,14 +178,16 @@ class Simulator:
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
 
-    def outputs(self, F_act):
+    def outputs(self, F_act, T_s=0.0, T_g=0.0):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
-        return ha.contact_outputs(self.state, self.p, F_act)
+        return ha.contact_outputs(self.state, self.p, ha.Inputs(F_act, T_s, T_g))
 
     def run(self, t_end, F_act=None, until_done=True):
-        """Advance to ``t_end`` [s] in one go (stops early when engaged or blocked)."""
-        F = self.p.F_act if F_act is None else F_act
-        return self.advance(max(0.0, t_end - self.state.t), F, stop_when_done=until_done)
+        """Advance to ``t_end`` [s] in one go with the parameters' F_act, T_s, T_g held."""
+        p = self.p
+        F = p.F_act if F_act is None else F_act
+        return self.advance(max(0.0, t_end - self.state.t), F, stop_when_done=until_done,
+                            T_s=p.T_s, T_g=p.T_g)
 
     def outcome(self):
         """One of OUTCOMES: 'engaged', 'blocked' or 'not_engaged'."""

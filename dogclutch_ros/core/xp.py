@@ -18,6 +18,8 @@ def _where(cond, a, b):
 
 
 SCALAR = SimpleNamespace(where=_where, copysign=math.copysign, maximum=max, not_=operator.not_,
-                         exp=math.exp, cos=math.cos, sin=math.sin, hypot=math.hypot)
+                         exp=math.exp, cos=math.cos, sin=math.sin, hypot=math.hypot,
+                         atan2=math.atan2, floor=math.floor, log=math.log)
 ARRAY = SimpleNamespace(where=np.where, copysign=np.copysign, maximum=np.maximum,
-                        not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot)
+                        not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot,
+                        atan2=np.arctan2, floor=np.floor, log=np.log)

@@ -1,0 +1,118 @@
+"""
+Properties over thousands of random engagements, knife-edges included (test/engagements.py).
+
+At every transition and every tick end: no tooth inside a tooth beyond the active contact's
+compression, end stops hold, no energy from nowhere (stored <= initial + input work).
+Stepping in one go, in 1 ms ticks and in random steps gives the same transitions, and so
+does `dogclutch simulate --dt-out` (report.simulate).
+"""
+from dogclutch_ros import report
+from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import Simulator
+from engagements import draws, TICK
+import numpy as np
+import pytest
+
+N_TICKED = 10_000      # engagements checked at every event and tick
+N_STEPPED = 1_000      # engagements also stepped three ways
+TOL_X, TOL_A = 1e-9, 1e-9
+
+
+def _work(a, b, p, u):
+    """Work [J] of the held inputs between states a and b (Eq. 22-24 with T_s, T_g)."""
+    th_s0, _, th_g0, _ = ha.sleeve_gear(a, p)
+    th_s1, _, th_g1, _ = ha.sleeve_gear(b, p)
+    return u.F * (b.x - a.x) + u.T_s * (th_s1 - th_s0) + u.T_g * (th_g1 - th_g0)
+
+
+def violations(s, p, E0, W, u):
+    """List what is wrong with state s (empty if nothing)."""
+    bad = []
+    ex, ea = ha.penetration(s, p)
+    if ex > TOL_X and ea > TOL_A:
+        bad.append(f'inside a tooth by {ex:.3g} m, {ea:.3g} rad beyond the contact')
+    if s.loc == ha.L4:
+        if s.x != p.x_f:
+            bad.append(f'engaged at x = {s.x!r}')
+    else:
+        comp = s.d_y + TOL_X
+        if s.x > p.x_f + TOL_X and not (s.ax_on or s.x - p.x_f <= comp):
+            bad.append(f'through the front stop: x = {s.x:.9g} m')
+        if s.x < p.x_s_i - TOL_X and not (s.ax_on or p.x_s_i - s.x <= comp):
+            bad.append(f'through the back stop: x = {s.x:.9g} m')
+    E = ha.energy(s, p)
+    lock = 0.5 * u.F ** 2 / p.k if s.loc == ha.L4 else 0.0   # the lock sets x = x0 + h_t
+    if E - E0 - W > 1e-9 * (E0 + abs(W)) + 1e-12 + lock:
+        bad.append(f'energy created: {E - E0 - W:.3g} J (stored {E:.6g} J)')
+    return bad
+
+
+def run_ticked(d):
+    """Step a draw in 1 ms ticks, checking every state; return (problems, transitions)."""
+    p, u = d.p, d.u
+    sim = Simulator(p)
+    E0, W = ha.energy(sim.state, p), 0.0
+    out, trs = [], []
+    for _ in range(d.ticks):
+        prev = sim.state
+        for tr in sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g):
+            W += _work(prev, tr.state, p, u)
+            prev = tr.state
+            trs.append(tr)
+            out += [f'{d.kind} t={tr.state.t:.9f} l{tr.state.loc}: {v}'
+                    for v in violations(tr.state, p, E0, W, u)]
+        W += _work(prev, sim.state, p, u)
+        out += [f'{d.kind} t={sim.state.t:.9f} l{sim.state.loc}: {v}'
+                for v in violations(sim.state, p, E0, W, u)]
+        if out:
+            break
+    return out, trs
+
+
+@pytest.mark.parametrize('seed', range(10))
+def test_no_interpenetration_no_energy_from_nowhere_stops_hold(seed):
+    bad = []
+    for d in draws(seed, N_TICKED // 10):
+        problems, _ = run_ticked(d)
+        if problems:
+            bad.append(f'{problems[0]}  ({d.p})')
+    assert not bad, f'{len(bad)} of {N_TICKED // 10} engagements: ' + '\n'.join(bad[:5])
+
+
+def _same(a, b):
+    """Transition lists a and b agree (guards, locations, times to 1e-9 s)."""
+    if [(t.guard, t.src, t.dst) for t in a] != [(t.guard, t.src, t.dst) for t in b]:
+        return False
+    return all(abs(x.t - y.t) < 1e-9 for x, y in zip(a, b))
+
+
+@pytest.mark.parametrize('seed', range(100, 104))
+def test_step_size_does_not_change_the_transitions(seed):
+    rng = np.random.default_rng(seed)
+    bad = []
+    for d in draws(seed, N_STEPPED // 4):
+        p, u = d.p, d.u
+        t_end = d.ticks * TICK
+        _, ticked = run_ticked(d)
+        one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
+        sim = Simulator(p)
+        rand = []
+        while sim.state.t < t_end:
+            dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
+            rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
+        n = min(len(one), 40)            # long light bouncing is chaotic (docs/model.md)
+        if not (_same(one[:n], ticked[:n]) and _same(one[:n], rand[:n])):
+            bad.append(f'{d.kind}: {[t.guard for t in one][:12]} vs '
+                       f'{[t.guard for t in ticked][:12]} vs {[t.guard for t in rand][:12]}')
+    assert not bad, f'{len(bad)} of {N_STEPPED // 4}: ' + '\n'.join(bad[:5])
+
+
+@pytest.mark.parametrize('seed', range(200, 202))
+def test_simulate_dt_out_is_node_stepping(seed):
+    # `dogclutch simulate --dt-out 1e-3` steps as sim_node's 1 kHz ticks do
+    for d in draws(seed, 100):
+        p = d.p.replace(F_act=d.u.F, T_s=d.u.T_s, T_g=d.u.T_g, t_end=d.ticks * TICK)
+        _, ticked = run_ticked(d)
+        _, trans, _ = report.simulate(p, dt_out=TICK)
+        n = len(trans)
+        assert _same(trans, ticked[:n]), d
