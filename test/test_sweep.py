@@ -51,11 +51,23 @@ def test_reproducible_and_independent_of_workers():
 
 
 def test_no_face_impact_probability_agrees_with_eq_12_13():
-    p = case_params('case2')
+    # Eq. 12-13 predict the overlap covered before a flank is met: the printed reading,
+    # where a flank met inside the overlap is a face impact (g1)
+    p = case_params('case2', contact='printed')
     K = 360
     for r in sweep.run(p, [100.0, 300.0, 500.0], [100.0, 200.0], K, workers=2,
                        progress=False):
         assert abs(r['p_engaged_free'] - r['p_free_analytic']) <= 1.5 / K, r
+
+
+def test_a_flank_met_inside_the_overlap_is_no_face_impact():
+    # the default geometry: such a sleeve is in a side contact, so more shifts engage
+    # without a face impact than Eq. 12-13 predict
+    p = case_params('case2')
+    K = 120
+    res = sweep.run(p, [100.0, 500.0], [100.0], K, workers=2, progress=False)
+    assert all(r['p_engaged_free'] >= r['p_free_analytic'] - 1.5 / K for r in res), res
+    assert any(r['p_engaged_free'] > r['p_free_analytic'] + 5.0 / K for r in res), res
 
 
 def test_fig11_low_speed_probability_follows_boka():

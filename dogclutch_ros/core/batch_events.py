@@ -99,7 +99,8 @@ class _Pairs:
             abs(self.kappa) * (abs(A) * f.amp + abs(B) * f.ampd)
         scale = abs(self.c) + abs(self.G[0]) + abs(self.G[1]) + abs(self.G[2])
         self.has_tr = self.gf > _TINY * scale
-        self.phase = None if f is None else f.phase(A, B)     # Channel._transient_event
+        self.grid = None if f is None else \
+            f.grid(A, B, (self.G[1] == 0.0) & (self.G[2] == 0.0))  # Channel._transient_event
 
     def _channel(self, k, shape=None):
         sh = (lambda v: v[k]) if shape is None else (lambda v: v[k].reshape(shape))
@@ -147,7 +148,7 @@ class _Pairs:
             t_h = T
         mem = members[tr]
         lim = np.minimum(bound[mem], T)
-        found, armed = self._scan(tr, np.minimum(t_h, lim), f.h, bound, mem)
+        found, armed = self._scan(tr, np.minimum(t_h, lim), bound, mem)
         out[tr] = np.minimum(out[tr], found)
         lim = np.minimum(np.minimum(bound[mem], T), found)
         late = np.nonzero(t_h < lim)[0]          # only the polynomial can cross past t_h
@@ -169,11 +170,11 @@ class _Pairs:
             out[k] = np.minimum(out[k], t)
         return out
 
-    def _scan(self, tr, stop, h, bound, mem):
-        """Sample each transient pair every h [s] up to ``stop``; refine the first crossing."""
+    def _scan(self, tr, stop, bound, mem):
+        """Sample each transient pair on its grid up to ``stop``; refine the first crossing."""
         found = np.full(tr.size, np.inf)
         armed = self.g0[tr] < 0.0
-        ph = self.phase[tr]
+        ph, h = (v[tr] for v in self.grid)
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
         t_prev, g_prev = np.zeros(tr.size), self.g0[tr].copy()
         act = np.nonzero(stop > 0.0)[0]
@@ -183,7 +184,7 @@ class _Pairs:
             B = BLOCKS[min(n_pass, len(BLOCKS) - 1)]
             j = np.arange(1, B + 1)
             k = tr[act]
-            tt = np.minimum(ph[act, None] + (i0 + j - 1) * h, stop[act, None])
+            tt = np.minimum(ph[act, None] + (i0 + j - 1) * h[act, None], stop[act, None])
             q, qd = self._channel(k, (-1, 1)).at(tt)
             G = self.a[k, None] * q + self.b[k, None] * qd - self.c[k, None]
             tp = np.concatenate((t_prev[act, None], tt[:, :-1]), axis=1)

@@ -27,6 +27,7 @@ _T_ZERO = 4 * T_TOL   # and so is one that its own rate takes this long [s] to r
 _TINY = 1e-280     # a transient this small next to the polynomial part has decayed away
 _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
 _SMALLEST = 5e-324             # a floor that cannot underflow to 0
+_LONG = 1e30                   # s, a grid step longer than any step
 
 
 class Fast:
@@ -38,19 +39,21 @@ class Fast:
     """
 
     __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
-                 'C1', 'C2', 'xp', '_zeta')
+                 'h_const', 'C1', 'C2', 'xp', '_zeta')
 
     def __init__(self, e0, ed0, w, zeta, xp=SCALAR):
         self.xp = xp
         self.w = w
         self._zeta = zeta
         self.h = 0.5 / w                         # sample step: ~12 samples per period
+        self.h_const = _LONG                     # step where the polynomial part is constant
         if zeta < 1.0 - 1e-7:                    # underdamped
             self.kind = 0
             self.sig = zeta * w
             self.wd = w * math.sqrt(1.0 - zeta * zeta)
             half = math.pi / self.wd             # a whole number of steps between extrema
             self.h = half / math.ceil(half / self.h)
+            self.h_const = half
             self.A = e0
             self.B = (ed0 + self.sig * e0) / self.wd
             r = xp.hypot(self.A, self.B)
@@ -135,14 +138,17 @@ class Fast:
                     yield t0
         yield math.inf
 
-    def phase(self, a, b):
+    def grid(self, a, b, const):
         """
-        Return the first sample time in (0, h] [s] of the witness grid.
+        Return ``(t1, h)`` [s]: the witness grid, first sample in (0, h] and step h.
 
-        A grid of step ``h`` from there has every extremum of ``a e + b e'`` on it
-        (:meth:`extrema_iter`), so between samples the transient part is monotone.
+        The grid has every extremum of ``a e + b e'`` on it (:meth:`extrema_iter`), so
+        between samples the transient part is monotone.  Where the polynomial part is
+        constant (``const``) that makes the witness monotone and the extrema suffice;
+        elsewhere the step is ~1/12 of a period.
         """
-        xp, h = self.xp, self.h
+        xp = self.xp
+        h = xp.where(const, self.h_const, self.h)
         if self.kind == 0:
             A, B, s, wd = self.A, self.B, self.sig, self.wd
             Ca = a * A + b * (B * wd - s * A)
@@ -160,7 +166,7 @@ class Fast:
             D = a * self.B - b * w * self.B
             t0 = xp.where(D != 0.0, (D - w * C) / (w * xp.where(D != 0.0, D, 1.0)), 0.0)
         ph = t0 - h * xp.floor(t0 / h)
-        return xp.where(ph > 0.0, ph, h)
+        return xp.where(ph > 0.0, ph, h), h
 
     def extrema(self, a, b, T, most=4):
         """Return the times in (0, T) where ``a e + b e'`` is stationary (``most`` at most)."""
@@ -272,7 +278,7 @@ class Channel:
         cut = -G[1] / (2.0 * G[2]) if G[2] != 0.0 else 0.0   # where the polynomial turns
         armed = g0 < 0.0
         prev = (0.0,) + parts(0.0)
-        ph, h = fast.phase(a, b), fast.h
+        ph, h = fast.grid(a, b, (G[1] == 0.0) & (G[2] == 0.0))
         k = 0
         while prev[0] < stop:
             t = min(ph + k * h, stop)

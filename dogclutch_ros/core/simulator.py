@@ -107,7 +107,7 @@ class Simulator:
                 raise ValueError(f'{name} = {val!r} {unit} is not finite')
         p, tally = self.p, self.tally
         u = self.u = ha.Inputs(F_act, T_s, T_g)
-        a_c = ha.accelerations(p, u)[1]
+        a_rel, a_c = ha.accelerations(p, u)
         s = ha.settle(self.state, p, u)
         t_end = s.t + dt
         out = []
@@ -145,8 +145,7 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or self.blocked):
-                self.state = s
+            if stop_when_done and (s.loc == L4 or (ha.blocked(s.loc, s.dw) and a_rel == 0.0)):
                 break
         else:
             self.state = s
