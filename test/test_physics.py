@@ -241,3 +241,17 @@ def test_a_torque_above_the_friction_limit_slips_the_face():
     assert sim.state.dw < 0.0 and not sim.blocked
     assert abs(sim.state.dw) == pytest.approx(
         (T / p.J_s - limit / p.J_red) * 0.005, rel=1e-3)
+
+
+def test_a_step_that_cannot_finish_is_refused_and_leaves_the_state():
+    # a work budget per advance: a contact far too stiff for its mass ends the step with
+    # one clear error instead of hanging (issue 11); the state is the one before the step
+    from dogclutch_ros.core.simulator import ZenoError
+    import dataclasses
+    p = case_params('case1', v_s0=0.5, x_s_i=0.0099)
+    sim = Simulator(dataclasses.replace(p, k=1e50))   # past the checks of the table
+    sim.MAX_SAMPLES = 20_000
+    before = sim.state
+    with pytest.raises(ZenoError, match='witness samples'):
+        sim.advance(1e-3, p.F_act)
+    assert sim.state == before

@@ -30,6 +30,26 @@ _SMALLEST = 5e-324             # a floor that cannot underflow to 0
 _LONG = 1e30                   # s, a grid step longer than any step
 
 
+class ZenoError(RuntimeError):
+    """A step cannot finish: too many events, or too much work to find them."""
+
+
+class Budget:
+    """Witness samples one advance may still take; past them the step cannot finish."""
+
+    __slots__ = ('left',)
+
+    def __init__(self, samples):
+        self.left = samples
+
+    def spend(self, n):
+        """Take n samples; raise ZenoError when there are none left."""
+        self.left -= n
+        if self.left < 0:
+            raise ZenoError('the contact transients need more witness samples than one '
+                            'step may take (stiffness against mass far out of range?)')
+
+
 class Fast:
     """
     Homogeneous response ``e'' + 2 zeta w e' + w^2 e = 0`` from ``e(0), e'(0)``.
@@ -181,10 +201,11 @@ class Fast:
 class Channel:
     """``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` for one coordinate (SI units)."""
 
-    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast')
+    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast', 'budget')
 
-    def __init__(self, p0, p1, p2, kappa=0.0, fast=None):
+    def __init__(self, p0, p1, p2, kappa=0.0, fast=None, budget=None):
         self.p0, self.p1, self.p2, self.kappa, self.fast = p0, p1, p2, kappa, fast
+        self.budget = budget if budget is not None else Budget(float('inf'))
 
     def at(self, t):
         """Return ``(q(t), q'(t))``."""
@@ -269,8 +290,10 @@ class Channel:
             t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
         g = self._g(a, b, c)
         kap = self.kappa
+        spend = self.budget.spend
 
         def parts(t):                            # polynomial and transient part of g
+            spend(1)
             e, ed = fast.at(t)
             return G[0] + t * (G[1] + t * G[2]), kap * (a * e + b * ed)
 

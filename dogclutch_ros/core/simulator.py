@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 from . import automaton as ha
 from .automaton import L2, L3, L4, SLOT_CHANNEL
-from .channel import Channel, Fast
+from .channel import Budget, Channel, Fast, ZenoError
 
 
 @dataclass(frozen=True)
@@ -56,14 +56,11 @@ def outcome_of(loc, dw):
     return OUTCOMES[1] if ha.blocked(loc, dw) else OUTCOMES[2]
 
 
-class ZenoError(RuntimeError):
-    """Too many events inside one advance: the model would chatter."""
-
-
 class Simulator:
     """Owns a hybrid state and steps it with the actuator force held constant per call."""
 
     MAX_EVENTS = 100000
+    MAX_SAMPLES = 2_000_000      # witness samples one advance may take (a work budget)
 
     def __init__(self, params, state=None):
         self.p = params
@@ -93,10 +90,11 @@ class Simulator:
         Advance by ``dt`` [s] with the inputs held.
 
         ``F_act`` [N] is the actuator force, ``T_s`` (sleeve side) and ``T_g`` (gear side)
-        [N m] the shaft torques.
-        Returns the transitions taken inside the step, each at its own time.  With
-        ``stop_when_done`` the step ends early at engagement or when blocked for good.
-        More than ``MAX_EVENTS`` events in one step raise :class:`ZenoError`.
+        [N m] the shaft torques.  Returns the transitions taken inside the step, each at its
+        own time.  With ``stop_when_done`` the step ends early at engagement or when blocked
+        for good.  A step that would take more than ``MAX_EVENTS`` events or
+        ``MAX_SAMPLES`` witness samples raises :class:`ZenoError` and leaves the state as it
+        was.
         """
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f'step dt = {dt!r} s must be finite and >= 0')
@@ -105,14 +103,24 @@ class Simulator:
                                 ('gear torque T_g', T_g, 'N m')):
             if not math.isfinite(val):
                 raise ValueError(f'{name} = {val!r} {unit} is not finite')
-        p, tally = self.p, self.tally
         u = self.u = ha.Inputs(F_act, T_s, T_g)
-        a_rel, a_c = ha.accelerations(p, u)
-        s = ha.settle(self.state, p, u)
-        t_end = s.t + dt
-        out = []
-        events = self.step_events = []
+        self._budget = Budget(self.MAX_SAMPLES)
+        self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
+        try:
+            s, out = self._events(ha.settle(self.state, self.p, u), u, self.state.t + dt,
+                                  stop_when_done)
+        except ZenoError as e:               # the step cannot finish: the state stays
+            raise ZenoError(f'{e} within one step of {dt:g} s at t = {self.state.t:.9f} s '
+                            f'(location l{self.state.loc})') from None
+        self.state = s
+        return out
+
+    def _events(self, s, u, t_end, stop_when_done):
+        """Take every event up to t_end [s]: ``(state at the end, transitions)``."""
+        p, tally, events = self.p, self.tally, self.step_events
+        a_rel, a_c = ha.accelerations(p, u)
+        out = []
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
             ax, rel = self._channels(s, u)
@@ -132,7 +140,7 @@ class Simulator:
                            th_c=s.th_c + t_ev * (s.w_c + 0.5 * a_c * t_ev),
                            w_c=s.w_c + a_c * t_ev)
             if hit is None:
-                break
+                return s, out
             src = s.loc
             s, guard = ha.jump(s, hit, p, u)
             if guard:
@@ -146,23 +154,19 @@ class Simulator:
                 self._stage = st
                 events.append(StageChange(s.t, st))
             if stop_when_done and (s.loc == L4 or (ha.blocked(s.loc, s.dw) and a_rel == 0.0)):
-                break
-        else:
-            self.state = s
-            raise ZenoError(f'more than {self.MAX_EVENTS} events within one step of '
-                            f'{dt:g} s at t = {s.t:.9f} s (location l{s.loc})')
-        self.state = s
-        return out
+                return s, out
+        raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
     def _channels(self, s, u):
         """Return the automaton's two channels from ``s`` (automaton.channels) as Channels."""
         (p0, p1, p2, ka, e0, ed0), (r0, r1, r2, kra, krf, f0, fd0) = ha.channels(s, self.p, u)
         fast = Fast(e0, ed0, *self._osc[0]) if ka else None
+        b = self._budget
         if krf:
-            rel = Channel(r0, r1, r2, krf, Fast(f0, fd0, *self._osc[1]))
+            rel = Channel(r0, r1, r2, krf, Fast(f0, fd0, *self._osc[1]), b)
         else:
-            rel = Channel(r0, r1, r2, kra, fast if kra else None)
-        return Channel(p0, p1, p2, ka, fast), rel
+            rel = Channel(r0, r1, r2, kra, fast if kra else None, b)
+        return Channel(p0, p1, p2, ka, fast, b), rel
 
     def _account(self, s, ax, rel, T):
         """Time in location and exact peaks of F_c and T_c over a segment of length T."""
