@@ -85,8 +85,9 @@ SPECS = (
     _s('omega_tol_rpm', 5.0, 'rpm', RPM, 0.0, _INF, True,
        'engagement tolerance on |dw| for g10 (Table 2 reads dw = 0)'),
     _s('contact', 'unilateral', '-', 1, None, None, False,
-       'contact law: unilateral (never pulls, face spring from where contact began) '
-       'or printed (Eq. 19, 21 as printed: bilateral, face spring from x0)',
+       'contact law: unilateral (the tooth as geometry: a flank met beyond x0 is a flank '
+       'contact; springs never pull; passive) or printed (Eq. 19, 21 and Table 2 as '
+       'printed: bilateral, face spring from x0, face impact until x_fed is covered)',
        ('unilateral', 'printed')),
     _s('face_friction', 'coulomb', '-', 1, None, None, False,
        'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
