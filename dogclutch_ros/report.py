@@ -18,7 +18,7 @@ PEAK_COLUMNS = ('F_c_peak', 'T_c_peak')   # recordings: exact peaks within each 
 def row(s, p, F_act, guard):
     """Return the trajectory columns (SI units, see COLUMNS) of state ``s``."""
     th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-    F_c, T_c, _ = ha.contact_outputs(s, p, ha.Inputs(F_act, p.T_s, p.T_g))
+    F_c, T_c, _ = ha.contact_outputs(s, p, ha.inputs(p, F_act, p.T_s, p.T_g))
     return (s.t, s.x, s.v, th_s, w_s, th_g, w_g, ha.wrap(s.xi, p.phi), s.dw, F_act, F_c, T_c,
             s.loc, guard, ha.stage(s, p))
 

@@ -79,7 +79,7 @@ def draw(rng, kind=None):
         T_s = float(rng.uniform(-200.0, 200.0))
         T_g = float(rng.uniform(-50.0, 50.0))
     p = base.replace(**over)
-    return Draw(p, kind, ha.Inputs(F, T_s, T_g), 40)
+    return Draw(p, kind, ha.inputs(p, F, T_s, T_g), 40)
 
 
 def draws(seed, n):

@@ -54,11 +54,23 @@ class State(NamedTuple):
 
 
 class Inputs(NamedTuple):
-    """Inputs held over a step: actuator force ``F`` [N], shaft torques ``T_s``, ``T_g`` [N m]."""
+    """
+    Inputs held over a step: actuator force ``F`` [N], shaft torques ``T_s``, ``T_g`` [N m].
+
+    With what they do to the rotation [rad/s^2]: ``a_rel``, the free ``dw'`` (Eq. 23-24),
+    and ``a_c``, the common ``w_c'`` (:func:`inputs` makes them).
+    """
 
     F: float
-    T_s: float = 0.0
-    T_g: float = 0.0
+    T_s: float
+    T_g: float
+    a_rel: float
+    a_c: float
+
+
+def inputs(p, F, T_s=0.0, T_g=0.0):
+    """Return :class:`Inputs` of force F [N] and torques T_s, T_g [N m]."""
+    return Inputs(F, T_s, T_g, T_g / p.J_g - T_s / p.J_s, (T_s + T_g) / (p.J_s + p.J_g))
 
 
 def initial_state(p, xi0=None, dw0=None):
@@ -82,11 +94,6 @@ def sleeve_gear(s, p):
     J = p.J_s + p.J_g
     return (s.th_c - p.J_g / J * s.xi, s.w_c - p.J_g / J * s.dw,
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
-
-
-def accelerations(p, u):
-    """``(a_rel, a_c)`` [rad/s^2]: free relative ``dw'`` and common ``w_c'`` under T_s, T_g."""
-    return u.T_g / p.J_g - u.T_s / p.J_s, (u.T_s + u.T_g) / (p.J_s + p.J_g)
 
 
 def wrap(xi, phi, xp=SCALAR):
@@ -148,7 +155,7 @@ def normal_force(s, p, F):
 
 def holds(s, p, u, xp=SCALAR):
     """Face friction can hold the relative torque J_red a_rel at rest (|.| <= mu r N)."""
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     F_c = face_force(s.x, s.v, p)
     N = F_c if p.face_friction == 'coulomb' else F_c - u.F
     return abs(p.J_red * a_rel) <= p.mu * p.r * xp.maximum(N, 0.0)
@@ -156,19 +163,20 @@ def holds(s, p, u, xp=SCALAR):
 
 def rest_side(s, p, u, xp=SCALAR):
     """On a pressing face with dw = 0: 0 where the friction holds, else the slip direction."""
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     slip = xp.where(a_rel > 0.0, 1, xp.where(a_rel < 0.0, -1, 0))
     return xp.where(holds(s, p, u, xp), 0, slip)
 
 
-def settle(s, p, u, xp=SCALAR):
+def settle(s, p, u):
     """
-    Return the state as the inputs ``u`` of a new step find it.
+    Return the state as the inputs ``u`` of a new step find it (one state, not a batch).
 
     Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them.
     """
-    rest = (s.loc == L2) & s.ax_on & (s.dw == 0.0)
-    return s._replace(side=xp.where(rest, rest_side(s, p, u, xp), s.side))
+    if s.loc == L2 and s.ax_on and s.dw == 0.0:
+        return s._replace(side=rest_side(s, p, u))
+    return s
 
 
 def slip_sign(s, p, u, xp=SCALAR):
@@ -178,7 +186,7 @@ def slip_sign(s, p, u, xp=SCALAR):
     sign(dw); at dw = 0 on a pressing face the slip direction kept in ``side`` (State),
     off it the torque's direction.
     """
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     return xp.where(s.dw != 0.0, xp.copysign(1.0, s.dw),
                     xp.where(s.ax_on, 1.0 * s.side,
                              xp.where(a_rel == 0.0, 0.0, xp.copysign(1.0, a_rel))))
@@ -191,8 +199,6 @@ def contact_outputs(s, p, u):
     T_s is the contact torque on the sleeve (the gear gets -T_s): the flank torque in l3,
     the face friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
     """
-    if not isinstance(u, Inputs):
-        u = Inputs(u)
     F_c = face_force(s.x, s.v, p) if (s.loc == L2 and s.ax_on) else 0.0
     if s.loc == L3 and s.rel_on:
         T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
@@ -201,7 +207,7 @@ def contact_outputs(s, p, u):
         sgn = slip_sign(s, p, u)
         if sgn:
             return F_c, 0.0, p.mu * p.r * normal_force(s, p, u.F) * sgn
-        a_rel, _ = accelerations(p, u)
+        a_rel = u.a_rel
         return F_c, 0.0, p.J_red * a_rel      # sticking: friction holds the relative torque
     return F_c, 0.0, 0.0
 
@@ -230,7 +236,7 @@ def channels(s, p, u, xp=SCALAR):
     """
     w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
     F = u.F
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     l4 = loc == L4
     on = s.ax_on & xp.not_(l4)
     qe = stop_level(s, p, xp) + F / p.k
@@ -310,7 +316,7 @@ def witnesses(s, p, u, xp=SCALAR):
                        w(press, w(l2, AX_CONTACT, w(sg > 0.0, XF_PRESS, XI_PRESS)), 0)))
     exits = stops & zone & xp.not_(on)
     # l2 while stuck: slip when the friction limit mu r N falls below the relative torque
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     T_rel = abs(p.J_red * a_rel)
     sticking = l2 & on & (dw == 0.0) & (T_rel != 0.0) & (s.side == 0)
     fr = p.mu * p.r
@@ -416,7 +422,7 @@ def jump(s, w_hit, p, u, xp=SCALAR):
                 w((tag == XI_PRESS) | (tag == AX_CONTACT) | xf, True, s.ax_on)))
     sg = stop_sign(s, p, xp)
     rel_off = eng | face | g7 | rel_release | leave_flank
-    a_rel, _ = accelerations(p, u)
+    a_rel = u.a_rel
     slip = w(a_rel > 0.0, 1, w(a_rel < 0.0, -1, 0))
     face_side = rest_side(s, p, u, xp)               # at dw = 0 on the face
     l2_side = w(face, w(dw != 0.0, 0, face_side), w(tag == STICK, face_side,

@@ -49,7 +49,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
     n = xi0.size
     t_end = p.t_end if t_end is None else t_end
     osc = ha.oscillators(p)
-    _, a_c = ha.accelerations(p, ha.Inputs(0.0, p.T_s, p.T_g))
+    a_c = ha.inputs(p, 0.0, p.T_s, p.T_g).a_c
     out = BatchResult(np.full(n, 2), np.zeros(n, int), np.zeros(n, int), np.full(n, t_end))
     live, s, f, events = np.arange(0), _start(p, xi0[:0], dw0[:0]), F[:0], np.zeros(0, int)
     queued = 0
@@ -61,7 +61,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
             live, f = np.concatenate((live, new)), np.concatenate((f, F[new]))
             events = np.concatenate((events, np.zeros(new.size, int)))
         T = t_end - s.t
-        u = ha.Inputs(f, p.T_s, p.T_g)
+        u = ha.inputs(p, f, p.T_s, p.T_g)
         ax, rel = ha.channels(s, p, u, ARRAY)
         t_ev, hit_w = next_events(ax, rel, ha.witnesses(s, p, u, ARRAY), T, osc)
         hit = hit_w.tag != 0

@@ -73,7 +73,7 @@ class Simulator:
         # at the step ends would miss them).
         self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
-        self.u = ha.Inputs(params.F_act, params.T_s, params.T_g)   # of the last advance
+        self.u = ha.inputs(params, params.F_act, params.T_s, params.T_g)   # the last advance's
 
     def reset(self, params=None):
         """Restart from the initial conditions (of new params if given)."""
@@ -82,8 +82,7 @@ class Simulator:
     @property
     def blocked(self):
         """Resting on a face with the mismatch stuck at zero and no torque to move it."""
-        a_rel, _ = ha.accelerations(self.p, self.u)
-        return bool(ha.blocked(self.state.loc, self.state.dw)) and a_rel == 0.0
+        return bool(ha.blocked(self.state.loc, self.state.dw)) and self.u.a_rel == 0.0
 
     def advance(self, dt, F_act, stop_when_done=False, T_s=0.0, T_g=0.0):
         """
@@ -103,7 +102,7 @@ class Simulator:
                                 ('gear torque T_g', T_g, 'N m')):
             if not math.isfinite(val):
                 raise ValueError(f'{name} = {val!r} {unit} is not finite')
-        u = self.u = ha.Inputs(F_act, T_s, T_g)
+        u = self.u = ha.inputs(self.p, F_act, T_s, T_g)
         self._budget = Budget(self.MAX_SAMPLES)
         self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
@@ -119,7 +118,7 @@ class Simulator:
     def _events(self, s, u, t_end, stop_when_done):
         """Take every event up to t_end [s]: ``(state at the end, transitions)``."""
         p, tally, events = self.p, self.tally, self.step_events
-        a_rel, a_c = ha.accelerations(p, u)
+        a_rel, a_c = u.a_rel, u.a_c
         out = []
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
@@ -183,7 +182,7 @@ class Simulator:
 
     def outputs(self, F_act, T_s=0.0, T_g=0.0):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
-        return ha.contact_outputs(self.state, self.p, ha.Inputs(F_act, T_s, T_g))
+        return ha.contact_outputs(self.state, self.p, ha.inputs(self.p, F_act, T_s, T_g))
 
     def run(self, t_end, F_act=None, until_done=True):
         """Advance to ``t_end`` [s] in one go with the parameters' F_act, T_s, T_g held."""
