@@ -1,7 +1,7 @@
 # Table 3 of Aljawabrah & Lovas (2023), with the values the paper leaves out (see docs/model.md).
 # Case 2 (Fig. 14): dw0 = 500 rpm, no face impact: l1 -> l3 directly, side impacts, engaged.
 # Units: SI, except where the name says _deg or _rpm.
-sim_node:
+/**:                    # the plant: sim_node under any name or namespace, and dogclutch
   ros__parameters:
     z: 10
     Phi_b_deg: 5.0
@@ -27,7 +27,7 @@ sim_node:
     contact: unilateral
     face_friction: coulomb
     t_end: 0.5
-controller_node:
+/**/controller_node:    # controller_node in any namespace
   ros__parameters:
     mode: constant      # constant, ramp, profile or synchronized (dogclutch demo --mode)
     F: 150.0            # push force [N]

@@ -56,17 +56,27 @@ def _parser():
     return ap
 
 
+MAX_ROWS = 1_000_000       # --csv/--plot rows of one run: bounds the memory of --dt-out
+
+
 def _fail(msg):
     print(f'dogclutch: error: {msg}', file=sys.stderr)
     return 2
 
 
+def _params(path):
+    """Params of a parameter file; unknown names are a warning on stderr."""
+    return from_values(load_file(path, warn=lambda m: print(f'dogclutch: warning: {m}',
+                                                            file=sys.stderr)))
+
+
 def simulate(args):
-    p = from_values(load_file(args.params))
+    p = _params(args.params)
     if args.t_end is not None:
         p = p.replace(t_end=check_value('t_end', args.t_end))
-    if not args.dt_out > 0.0:
-        raise ParameterError(f'--dt-out {args.dt_out:g} s must be > 0')
+    if not args.dt_out >= p.t_end / MAX_ROWS:           # also NaN
+        raise ParameterError(f'--dt-out {args.dt_out:g} s must be >= t_end / {MAX_ROWS} = '
+                             f'{p.t_end / MAX_ROWS:g} s (at most {MAX_ROWS} output rows)')
     want_rows = bool(args.csv or args.plot)
     if args.force_from:
         if want_rows:
@@ -92,7 +102,7 @@ def simulate(args):
 
 def sweep(args):
     from . import sweep as sw
-    p = from_values(load_file(args.params))
+    p = _params(args.params)
     if args.t_end is not None:
         p = p.replace(t_end=check_value('t_end', args.t_end))
     if args.samples < 1:

@@ -53,7 +53,7 @@ def test_t_end_limits_the_run():
 
 
 @pytest.mark.parametrize('body,words', [
-    ('sim_node:\n  ros__parameters:\n    m: -6.0\n', ["'m'", '-6', '> 0']),
+    ('sim_node:\n  ros__parameters:\n    m: -6.0\n', ["'m'", '-6', '>= 0.001']),
     ('sim_node:\n  ros__parameters:\n    Phi_b_deg: 90.0\n', ["'Phi_b_deg'", 'pitch']),
     ('sim_node:\n  ros__parameters:\n    dw0_rpm: .nan\n', ["'dw0_rpm'", 'not finite']),
     ('just text', ['ros__parameters']),

@@ -23,8 +23,8 @@ def test_round_trip_file_units():
 
 
 @pytest.mark.parametrize('name,value,words', [
-    ('m', -1.0, ["'m'", '-1', 'kg', '> 0']),
-    ('m', 0.0, ["'m'", '> 0']),
+    ('m', -1.0, ["'m'", '-1', 'kg', '>= 0.001']),
+    ('m', 0.0, ["'m'", '>= 0.001']),
     ('z', 2.5, ["'z'", 'integer']),
     ('z', 0, ["'z'", '>= 1']),
     ('Phi_b_deg', 40.0, ["'Phi_b_deg'", '40', 'pitch', '36']),
@@ -64,7 +64,7 @@ def test_bad_files(tmp_path):
         load_file(str(broken))
     other = tmp_path / 'other.yaml'
     other.write_text('other_node:\n  ros__parameters:\n    m: 1.0\n')
-    with pytest.raises(ParameterError, match="no 'sim_node:'"):
+    with pytest.raises(ParameterError, match='no section for /sim_node'):
         load_file(str(other))
 
 

@@ -8,14 +8,10 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 import math
 
-import yaml
+from .param_file import node_values, ParameterError
 
 DEG = math.pi / 180.0
 RPM = 2.0 * math.pi / 60.0
-
-
-class ParameterError(ValueError):
-    """A parameter value is missing, of the wrong type or out of its allowed range."""
 
 
 @dataclass(frozen=True)
@@ -51,34 +47,38 @@ def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=(), rea
     return Spec(name, default, unit, to_si, lo, hi, lo_open, description, choices, read_only)
 
 
-_INF = None
+# Ranges cover every real dog clutch, from lab rigs (r 5 mm, m 10 g) to truck and marine
+# transmissions (r 0.3 m, J 1e3 kg m^2); docs/model.md ("Parameter ranges") gives the reasoning.
+# Bounds are closed unless lo_open.  _cross_checks bounds the contact frequencies, so that the
+# stepping of any accepted set is finite (it scans stiff transients at ~12 samples a period).
 SPECS = (
     _s('z', 10, '-', 1, 1, 1000, False, 'teeth number z (Eq. 1), integer'),
-    _s('Phi_b_deg', 5.0, 'deg', DEG, 0.0, _INF, True,
+    _s('Phi_b_deg', 5.0, 'deg', DEG, 0.0, 360.0, True,
        'angular backlash Phi_b (Eq. 2); must be below the pitch 360/z'),
-    _s('x0', 0.010, 'm', 1, _INF, _INF, False, 'face position x0 = x_s,0 (axial gap end)'),
-    _s('x_fed', 0.0005, 'm', 1, 0.0, _INF, True, 'overlap distance x_fed; must be below h_t'),
-    _s('h_t', 0.005, 'm', 1, 0.0, _INF, True, 'tooth height h_t; final position x0 + h_t'),
-    _s('r', 0.0473, 'm', 1, 0.0, _INF, True, 'mean radius r of the dog clutch'),
-    _s('k', 3e9, 'N/m', 1, 0.0, _INF, True, 'contact stiffness k (Eq. 14, 19), face, end stops'),
-    _s('d', 3e5, 'N s/m', 1, 0.0, _INF, False, 'contact damping d (Eq. 14, 19)'),
-    _s('m', 6.0, 'kg', 1, 0.0, _INF, True, 'mass m of sleeve and shift mechanism (Eq. 22)'),
-    _s('J_g', 0.2, 'kg m^2', 1, 0.0, _INF, True, 'gear inertia J_g (Eq. 24)'),
-    _s('J_s', 2.0, 'kg m^2', 1, 0.0, _INF, True,
+    _s('x0', 0.010, 'm', 1, -1.0, 1.0, False, 'face position x0 = x_s,0 (axial gap end)'),
+    _s('x_fed', 0.0005, 'm', 1, 1e-6, 0.1, False, 'overlap distance x_fed; must be below h_t'),
+    _s('h_t', 0.005, 'm', 1, 1e-6, 0.1, False, 'tooth height h_t; final position x0 + h_t'),
+    _s('r', 0.0473, 'm', 1, 1e-3, 1.0, False, 'mean radius r of the dog clutch'),
+    _s('k', 3e9, 'N/m', 1, 1e3, 1e11, False,
+       'contact stiffness k (Eq. 14, 19), face, end stops'),
+    _s('d', 3e5, 'N s/m', 1, 0.0, 1e8, False, 'contact damping d (Eq. 14, 19)'),
+    _s('m', 6.0, 'kg', 1, 1e-3, 1e3, False, 'mass m of sleeve and shift mechanism (Eq. 22)'),
+    _s('J_g', 0.2, 'kg m^2', 1, 1e-7, 1e4, False, 'gear inertia J_g (Eq. 24)'),
+    _s('J_s', 2.0, 'kg m^2', 1, 1e-7, 1e4, False,
        'sleeve-side inertia J_s (Eq. 23); not in Table 3, "much heavier than the gear"'),
-    _s('k_t', 6.711927e6, 'N m/rad', 1, 0.0, _INF, True,
+    _s('k_t', 6.711927e6, 'N m/rad', 1, 1e-3, 1e11, False,
        'side contact stiffness k_t (Eq. 21); default k r^2'),
-    _s('d_t', 671.1927, 'N m s/rad', 1, 0.0, _INF, False,
+    _s('d_t', 671.1927, 'N m s/rad', 1, 0.0, 1e8, False,
        'side contact damping d_t (Eq. 21); default d r^2'),
-    _s('mu', 0.1, '-', 1, 0.0, _INF, False, 'face friction coefficient mu (Eq. 26-27)'),
-    _s('F_act', 150.0, 'N', 1, _INF, _INF, False, 'actuator force F_act held constant'),
-    _s('x_s_i', 0.0, 'm', 1, _INF, _INF, False,
+    _s('mu', 0.1, '-', 1, 0.0, 2.0, False, 'face friction coefficient mu (Eq. 26-27)'),
+    _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
+    _s('x_s_i', 0.0, 'm', 1, -1.0, 1.0, False,
        'start position x_s,i = back-end stop; must be below x0'),
-    _s('v_s0', 0.0, 'm/s', 1, _INF, _INF, False, 'initial sleeve speed'),
-    _s('xi0_deg', 0.0, 'deg', DEG, _INF, _INF, False, 'initial relative angle xi0 (Eq. 3)'),
-    _s('dw0_rpm', 50.0, 'rpm', RPM, _INF, _INF, False, 'initial mismatch speed dw0 (Eq. 6)'),
-    _s('omega_s0_rpm', 0.0, 'rpm', RPM, _INF, _INF, False, 'initial sleeve speed omega_s'),
-    _s('omega_tol_rpm', 5.0, 'rpm', RPM, 0.0, _INF, True,
+    _s('v_s0', 0.0, 'm/s', 1, -10.0, 10.0, False, 'initial sleeve speed'),
+    _s('xi0_deg', 0.0, 'deg', DEG, -360.0, 360.0, False, 'initial relative angle xi0 (Eq. 3)'),
+    _s('dw0_rpm', 50.0, 'rpm', RPM, -1e5, 1e5, False, 'initial mismatch speed dw0 (Eq. 6)'),
+    _s('omega_s0_rpm', 0.0, 'rpm', RPM, -1e5, 1e5, False, 'initial sleeve speed omega_s'),
+    _s('omega_tol_rpm', 5.0, 'rpm', RPM, 0.0, 1000.0, True,
        'engagement tolerance on |dw| for g10 (Table 2 reads dw = 0)'),
     _s('contact', 'unilateral', '-', 1, None, None, False,
        'contact law: unilateral (never pulls, face spring from where contact began) '
@@ -87,22 +87,22 @@ SPECS = (
     _s('face_friction', 'coulomb', '-', 1, None, None, False,
        'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
        ('coulomb', 'printed')),
-    _s('t_end', 0.5, 's', 1, 0.0, _INF, True, 'simulated time of an offline run'),
+    _s('t_end', 0.5, 's', 1, 0.0, 10.0, True, 'simulated time of an offline run'),
 )
 SPEC = {s.name: s for s in SPECS}
 
 # Settings of sim_node itself (not of the model).  t_end here: 0 = run until stopped.
 NODE_SPECS = (
-    _s('rate_hz', 1000.0, 'Hz', 1, 0.0, 100000.0, True, 'timer rate; each tick advances 1/rate_hz',
-       read_only=True),
+    _s('rate_hz', 1000.0, 'Hz', 1, 10.0, 100000.0, False,
+       'timer rate; each tick advances 1/rate_hz', read_only=True),
     _s('real_time_factor', 1.0, '-', 1, 0.0, 1000.0, False,
        '1 = wall clock, 10 = ten times faster, 0 = as fast as possible'),
-    _s('idle_force', 0.0, 'N', 1, _INF, _INF, False,
+    _s('idle_force', 0.0, 'N', 1, -1e5, 1e5, False,
        'actuator force while no valid command is fresh'),
-    _s('command_timeout', 0.1, 's', 1, 0.0, _INF, True,
+    _s('command_timeout', 0.1, 's', 1, 0.0, 3600.0, True,
        'simulated time after which the last command no longer counts'),
-    _s('max_force', 5000.0, 'N', 1, 0.0, _INF, True, 'commands with |F| above this are rejected'),
-    _s('t_end', 0.0, 's', 1, 0.0, _INF, False, 'simulated time to stop at; 0 = run until stopped'),
+    _s('max_force', 5000.0, 'N', 1, 0.0, 1e5, True, 'commands with |F| above this are rejected'),
+    _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False, 'stop the node once engaged (l4)'),
     _s('start_paused', False, '-', 1, None, None, False,
        'start paused; ~/pause false starts the engagement (lets peers connect first)',
@@ -206,6 +206,9 @@ def check_value(name, value, specs=None):
             raise ParameterError(f"parameter '{name}' = {value!r} is not allowed: "
                                  f'must be {spec.range_text}')
         return value
+    if isinstance(value, str):
+        raise ParameterError(f"parameter '{name}' = {value!r} is text, not a number "
+                             '(ROS reads a quoted value as a string)')
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"parameter '{name}' = {value!r} is not a number")
     if name == 'z' and value != int(value):
@@ -220,7 +223,20 @@ def check_value(name, value, specs=None):
     return int(value) if name == 'z' else float(value) * spec.to_si
 
 
+# rad/s: bound on the contact natural frequencies sqrt(k/m) and sqrt(k_t/J_red) (160 kHz).
+# Real clutches stay below 3e5 rad/s; the stepping scans a stiff transient in steps of
+# 0.5/omega, so this bound (with t_end and rate_hz bounded) makes every step finite.
+OMEGA_MAX = 1e6
+
+
 def _cross_checks(p):
+    for w, what in ((math.sqrt(p.k / p.m), f"'k' = {p.k:g} N/m and 'm' = {p.m:g} kg"),
+                    (math.sqrt(p.k_t / p.J_red),
+                     f"'k_t' = {p.k_t:g} N m/rad, 'J_s' = {p.J_s:g} and 'J_g' = {p.J_g:g} "
+                     'kg m^2')):
+        if w > OMEGA_MAX:
+            raise ParameterError(f'parameters {what} give a contact natural frequency of '
+                                 f'{w:.3g} rad/s: must be <= {OMEGA_MAX:g} rad/s')
     if p.Phi_b >= p.phi:
         raise ParameterError(f"parameter 'Phi_b_deg' = {p.Phi_b / DEG:g} deg is out of range: "
                              f'must be < the pitch 360/z = {360.0 / p.z:g} deg (z = {p.z})')
@@ -254,31 +270,29 @@ def to_values(p):
     return out
 
 
-def load_file(path, node='sim_node'):
-    """Read a ROS 2 parameter file (``node: ros__parameters: ...`` or ``/**``) to file values."""
-    try:
-        with open(path, encoding='utf-8') as f:
-            doc = yaml.safe_load(f)
-    except OSError as e:
-        raise ParameterError(f'cannot read parameter file {path}: {e.strerror}') from None
-    except yaml.YAMLError as e:
-        raise ParameterError(f'parameter file {path} is not valid YAML: {e}') from None
-    if not isinstance(doc, dict):
-        raise ParameterError(f'parameter file {path} holds no ros__parameters mapping')
-    for key in (node, '/' + node, '/**', '**'):
-        sect = doc.get(key)
-        if isinstance(sect, dict) and isinstance(sect.get('ros__parameters'), dict):
-            return {n: _yaml_number(n, v) for n, v in sect['ros__parameters'].items()
-                    if n in SPEC}
-    raise ParameterError(f"parameter file {path} has no '{node}:' or '/**:' section "
-                         'with ros__parameters')
+# Parameters rclpy declares on every node: not unknown in a file.
+ROS_NAMES = ('use_sim_time', 'start_type_description_service')
 
 
-def _yaml_number(name, v):
-    """YAML 1.1 reads ``3.0e9`` as text; ROS reads it as a double.  Do as ROS does."""
-    if isinstance(v, str) and not SPEC[name].choices:
-        try:
-            return float(v)
-        except ValueError:
-            pass
-    return v
+def load_file(path, node='/sim_node', warn=None):
+    """
+    Model values (file units) a ROS 2 parameter file gives ``node``, read as rcl reads it.
+
+    The sections whose key matches the fully qualified name apply, in file order (see
+    :mod:`.param_file`).  Values of sim_node's own settings are checked too, so a file sim_node
+    refuses is refused here.  Names no table knows are passed to ``warn``; a file that gives
+    the node nothing, or nothing known, is an error.
+    """
+    node = node if node.startswith('/') else '/' + node
+    vals = node_values(path, node)
+    unknown = [n for n in vals if n not in SPEC and n not in NODE_SPEC and n not in ROS_NAMES
+               and not n.startswith('qos_overrides.')]
+    if len(unknown) == len(vals):
+        raise ParameterError(f'parameter file {path} sets no parameter of {node}' +
+                             (f" (unknown: {', '.join(unknown)})" if unknown else ''))
+    if unknown and warn is not None:
+        warn(f"parameter file {path}: unknown parameters {', '.join(unknown)} ignored")
+    for n, v in vals.items():
+        if n in NODE_SPEC and n not in SPEC:
+            check_value(n, v, NODE_SPEC)
+    return {n: v for n, v in vals.items() if n in SPEC}
