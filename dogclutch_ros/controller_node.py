@@ -12,11 +12,13 @@ from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool
 
+from . import ros_args
 from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
 from .core.params import check_value, NODE_SPEC, pitch
@@ -111,16 +113,25 @@ class ControllerNode(Node):
         cli.call_async(SetBool.Request(data=False))
 
 
+def _error(e):
+    text = ros_args.rcl_message(e) if isinstance(e, _rclpy.RCLError) else e
+    print(f'controller_node: error: {text}', file=sys.stderr)
+    return 2
+
+
 def main(args=None):
-    rclpy.init(args=args)
+    try:
+        ros_args.inputs(sys.argv if args is None else args)    # files rcl would choke on
+        rclpy.init(args=args)
+    except (ValueError, _rclpy.RCLError) as e:
+        return _error(e)
     node = None
     code = 0
     try:
         node = ControllerNode()
         rclpy.spin(node)
-    except (ValueError, RuntimeError) as e:
-        print(f'controller_node: error: {e}', file=sys.stderr)
-        code = 2
+    except (ValueError, RuntimeError, _rclpy.RCLError) as e:
+        code = _error(e)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

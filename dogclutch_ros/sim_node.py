@@ -14,10 +14,13 @@ import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -28,6 +31,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
+from . import ros_args
 from .bag import BagError, BagWriter, qos_profile
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
@@ -38,6 +42,7 @@ EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATE_QOS = QoSProfile(depth=10)
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
+DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
 JOINTS = ['sleeve_axial', 'sleeve', 'gear']
 
 
@@ -46,15 +51,31 @@ def _stamp(t):
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+def _descriptor(s):
+    """ROS descriptor of a table entry: its range also as a range rcl enforces on set."""
+    number = not isinstance(s.default, (bool, str))
+    d = ParameterDescriptor(description=f'{s.description} [{s.unit}]',
+                            additional_constraints=s.range_text, read_only=s.read_only,
+                            dynamic_typing=number)         # -p m:=6 (an integer) is a double
+    if number and s.lo is not None and s.hi is not None:
+        if isinstance(s.default, int):
+            d.integer_range = [IntegerRange(from_value=s.lo, to_value=s.hi, step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(s.lo),
+                                                         to_value=float(s.hi))]
+    return d
+
+
 class SimNode(Node):
     """The plant: dog clutch engagement in real time (or faster)."""
 
-    def __init__(self):
+    def __init__(self, inputs=ros_args.Inputs((), ())):
         super().__init__('sim_node')
-        for s in MODEL + list(NODE_SPECS):
-            self.declare_parameter(s.name, s.default, ParameterDescriptor(
-                description=f'{s.description} [{s.unit}]', additional_constraints=s.range_text,
-                read_only=s.read_only, dynamic_typing=not isinstance(s.default, (bool, str))))
+        # the files and -p values checked by the table's messages before rcl's range check
+        ros_args.check(inputs, self.get_fully_qualified_name(), DECLARED,
+                       self.get_logger().warning)
+        for s in DECLARED.values():
+            self.declare_parameter(s.name, s.default, _descriptor(s))
         vals = {s.name: self.get_parameter(s.name).value for s in MODEL}
         self.p = from_values(vals)                       # ParameterError ends start-up
         self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
@@ -340,12 +361,22 @@ class SimNode(Node):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
+def _error(e):
+    text = ros_args.rcl_message(e) if isinstance(e, _rclpy.RCLError) else e
+    print(f'sim_node: error: {text}', file=sys.stderr)
+    return 2
+
+
 def main(args=None):
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        inputs = ros_args.inputs(sys.argv if args is None else args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except (ParameterError, _rclpy.RCLError) as e:
+        return _error(e)
     node = None
     code = 0
     try:
-        node = SimNode()
+        node = SimNode(inputs)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, node.request_stop)
         # Automatic collections land mid-tick and cost milliseconds (overruns at 1 kHz);
@@ -354,9 +385,8 @@ def main(args=None):
         gc.freeze()
         gc.disable()
         rclpy.spin_until_future_complete(node, node.done)
-    except (ParameterError, BagError) as e:
-        print(f'sim_node: error: {e}', file=sys.stderr)
-        code = 2
+    except (ParameterError, BagError, InvalidParameterValueException, _rclpy.RCLError) as e:
+        code = _error(e)
     except KeyboardInterrupt:                  # before the handler, or a second signal
         pass
     finally:

@@ -147,10 +147,10 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
 
 
 @pytest.mark.parametrize('over,words', [
-    ({'m': -6.0}, ["'m'", '-6', '> 0']),
+    ({'m': -6.0}, ["'m'", '-6', '>= 0.001']),
     ({'z': 2.5}, ["'z'", 'integer']),
     ({'Phi_b_deg': 50.0}, ["'Phi_b_deg'", 'pitch']),
-    ({'rate_hz': 0.0}, ["'rate_hz'", '> 0']),
+    ({'rate_hz': 0.0}, ["'rate_hz'", '>= 10']),
     ({'contact': 'sticky'}, ["'contact'", 'unilateral']),
 ])
 def test_bad_parameters_end_startup_with_the_message(procs, over, words):
@@ -172,8 +172,8 @@ def test_invalid_runtime_change_is_refused(probe, procs):
         v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
         req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
         return probe.call(SetParameters, '/sim_node/set_parameters', req, proc).results[0]
-    r = setp('m', -1.0)
-    assert not r.successful and "'m'" in r.reason
+    r = setp('m', -1.0)                           # refused by the descriptor's range
+    assert not r.successful and 'm out of range' in r.reason
     r = setp('rate_hz', 500.0)
     assert not r.successful and 'read-only' in r.reason
     assert setp('max_force', 100.0).successful

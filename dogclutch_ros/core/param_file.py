@@ -101,6 +101,19 @@ def _value(node):
     raise _Bad(f'line {node.start_mark.line + 1}: unexpected YAML node')
 
 
+def rule_value(text):
+    """Value of a ``-p name:=value`` rule as rcl reads it (YAML, one scalar or array)."""
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+        if node is None:
+            raise _Bad('has no value')
+        return _value(node)
+    except yaml.YAMLError as e:
+        raise ParameterError(f'is not a YAML value: {_yaml_message(e)}') from None
+    except _Bad as e:
+        raise ParameterError(str(e)) from None
+
+
 def _key(node):
     if not isinstance(node, yaml.ScalarNode):
         raise _Bad(f'line {node.start_mark.line + 1}: a key must be a name, not a '

@@ -274,24 +274,35 @@ def to_values(p):
 ROS_NAMES = ('use_sim_time', 'start_type_description_service')
 
 
-def load_file(path, node='/sim_node', warn=None):
+def file_values(path, node='/sim_node', warn=None):
     """
-    Model values (file units) a ROS 2 parameter file gives ``node``, read as rcl reads it.
+    Known values (file units) a ROS 2 parameter file gives ``node``, read as rcl reads it.
 
     The sections whose key matches the fully qualified name apply, in file order (see
-    :mod:`.param_file`).  Values of sim_node's own settings are checked too, so a file sim_node
-    refuses is refused here.  Names no table knows are passed to ``warn``; a file that gives
-    the node nothing, or nothing known, is an error.
+    :mod:`.param_file`).  Names no table knows are passed to ``warn``; a file that gives the
+    node nothing, or nothing known, is an error.
     """
     node = node if node.startswith('/') else '/' + node
     vals = node_values(path, node)
-    unknown = [n for n in vals if n not in SPEC and n not in NODE_SPEC and n not in ROS_NAMES
-               and not n.startswith('qos_overrides.')]
-    if len(unknown) == len(vals):
+    known = {n: v for n, v in vals.items() if n in SPEC or n in NODE_SPEC or n in ROS_NAMES
+             or n.startswith('qos_overrides.')}
+    unknown = [n for n in vals if n not in known]
+    if not known:
         raise ParameterError(f'parameter file {path} sets no parameter of {node}' +
                              (f" (unknown: {', '.join(unknown)})" if unknown else ''))
     if unknown and warn is not None:
-        warn(f"parameter file {path}: unknown parameters {', '.join(unknown)} ignored")
+        warn(f"parameter file {path}: unknown parameters ignored: {', '.join(unknown)}")
+    return known
+
+
+def load_file(path, node='/sim_node', warn=None):
+    """
+    Model values of a parameter file (:func:`file_values`), for :func:`from_values`.
+
+    Values of sim_node's own settings are checked too, so a file sim_node refuses is refused
+    here (``t_end`` is the model's: an offline run has one).
+    """
+    vals = file_values(path, node, warn)
     for n, v in vals.items():
         if n in NODE_SPEC and n not in SPEC:
             check_value(n, v, NODE_SPEC)

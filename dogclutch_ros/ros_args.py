@@ -1,0 +1,77 @@
+"""
+The nodes' ``--ros-args`` inputs, checked before rcl sees them and against the parameter table.
+
+rcl refuses a bad ``--params-file`` or ``-p`` rule inside ``rclpy.init`` with an ``RCLError``
+(a traceback) and hangs on a FIFO; a file whose sections do not match the node's name is
+silently skipped.  Here each file is read by the loader ``dogclutch`` uses, so both tools
+refuse the same files with the same line.
+"""
+from dataclasses import dataclass
+import re
+
+from .core.param_file import read_sections, rule_value
+from .core.params import check_value, file_values, ParameterError, ROS_NAMES
+
+_TAKES_VALUE = ('-r', '--remap', '-e', '--enclave', '--log-level', '--log-config-file',
+                '--log-file-name')
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Parameter files and ``-p`` overrides of the command line, in order."""
+
+    files: tuple
+    overrides: tuple          # (name, value) as rcl types the value
+
+
+def inputs(argv):
+    """Read the ``--ros-args`` sections of ``argv``; raise ParameterError on a bad one."""
+    files, overrides = [], []
+    ros, it = False, iter(argv or ())
+    for tok in it:
+        if tok == '--ros-args' or (tok == '--' and ros):
+            ros = tok == '--ros-args'
+            continue
+        if not ros or tok not in ('--params-file', '-p', '--param') + _TAKES_VALUE:
+            continue
+        arg = next(it, None)
+        if arg is None:
+            raise ParameterError(f'{tok} needs a value')
+        if tok == '--params-file':
+            read_sections(arg)
+            files.append(arg)
+        elif tok in ('-p', '--param'):
+            overrides.append(_rule(tok, arg))
+    return Inputs(tuple(files), tuple(o for o in overrides if o is not None))
+
+
+def _rule(tok, rule):
+    name, sep, text = rule.partition(':=')
+    if not sep or not re.fullmatch(r'[\w.:/]+', name):
+        raise ParameterError(f'{tok} {rule!r} must be name:=value')
+    if not text:
+        raise ParameterError(f"{tok} {rule!r} has no value (an empty text is {name}:=\"''\")")
+    try:
+        value = rule_value(text)
+    except ParameterError as e:
+        why = str(e).removeprefix('line 1: ')
+        raise ParameterError(f'{tok} {rule!r}: the value {why}') from None
+    return None if ':' in name else (name, value)      # node:name rules: left to rcl
+
+
+def check(inp, fqn, specs, warn):
+    """Refuse files that give the node ``fqn`` nothing and values the table ``specs`` refuses."""
+    for path in inp.files:
+        for name, value in file_values(path, fqn, warn).items():
+            if name in specs:
+                check_value(name, value, specs)
+    for name, value in inp.overrides:
+        if name in specs:
+            check_value(name, value, specs)
+        elif not name.startswith('qos_overrides.') and name not in ROS_NAMES:
+            warn(f'-p {name}: {fqn} has no such parameter (ignored)')
+
+
+def rcl_message(e):
+    """One line of an ``RCLError`` (rcl appends the C source lines it passed through)."""
+    return re.sub(r'(, at /[^,]*)+$', '', ' '.join(str(e).split()))
