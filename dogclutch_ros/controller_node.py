@@ -11,8 +11,8 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
@@ -113,25 +113,19 @@ class ControllerNode(Node):
         cli.call_async(SetBool.Request(data=False))
 
 
-def _error(e):
-    text = ros_args.rcl_message(e) if isinstance(e, _rclpy.RCLError) else e
-    print(f'controller_node: error: {text}', file=sys.stderr)
-    return 2
-
-
 def main(args=None):
     try:
         ros_args.inputs(sys.argv if args is None else args)    # files rcl would choke on
         rclpy.init(args=args)
-    except (ValueError, _rclpy.RCLError) as e:
-        return _error(e)
+    except (ValueError, ros_args.RCLError) as e:
+        return ros_args.fail('controller_node', e)
     node = None
     code = 0
     try:
         node = ControllerNode()
         rclpy.spin(node)
-    except (ValueError, RuntimeError, _rclpy.RCLError) as e:
-        code = _error(e)
+    except (ValueError, RuntimeError, ParameterException, ros_args.RCLError) as e:
+        code = ros_args.fail('controller_node', e)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -8,10 +8,14 @@ refuse the same files with the same line.
 """
 from dataclasses import dataclass
 import re
+import sys
+
+from rclpy.impl.implementation_singleton import rclpy_implementation
 
 from .core.param_file import read_sections, rule_value
 from .core.params import check_value, file_values, ParameterError, ROS_NAMES
 
+RCLError = rclpy_implementation.RCLError      # what rcl raises on arguments it cannot use
 _TAKES_VALUE = ('-r', '--remap', '-e', '--enclave', '--log-level', '--log-config-file',
                 '--log-file-name')
 
@@ -72,6 +76,8 @@ def check(inp, fqn, specs, warn):
             warn(f'-p {name}: {fqn} has no such parameter (ignored)')
 
 
-def rcl_message(e):
-    """One line of an ``RCLError`` (rcl appends the C source lines it passed through)."""
-    return re.sub(r'(, at /[^,]*)+$', '', ' '.join(str(e).split()))
+def fail(prog, e):
+    """Print ``prog: error: ...`` on one line (rcl appends the C sources it passed); return 2."""
+    text = re.sub(r'(, at /[^,]*)+$', '', ' '.join(str(e).split()))
+    print(f'{prog}: error: {text}', file=sys.stderr)
+    return 2

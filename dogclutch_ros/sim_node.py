@@ -19,8 +19,7 @@ from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -361,18 +360,12 @@ class SimNode(Node):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
-def _error(e):
-    text = ros_args.rcl_message(e) if isinstance(e, _rclpy.RCLError) else e
-    print(f'sim_node: error: {text}', file=sys.stderr)
-    return 2
-
-
 def main(args=None):
     try:
         inputs = ros_args.inputs(sys.argv if args is None else args)
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except (ParameterError, _rclpy.RCLError) as e:
-        return _error(e)
+    except (ParameterError, ros_args.RCLError) as e:
+        return ros_args.fail('sim_node', e)
     node = None
     code = 0
     try:
@@ -385,8 +378,8 @@ def main(args=None):
         gc.freeze()
         gc.disable()
         rclpy.spin_until_future_complete(node, node.done)
-    except (ParameterError, BagError, InvalidParameterValueException, _rclpy.RCLError) as e:
-        code = _error(e)
+    except (ParameterError, BagError, ParameterException, ros_args.RCLError) as e:
+        code = ros_args.fail('sim_node', e)
     except KeyboardInterrupt:                  # before the handler, or a second signal
         pass
     finally:

@@ -65,6 +65,23 @@ def test_bad_p_value_is_one_line_and_exit_2(tmp_path, rule, words):
         assert w in lines[0]
 
 
+@pytest.mark.parametrize('args,words', [
+    (('--params-file', 'alias'), ['alias']),
+    (('--params-file', 'directory'), ['a directory']),
+    (('-p', 'F:='), ["'F:='", 'no value']),
+    (('-p', 'rate_hz:=-5'), ["'rate_hz'", 'INTEGER']),      # its own table: typed statically
+])
+def test_controller_node_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
+    if args[0] == '--params-file':
+        args = (args[0], make(tmp_path, next(c for c in CASES if c.name == args[1])))
+    proc = Proc('controller_node', '--ros-args', *args, log_dir=str(tmp_path))
+    lines = one_line(proc)
+    assert proc.p.returncode == 2 and len(lines) == 1, lines
+    assert lines[0].startswith('controller_node: error:')
+    for w in words:
+        assert w in lines[0]
+
+
 @pytest.mark.parametrize('remap,fqn', [('__ns:=/a', '/a/sim_node'), ('__node:=other', '/other')])
 def test_old_node_keyed_file_under_another_name_is_an_error(tmp_path, remap, fqn):
     f = tmp_path / 'old.yaml'

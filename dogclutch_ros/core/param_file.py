@@ -98,7 +98,8 @@ def _value(node):
         if len({type(v) for v in vals}) > 1:
             raise _Bad(f'line {node.start_mark.line + 1}: array mixes types {vals!r}')
         return vals
-    raise _Bad(f'line {node.start_mark.line + 1}: unexpected YAML node')
+    raise _Bad(f'line {node.start_mark.line + 1}: a value must be a scalar or an array, '
+               'not a mapping')
 
 
 def rule_value(text):
