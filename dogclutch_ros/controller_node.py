@@ -11,12 +11,14 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool
 
+from . import ros_args
 from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
 from .core.params import check_value, NODE_SPEC, pitch
@@ -112,15 +114,18 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    try:
+        ros_args.inputs(sys.argv if args is None else args)    # files rcl would choke on
+        rclpy.init(args=args)
+    except (ValueError, ros_args.RCLError) as e:
+        return ros_args.fail('controller_node', e)
     node = None
     code = 0
     try:
         node = ControllerNode()
         rclpy.spin(node)
-    except (ValueError, RuntimeError) as e:
-        print(f'controller_node: error: {e}', file=sys.stderr)
-        code = 2
+    except (ValueError, RuntimeError, ParameterException, ros_args.RCLError) as e:
+        code = ros_args.fail('controller_node', e)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
