@@ -18,6 +18,8 @@
     d_t: 671.1927       # not in Table 3: d r^2
     mu: 0.1
     F_act: 150.0
+    T_s: 0.0           # sleeve-side shaft torque [N m] (drive motor); the paper has none
+    T_g: 0.0           # gear-side shaft torque [N m] (drag or load)
     x_s_i: 0.0          # sleeve starts at rest at the back-end stop, x0 = 10 mm away
     v_s0: 0.0
     xi0_deg: 23.65      # xi'+ = 0.5 deg at x0: inside the gap, the overlap is covered in 2.1 deg
