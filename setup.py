@@ -16,6 +16,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},      # colcon test runs pytest only when it sees this
     zip_safe=True,
     maintainer='dogclutch_ros maintainers',
     maintainer_email='dogclutch@example.com',
