@@ -18,6 +18,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -340,6 +341,24 @@ class SimNode(Node):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
+def spin(node):
+    """
+    Run the node's callbacks until it is done or asked to stop.
+
+    Not ``spin_until_future_complete``: without a timeout it adds a done-callback to the
+    future on every executor iteration, a leak of about 15 MB/min at 1 kHz (issue 11).
+    The timeout only bounds how late a signal is seen while paused.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not node._stopping():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def main(args=None):
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
@@ -353,7 +372,7 @@ def main(args=None):
         # second from the diagnostics timer instead.
         gc.freeze()
         gc.disable()
-        rclpy.spin_until_future_complete(node, node.done)
+        spin(node)
     except (ParameterError, BagError) as e:
         print(f'sim_node: error: {e}', file=sys.stderr)
         code = 2

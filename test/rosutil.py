@@ -67,6 +67,15 @@ def sim_node(log_dir, params='config/case2.yaml', prefix=(), **over):
     return Proc('sim_node', *args, log_dir=log_dir, prefix=prefix)
 
 
+def rss_bytes(pid):
+    """Resident set size [bytes] of process ``pid`` (VmRSS of /proc/<pid>/status)."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) * 1024
+    raise AssertionError(f'no VmRSS for process {pid}')
+
+
 def spin_until(node, cond, timeout=30.0, proc=None):
     """Spin ``node`` until ``cond()`` is true; fail with the process output otherwise."""
     import rclpy
