@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: `bash tools/bench.sh core` (simulator) or `bash tools/bench.sh node` (sim_node).
+# Benchmarks: `bash tools/bench.sh core|node|control|sweep|soak [args]` (bench/bench_NAME.py).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 bash "$here/bootstrap.sh"
