@@ -21,8 +21,8 @@ import rosutil  # noqa: E402, I100
 
 rosutil.isolate()
 
-import rclpy  # noqa: E402, I100
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+import rclpy  # noqa: E402
 
 
 def slope(xs, ys):

@@ -6,16 +6,25 @@ them).  A bag is a directory like ``ros2 bag record -o PATH`` makes: ``PATH/PATH
 and, once closed cleanly, ``PATH/metadata.yaml``.  Chunks are closed and the file flushed
 at least once a second, so after SIGKILL or power loss at most the last second is missing.
 """
+from array import array
+import io
 import os
+import queue
 import re
 import struct
 import sys
+import threading
 import time
+import zlib
 
-from mcap.exceptions import McapError
+from mcap.data_stream import ReadDataStream, RecordBuilder
+from mcap.exceptions import EndOfFile, McapError
+from mcap.opcode import Opcode
+from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata,
+                          MetadataIndex, Schema, Statistics, SummaryOffset)
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, Writer
 import yaml
+import zstandard
 
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
                'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
@@ -77,101 +86,410 @@ def qos_profile(reliable=True, transient_local=False, depth=10):
             'avoid_ros_namespace_conventions': False}
 
 
-class BagWriter:
-    """Write a rosbag2 MCAP bag; never overwrites; survives write errors (reported)."""
+_MAGIC = b'\x89MCAP0\r\n'
+_RECORD = struct.Struct('<BQ')                   # opcode, length of what follows
+_MESSAGE = struct.Struct('<BQHIQQ')              # + channel, sequence, log time, publish time
+_CHUNK_HEAD = struct.Struct('<QQQI')             # start, end, uncompressed size and CRC
 
-    FLUSH_PERIOD = 1.0   # s of wall time between chunk closes
+
+def _records(*recs):
+    b = RecordBuilder()
+    for r in recs:
+        r.write(b)
+    return b.end()
+
+
+class BagWriter:
+    """
+    Write a rosbag2 MCAP bag; never overwrites; survives write errors (reported).
+
+    ``write`` only appends to the open chunk in memory.  A writer thread compresses each
+    closed chunk, appends it with its message indexes and fsyncs, so the file on disk is
+    always whole chunks (plus at most one torn at its end): a valid MCAP prefix that
+    :func:`repair` completes.  ``close`` completes it the same way.
+    """
+
+    FLUSH_PERIOD = 1.0          # s of wall time between chunk closes: the loss bound
+    CHUNK_BYTES = 8 << 20       # a chunk also closes at this size (very high rates)
+    QUEUE = 8                   # closed chunks waiting for the disk before recording stops
 
     def __init__(self, path):
         path = os.path.abspath(path)
-        if os.path.exists(path):
+        if os.path.lexists(path):
             raise BagError(f'recording {path} already exists; refusing to overwrite it')
+        made = []                                    # directories to remove on failure
+        d = path
+        while not os.path.lexists(d):
+            made.append(d)
+            d = os.path.dirname(d)
+        self.file_name = os.path.basename(path) + '_0.mcap'
+        f = None
         try:
             os.makedirs(path)
-            self.file_name = os.path.basename(path) + '_0.mcap'
-            self._f = open(os.path.join(path, self.file_name), 'xb')
+            f = open(os.path.join(path, self.file_name), 'xb')
+            f.write(_MAGIC + _records(Header(profile='ros2', library='dogclutch_ros')))
+            f.flush()
         except OSError as e:
+            if f is not None:
+                f.close()
+                os.unlink(f.name)
+            for d in made:                           # a retry with the same path must work
+                try:
+                    os.rmdir(d)
+                except OSError:
+                    break
             raise BagError(f'cannot create recording {path}: {e.strerror}') from None
-        self.path = path
-        self._w = Writer(self._f, compression=CompressionType.ZSTD)
-        self._w.start(profile='ros2', library='dogclutch_ros')
-        self._topics = {}            # channel id -> [topic, type, qos, count]
-        self._t0 = self._t1 = None
+        self.path, self._f = path, f
+        self._schemas, self._channels = {}, {}
+        self._new_chunk()
         self._last_flush = time.monotonic()
         self.error = None
         self.closed = False
+        self._queue = queue.Queue(self.QUEUE)
+        self._thread = threading.Thread(target=self._drain, name='bag writer', daemon=True)
+        self._thread.start()
 
     def add_topic(self, topic, type_name, qos):
         """Register a topic; return its channel id."""
-        sid = self._w.register_schema(type_name, 'ros2msg', definition(type_name).encode())
-        cid = self._w.register_channel(topic, 'cdr', sid, {
-            'offered_qos_profiles': yaml.safe_dump([qos], sort_keys=False)})
-        self._topics[cid] = [topic, type_name, qos, 0]
+        recs = []
+        if type_name not in self._schemas:
+            self._schemas[type_name] = len(self._schemas) + 1
+            recs.append(Schema(id=self._schemas[type_name], name=type_name, encoding='ros2msg',
+                               data=definition(type_name).encode()))
+        cid = len(self._channels) + 1
+        self._channels[cid] = topic
+        recs.append(Channel(id=cid, topic=topic, message_encoding='cdr',
+                            schema_id=self._schemas[type_name], metadata={
+                                'offered_qos_profiles': yaml.safe_dump([qos], sort_keys=False)}))
+        self._queue.put(_records(*recs))
+        self._index[cid] = array('Q')
         return cid
 
     def write(self, cid, data, t_ns):
         """Append one serialized message at log time ``t_ns`` [ns]; False after an error."""
         if self.error is not None or self.closed:
             return False
-        try:
-            self._w.add_message(cid, log_time=t_ns, data=data, publish_time=t_ns)
-            now = time.monotonic()
-            if now - self._last_flush >= self.FLUSH_PERIOD:
-                self._flush(now)
-        except (OSError, ValueError) as e:
-            self.error = f'write to {self.path} failed: {getattr(e, "strerror", None) or e}'
-            return False
-        self._topics[cid][3] += 1
-        self._t0 = t_ns if self._t0 is None else min(self._t0, t_ns)
-        self._t1 = t_ns if self._t1 is None else max(self._t1, t_ns)
-        return True
+        buf = self._buf
+        idx = self._index[cid]
+        idx.append(t_ns)
+        idx.append(len(buf))
+        buf += _MESSAGE.pack(0x05, 22 + len(data), cid, 0, t_ns, t_ns)
+        buf += data
+        if t_ns < self._t0:
+            self._t0 = t_ns
+        if t_ns > self._t1:
+            self._t1 = t_ns
+        now = time.monotonic()
+        if now - self._last_flush >= self.FLUSH_PERIOD or len(buf) > self.CHUNK_BYTES:
+            self._hand_over(now)
+        return self.error is None
 
-    def _flush(self, now):
-        self._w.flush()
-        os.fsync(self._f.fileno())
-        self._last_flush = now
+    def sync(self):
+        """Wait until everything handed to the writer thread is on disk."""
+        self._hand_over(time.monotonic())
+        self._queue.join()
 
     def close(self):
-        """Finish the file (summary, rosbag2 metadata record) and write metadata.yaml."""
+        """
+        Finish the file (summary, rosbag2 metadata record) and write metadata.yaml.
+
+        After a write error the file ends with the last chunk written whole.  Raises
+        BagError only if finishing fails (the file stays a prefix :func:`repair` completes).
+        """
         if self.closed:
             return
+        self._hand_over(time.monotonic())
         self.closed = True
+        self._queue.put(None)
+        self._thread.join()
         try:
-            info = self._metadata()
-            self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
-                info, sort_keys=False)})
-            self._w.finish()
             self._f.close()
-            tmp = os.path.join(self.path, 'metadata.yaml.tmp')
-            with open(tmp, 'w', encoding='utf-8') as f:
-                yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
-            os.replace(tmp, os.path.join(self.path, 'metadata.yaml'))
-        except (OSError, ValueError) as e:
-            self.error = self.error or f'closing {self.path} failed: {e}'
-            raise BagError(self.error) from None
+        except OSError:
+            pass                      # reported by the writer thread; the file is cut there
+        _complete(self.path, verify=False)
 
-    def _metadata(self):
-        t0 = self._t0 or 0
-        dur = (self._t1 or 0) - t0
-        count = sum(v[3] for v in self._topics.values())
-        return {
-            'version': 9,
-            'storage_identifier': 'mcap',
-            'duration': {'nanoseconds': dur},
-            'starting_time': {'nanoseconds_since_epoch': t0},
-            'message_count': count,
-            'topics_with_message_count': [
-                {'topic_metadata': {'name': t, 'type': ty, 'serialization_format': 'cdr',
-                                    'offered_qos_profiles': [q], 'type_description_hash': ''},
-                 'message_count': n} for t, ty, q, n in self._topics.values()],
-            'compression_format': '',
-            'compression_mode': '',
-            'relative_file_paths': [self.file_name],
-            'files': [{'path': self.file_name, 'starting_time': {'nanoseconds_since_epoch': t0},
-                       'duration': {'nanoseconds': dur}, 'message_count': count}],
-            'custom_data': {},
-            'ros_distro': 'jazzy',
-        }
+    def _new_chunk(self):
+        self._buf = bytearray()
+        self._index = {cid: array('Q') for cid in self._channels}
+        self._t0, self._t1 = 2 ** 64, -1
+
+    def _hand_over(self, now):
+        self._last_flush = now
+        if not self._buf or self.error is not None:
+            return
+        chunk = (self._buf, self._index, self._t0, self._t1)
+        self._new_chunk()
+        try:
+            self._queue.put_nowait(chunk)
+        except queue.Full:
+            self.error = (f'write to {self.path} stopped: the disk is {self.QUEUE} chunks '
+                          f'({self.QUEUE * self.FLUSH_PERIOD:g} s) behind')
+
+    def _drain(self):
+        """Writer thread: compress, append and fsync what ``_hand_over`` queued."""
+        while True:
+            item = self._queue.get()
+            try:
+                if item is None:
+                    return
+                if self.error is None:
+                    self._f.write(item if isinstance(item, bytes) else _chunk_bytes(*item))
+                    self._f.flush()
+                    os.fsync(self._f.fileno())
+            except (OSError, ValueError) as e:
+                self.error = f'write to {self.path} failed: {getattr(e, "strerror", None) or e}'
+            finally:
+                self._queue.task_done()
+
+
+def _chunk_bytes(buf, index, t0, t1):
+    """Return the Chunk record of the message records ``buf`` and its MessageIndex records."""
+    data = bytes(buf)
+    chunk = _records(Chunk(compression='zstd', data=zstandard.compress(data),
+                           message_start_time=t0, message_end_time=t1,
+                           uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)))
+    return chunk + _message_indexes(index)
+
+
+def _message_indexes(index):
+    out = []
+    for cid, a in index.items():
+        if a:
+            out.append(struct.pack('<BQHI', 0x07, 6 + 8 * len(a), cid, 8 * len(a)))
+            out.append(a.tobytes() if sys.byteorder == 'little' else
+                       struct.pack(f'<{len(a)}Q', *a))
+    return b''.join(out)
+
+
+class _Scan:
+    """What the data section of a bag's MCAP file holds, as :func:`_scan` found it."""
+
+    def __init__(self):
+        self.schemas, self.channels = {}, {}
+        self.chunks, self.counts = [], []        # ChunkIndex and {channel: n} per chunk
+        self.end = 8                             # offset after the last whole record kept
+        self.finished = False                    # DataEnd found: closed cleanly
+        self.lost = ''                           # what was dropped, for the report
+        self.defs = []                           # (offset, bytes) of Schema/Channel records
+        self.last_index = b''                    # rebuilt MessageIndex records of the last chunk
+
+
+def _scan(f, verify):
+    """
+    Walk the top-level records; keep everything up to the last whole, intact chunk.
+
+    With ``verify`` every chunk is decompressed and its CRC checked (the first bad one and
+    all after it are dropped); otherwise only the last one.  The last chunk's message
+    indexes are always rebuilt from its messages, as a crash can cut them short.
+    """
+    size = os.fstat(f.fileno()).st_size
+    f.seek(0)
+    if f.read(8) != _MAGIC:
+        raise BagError(f'{f.name} is not an MCAP file')
+    s = _Scan()
+    pos = 8
+    while pos + 9 <= size:
+        f.seek(pos)
+        op, n = _RECORD.unpack(f.read(9))
+        end = pos + 9 + n
+        if end > size:
+            s.lost = f'a torn record ({size - pos} bytes) at the end'
+            break
+        if op == Opcode.DATA_END:
+            s.finished = True
+            break
+        if op == Opcode.CHUNK:
+            if verify and not _chunk_messages(f, pos):
+                s.lost = f'a corrupt chunk at byte {pos} and the {size - pos} bytes after it'
+                break
+            f.seek(pos + 9)
+            head = f.read(min(n, 104))
+            t0, t1, usize, _ = _CHUNK_HEAD.unpack_from(head)
+            (clen,) = struct.unpack_from('<I', head, 28)
+            (dlen,) = struct.unpack_from('<Q', head, 32 + clen)
+            s.chunks.append(ChunkIndex(
+                message_start_time=t0, message_end_time=t1, chunk_start_offset=pos,
+                chunk_length=9 + n, message_index_offsets={}, message_index_length=0,
+                compression=head[32:32 + clen].decode(), compressed_size=dlen,
+                uncompressed_size=usize))
+            s.counts.append({})
+        elif op == Opcode.MESSAGE_INDEX and s.chunks:
+            cid, rlen = struct.unpack('<HI', f.read(6))
+            s.chunks[-1].message_index_offsets[cid] = pos
+            s.chunks[-1].message_index_length += 9 + n
+            s.counts[-1][cid] = rlen // 16
+        elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
+            body = f.read(n)
+            rec = (Schema if op == Opcode.SCHEMA else Channel).read(
+                ReadDataStream(io.BytesIO(body)))
+            (s.schemas if op == Opcode.SCHEMA else s.channels)[rec.id] = rec
+            s.defs.append((pos, _RECORD.pack(op, n) + body))
+        pos = s.end = end
+    if not s.finished:
+        _last_chunk(f, s)
+    return s
+
+
+def _chunk_messages(f, pos):
+    """Return the decompressed records of the chunk at ``pos``, or None if it is damaged."""
+    f.seek(pos + 9)
+    try:
+        rec = Chunk.read(ReadDataStream(f))
+        data = zstandard.decompress(rec.data, max_output_size=rec.uncompressed_size) \
+            if rec.compression == 'zstd' else rec.data
+    except (zstandard.ZstdError, EndOfFile, struct.error, UnicodeDecodeError):
+        return None
+    if len(data) != rec.uncompressed_size or zlib.crc32(data) != rec.uncompressed_crc:
+        return None
+    return data
+
+
+def _last_chunk(f, s):
+    """Drop a damaged last chunk; rebuild the message indexes of the one that stays last."""
+    while s.chunks:
+        c = s.chunks[-1]
+        data = _chunk_messages(f, c.chunk_start_offset)
+        if data is not None:
+            break
+        s.lost = s.lost or f'a damaged last chunk at byte {c.chunk_start_offset}'
+        s.chunks.pop()
+        s.counts.pop()
+        s.end = c.chunk_start_offset
+    if not s.chunks:
+        return
+    index, p = {}, 0
+    while p + 9 <= len(data):
+        op, n = _RECORD.unpack_from(data, p)
+        if op == Opcode.MESSAGE:
+            cid, _, t = struct.unpack_from('<HIQ', data, p + 9)
+            index.setdefault(cid, array('Q')).extend((t, p))
+        p += 9 + n
+    c.message_index_offsets, off = {}, c.chunk_start_offset + c.chunk_length
+    for cid, a in index.items():
+        c.message_index_offsets[cid] = off
+        off += 9 + 6 + 8 * len(a)
+    c.message_index_length = off - c.chunk_start_offset - c.chunk_length
+    s.counts[-1] = {cid: len(a) // 2 for cid, a in index.items()}
+    s.end = c.chunk_start_offset + c.chunk_length
+    s.last_index = _message_indexes(index)
+
+
+def _complete(path, verify):
+    """
+    Give the bag at ``path`` its summary, footer and metadata.yaml; return what was kept.
+
+    The file is cut after its last whole chunk (the rest is what a crash tore) and the
+    rebuilt message indexes of that chunk are appended before the summary.
+    """
+    bag = os.path.dirname(path) if os.path.isfile(path) else path
+    f_path = mcap_file(bag)
+    try:
+        with open(f_path, 'r+b') as f:
+            s = _scan(f, verify)
+            info = _metadata(s, os.path.basename(f_path))
+            if not s.finished:
+                # topics registered after the last chunk are written again after its indexes
+                tail = b''.join(raw for at, raw in s.defs if at >= s.end)
+                f.seek(s.end)
+                f.truncate()
+                f.write(s.last_index + tail)
+                _write_summary(f, s, info)
+                f.flush()
+                os.fsync(f.fileno())
+        tmp = os.path.join(bag, 'metadata.yaml.tmp')
+        with open(tmp, 'w', encoding='utf-8') as f:
+            yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+        os.replace(tmp, os.path.join(bag, 'metadata.yaml'))
+    except OSError as e:
+        raise BagError(f'cannot complete {f_path}: {e.strerror}') from None
+    n = info['message_count']
+    span = info['duration']['nanoseconds'] * 1e-9
+    return (f'{bag}: ' + ('was complete; ' if s.finished else '') +
+            f'{len(s.chunks)} chunks, {n} messages, {span:.3f} s kept' +
+            (f'; dropped {s.lost}' if s.lost else ''))
+
+
+def repair(path):
+    """
+    Make a bag cut short by a crash (SIGKILL, power loss) readable by any MCAP reader.
+
+    Checks every chunk; keeps everything up to the last whole, intact chunk; writes the
+    summary, footer and metadata.yaml.  Returns one line saying what was kept and lost.
+    """
+    return _complete(path, verify=True)
+
+
+def _write_summary(f, s, info):
+    meta = _records(Metadata(name='rosbag2', metadata={
+        'serialized_metadata': yaml.safe_dump(info, sort_keys=False)}))
+    meta_at = f.tell()
+    f.write(meta + _records(DataEnd(data_section_crc=0)))
+    start = f.tell()
+    stats = Statistics(
+        message_count=info['message_count'], schema_count=len(s.schemas),
+        channel_count=len(s.channels), attachment_count=0, metadata_count=1,
+        chunk_count=len(s.chunks), message_start_time=_first(s), message_end_time=_last(s),
+        channel_message_counts=_channel_counts(s))
+    summary, offsets = b'', []
+    for op, recs in ((Opcode.SCHEMA, s.schemas.values()), (Opcode.CHANNEL, s.channels.values()),
+                     (Opcode.STATISTICS, [stats]), (Opcode.CHUNK_INDEX, s.chunks),
+                     (Opcode.METADATA_INDEX, [MetadataIndex(offset=meta_at, length=len(meta),
+                                                            name='rosbag2')])):
+        group = _records(*recs)
+        offsets.append(SummaryOffset(group_opcode=op, group_start=start + len(summary),
+                                     group_length=len(group)))
+        summary += group
+    at = start + len(summary)
+    summary += _records(*offsets)
+    crc = zlib.crc32(struct.pack('<BQQQ', Opcode.FOOTER, 20, start, at), zlib.crc32(summary))
+    f.write(summary + _records(Footer(summary_start=start, summary_offset_start=at,
+                                      summary_crc=crc)) + _MAGIC)
+
+
+def _first(s):
+    return min((c.message_start_time for c in s.chunks), default=0)
+
+
+def _last(s):
+    return max((c.message_end_time for c in s.chunks), default=0)
+
+
+def _channel_counts(s):
+    out = dict.fromkeys(s.channels, 0)
+    for counts in s.counts:
+        for cid, n in counts.items():
+            out[cid] = out.get(cid, 0) + n
+    return out
+
+
+def _metadata(s, file_name):
+    """rosbag2 (format 9) metadata of the scanned file."""
+    t0 = _first(s)
+    dur = _last(s) - t0
+    counts = _channel_counts(s)
+    count = sum(counts.values())
+    topics = []
+    for cid, ch in s.channels.items():
+        qos = yaml.safe_load(ch.metadata.get('offered_qos_profiles', '[]')) or [{}]
+        topics.append({'topic_metadata': {
+            'name': ch.topic, 'type': s.schemas[ch.schema_id].name,
+            'serialization_format': ch.message_encoding, 'offered_qos_profiles': qos,
+            'type_description_hash': ''}, 'message_count': counts[cid]})
+    return {
+        'version': 9,
+        'storage_identifier': 'mcap',
+        'duration': {'nanoseconds': dur},
+        'starting_time': {'nanoseconds_since_epoch': t0},
+        'message_count': count,
+        'topics_with_message_count': topics,
+        'compression_format': '',
+        'compression_mode': '',
+        'relative_file_paths': [file_name],
+        'files': [{'path': file_name, 'starting_time': {'nanoseconds_since_epoch': t0},
+                   'duration': {'nanoseconds': dur}, 'message_count': count}],
+        'custom_data': {},
+        'ros_distro': 'jazzy',
+    }
 
 
 def mcap_file(path):

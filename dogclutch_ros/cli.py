@@ -47,6 +47,9 @@ def _parser():
     w.add_argument('--engine', default='batch', choices=('batch', 'scalar'),
                    help='batch: numpy across engagements (default); scalar: one at a time')
     w.add_argument('--json', action='store_true', help='print the results as JSON')
+    b = sub.add_parser('bag-repair', help='complete a recording cut short by a crash (SIGKILL, '
+                       'power loss) so that any MCAP or rosbag2 reader opens it')
+    b.add_argument('bag', help='bag directory (or its .mcap file) written by sim_node')
     d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
     d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
     d.add_argument('--mode', default='constant',
@@ -124,13 +127,20 @@ def replay(args):
     return rp.main(args)
 
 
+def bag_repair(args):
+    from .bag import repair
+    print(repair(args.bag))
+    return 0
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     try:
         if args.cmd == 'demo':
             from . import demo
             return demo.main(args)
-        return {'simulate': simulate, 'replay': replay, 'sweep': sweep}[args.cmd](args)
+        return {'simulate': simulate, 'replay': replay, 'sweep': sweep,
+                'bag-repair': bag_repair}[args.cmd](args)
     except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)
 

@@ -28,15 +28,17 @@ def test_round_trip_and_metadata(tmp_path):
     assert 'message_count: 2500' in (tmp_path / 'b' / 'metadata.yaml').read_text()
 
 
-def test_truncated_file_gives_what_was_flushed(tmp_path, monkeypatch):
-    monkeypatch.setattr(BagWriter, 'FLUSH_PERIOD', 0.0)      # flush at every message
-    w = _bag(tmp_path, 50)
+def test_truncated_file_gives_what_was_flushed(tmp_path):
+    w = BagWriter(str(tmp_path / 'b'))
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    for i in range(50):
+        w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
+        w.sync()                                            # a chunk per message
     f = tmp_path / 'b' / 'b_0.mcap'
     data = f.read_bytes()                                   # never closed: like SIGKILL
     f.write_bytes(data[:-7])                                # and a torn last record
     got = [m.data for _, _, _, m in read_messages(str(tmp_path / 'b'))]
     assert got == [float(i) for i in range(len(got))] and len(got) >= 45
-    del w
 
 
 def test_not_an_mcap_file(tmp_path):
@@ -52,13 +54,158 @@ def test_refuses_to_overwrite(tmp_path):
         BagWriter(str(tmp_path / 'b'))
 
 
-def test_disk_full_is_reported_and_earlier_data_kept(tmp_path, monkeypatch):
-    monkeypatch.setattr(BagWriter, 'FLUSH_PERIOD', 0.0)
-    w = _bag(tmp_path, 20)
+class _Full:
+    """A file whose writes fail as on a full disk, once ``full`` is set."""
 
-    def full(*a, **k):
-        raise OSError(errno.ENOSPC, 'No space left on device')
-    monkeypatch.setattr(w._w, 'add_message', full)
-    assert not w.write(0, b'', 0)
+    def __init__(self, f):
+        self.f, self.full = f, False
+
+    def write(self, data):
+        if self.full:
+            self.f.write(data[:len(data) // 2])              # the disk took half of it
+            self.f.flush()
+            raise OSError(errno.ENOSPC, 'No space left on device')
+        return self.f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+
+def test_disk_full_is_reported_and_earlier_data_kept(tmp_path):
+    w = _bag(tmp_path, 20)
+    w.sync()
+    w._f = _Full(w._f)
+    w._f.full = True
+    cid = 1
+    assert w.write(cid, serialize_message(Float64(data=1.0)), 10**9)   # queued, not yet lost
+    w.sync()
+    assert not w.write(cid, b'', 0)                                 # from now on refused
     assert 'No space left on device' in w.error
-    assert len(list(read_messages(str(tmp_path / 'b')))) >= 19
+    w.close()                         # space again: the file ends after the last whole chunk
+    assert [m.data for _, _, _, m in read_messages(str(tmp_path / 'b'))] == \
+        [float(i) for i in range(20)]
+
+
+def test_disk_work_runs_on_the_writer_thread(tmp_path, monkeypatch):
+    """Compression, writes and fsync never run in the caller's (the tick's) thread."""
+    import threading
+    import zstandard
+    from dogclutch_ros import bag
+    callers = []
+
+    def spy(real):
+        def f(*a, **k):
+            callers.append(threading.current_thread())
+            return real(*a, **k)
+        return f
+    monkeypatch.setattr(bag.os, 'fsync', spy(bag.os.fsync))
+    monkeypatch.setattr(zstandard, 'compress', spy(zstandard.compress))
+    w = BagWriter(str(tmp_path / 'b'))
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    for i in range(100):
+        assert w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
+        w.sync()                                            # a chunk at every message
+    assert len(callers) >= 2 * 100
+    assert threading.main_thread() not in callers
+    w.close()
+
+
+def _crashed(tmp_path, chunks=4, per_chunk=100):
+    """Write a bag of ``chunks`` whole chunks, never closed (as after SIGKILL)."""
+    from sensor_msgs.msg import JointState
+    w = BagWriter(str(tmp_path / 'b'))
+    cx = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos_profile(depth=7))
+    ends = []
+    for c in range(chunks):
+        for i in range(c * per_chunk, (c + 1) * per_chunk):
+            w.write(cx, serialize_message(Float64(data=float(i))), i * 1_000_000)
+            w.write(cj, serialize_message(JointState(position=[float(i)])), i * 1_000_000)
+        w.sync()
+        ends.append((tmp_path / 'b' / 'b_0.mcap').stat().st_size)
+    return tmp_path / 'b', ends
+
+
+def _read_everywhere(bag):
+    """Values of /x as the mcap reader, mcap_ros2 and rosbags give them (each must open)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    f = bag / 'b_0.mcap'
+    with open(f, 'rb') as s:
+        r = make_reader(s, validate_crcs=True)
+        summ = r.get_summary()
+        r = make_reader(s, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        mc = [m.data for _, ch, _, m in r.iter_decoded_messages() if ch.topic == '/x']
+    ros2 = [m.ros_msg.data for m in read_ros2_messages(str(f)) if m.channel.topic == '/x']
+    with AnyReader([bag]) as r:
+        got = [r.deserialize(raw, c.msgtype).data for c, _, raw in r.messages()
+               if c.topic == '/x']
+        counts = {c.topic: c.msgcount for c in r.connections}
+    assert mc == ros2 == got
+    assert counts == {'/x': len(got), '/joint_states': len(got)}
+    assert summ.statistics.message_count == 2 * len(got)
+    return got
+
+
+@pytest.mark.parametrize('cut', ['none', 'in_last_chunk', 'in_last_indexes', 'at_boundary'])
+def test_repair_makes_a_crashed_bag_readable_by_mcap_and_rosbags(tmp_path, cut):
+    from dogclutch_ros.bag import repair
+    bag, ends = _crashed(tmp_path)
+    f = bag / 'b_0.mcap'
+    data = f.read_bytes()
+    keep = {'none': (ends[-1], 4), 'in_last_chunk': (ends[-2] + 100, 3),
+            'in_last_indexes': (ends[-1] - 20, 4), 'at_boundary': (ends[-2], 3)}[cut]
+    f.write_bytes(data[:keep[0]])
+    from mcap.reader import make_reader
+    with open(f, 'rb') as s, pytest.raises(Exception):      # why repair exists
+        list(make_reader(s).iter_messages())
+    line = repair(str(bag))
+    assert f'{keep[1]} chunks, {2 * 100 * keep[1]} messages' in line
+    assert _read_everywhere(bag) == [float(i) for i in range(100 * keep[1])]
+    assert repair(str(bag)).endswith(f'was complete; {keep[1]} chunks, '
+                                     f'{200 * keep[1]} messages, '
+                                     f'{(100 * keep[1] - 1) * 1e-3:.3f} s kept')
+
+
+def test_repair_drops_a_corrupt_chunk_and_what_follows(tmp_path):
+    from dogclutch_ros.bag import repair
+    bag, ends = _crashed(tmp_path)
+    f = bag / 'b_0.mcap'
+    data = bytearray(f.read_bytes())
+    data[ends[1] + 200] ^= 0x10                              # inside the third chunk
+    f.write_bytes(bytes(data))
+    line = repair(str(bag))
+    assert '2 chunks' in line and 'corrupt chunk' in line
+    assert _read_everywhere(bag) == [float(i) for i in range(200)]
+
+
+def test_closed_bag_reads_everywhere(tmp_path):
+    w = BagWriter(str(tmp_path / 'b'))
+    cx = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos_profile())
+    from sensor_msgs.msg import JointState
+    for i in range(300):
+        w.write(cx, serialize_message(Float64(data=float(i))), i * 1_000_000)
+        w.write(cj, serialize_message(JointState(position=[float(i)])), i * 1_000_000)
+        if i == 100:
+            w.sync()
+    w.close()                                               # the last chunk only in memory
+    assert _read_everywhere(tmp_path / 'b') == [float(i) for i in range(300)]
+
+
+@pytest.mark.parametrize('depth', [0, 2])
+def test_cannot_create_leaves_no_directory(tmp_path, monkeypatch, depth):
+    from dogclutch_ros import bag
+    path = tmp_path.joinpath(*['sub'] * depth, 'b')
+
+    def no_inodes(*a, **k):
+        raise OSError(errno.ENOSPC, 'No space left on device')
+    monkeypatch.setattr(bag, 'open', no_inodes, raising=False)
+    with pytest.raises(BagError, match='No space left on device'):
+        BagWriter(str(path))
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    BagWriter(str(path)).close()                            # the retry works
+    assert (path / 'metadata.yaml').exists()

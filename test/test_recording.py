@@ -1,0 +1,134 @@
+"""sim_node's recording over DDS: a crash, a full disk, no inodes (issue 11, item 6)."""
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+from dogclutch_ros.bag import read_messages
+import pytest
+import rosutil
+from rosutil import Probe, sim_node, spin_until, stamp_s
+
+rosutil.isolate()
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+
+
+@pytest.fixture(scope='module')
+def probe():
+    import rclpy
+    rclpy.init()
+    pr = Probe()
+    yield pr
+    pr.destroy()
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def procs(tmp_path):
+    started = []
+
+    def start(**kw):
+        pr = sim_node(str(tmp_path), **kw)
+        started.append(pr)
+        return pr
+    yield start
+    for pr in started:
+        pr.stop()
+
+
+@pytest.fixture
+def small_fs(tmp_path):
+    """Mount a tmpfs of the given size/inodes (needs root; skipped where mount is refused)."""
+    mnt = tmp_path / 'fs'
+    mnt.mkdir()
+
+    def mount(opts, remount=False):
+        r = subprocess.run(['mount', '-t', 'tmpfs', '-o', ('remount,' if remount else '') + opts,
+                            'tmpfs', str(mnt)], capture_output=True, text=True)
+        if r.returncode:
+            pytest.skip(f'cannot mount a small tmpfs here: {r.stderr.strip()}')
+        return mnt
+    yield mount
+    subprocess.run(['umount', str(mnt)], capture_output=True)
+
+
+def dogclutch(*args):
+    return subprocess.run([EXE, *args], capture_output=True, text=True, cwd=rosutil.ROOT,
+                          timeout=120)
+
+
+def assert_opens_everywhere(bag):
+    """Open with the mcap reader (CRCs on), mcap_ros2 and rosbags; return /joint_states times."""
+    from mcap.reader import make_reader
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    f = next(Path(bag).glob('*.mcap'))
+    with open(f, 'rb') as s:
+        mc = [m.log_time for _, ch, m in make_reader(s, validate_crcs=True).iter_messages()
+              if ch.topic == '/joint_states']
+    ros2 = [m.log_time_ns for m in read_ros2_messages(str(f))
+            if m.channel.topic == '/joint_states']
+    with AnyReader([Path(bag)]) as r:
+        rb = [t for c, t, _ in r.messages() if c.topic == '/joint_states']
+    assert mc == ros2 == rb and mc
+    return [t * 1e-9 for t in mc]
+
+
+def test_sigkilled_recording_repaired_opens_in_mcap_and_rosbags(probe, procs, tmp_path):
+    bag = tmp_path / 'killed'
+    proc = procs(record=str(bag), idle_force=150.0)
+    spin_until(probe.node, lambda: probe.msgs['joint_states'] and
+               stamp_s(probe.msgs['joint_states'][-1].header.stamp) > 2.5, proc=proc,
+               timeout=60)
+    t_seen = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
+    proc.stop(signal.SIGKILL)
+    r = dogclutch('bag-repair', str(bag))
+    assert r.returncode == 0 and 'chunks' in r.stdout and 'kept' in r.stdout, r.stderr
+    ts = assert_opens_everywhere(bag)
+    # at most the last second (and the writer's latency) lost; in order, from the start
+    assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.5
+    assert all(b > a for a, b in zip(ts, ts[1:]))
+    assert [t * 1e-9 for topic, _, t, _ in read_messages(str(bag))
+            if topic == '/joint_states'] == ts
+
+
+def test_bag_repair_of_a_bad_path_is_one_line(tmp_path):
+    (tmp_path / 'x.mcap').write_text('not a bag')
+    for path in (tmp_path / 'x.mcap', tmp_path / 'missing'):
+        r = dogclutch('bag-repair', str(path))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert 'Traceback' not in r.stderr
+
+
+def test_full_disk_is_reported_once_and_the_simulation_goes_on(probe, procs, small_fs):
+    fs = small_fs('size=400k')
+    bag = fs / 'full'
+    proc = procs(record=str(bag), idle_force=150.0)
+    spin_until(probe.node, lambda: (probe.diag('recording_error') or '') != '', proc=proc,
+               timeout=60)
+    assert 'No space left on device' in probe.diag('recording_error')
+    t_err = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
+    spin_until(probe.node, lambda: stamp_s(probe.msgs['joint_states'][-1].header.stamp) >
+               t_err + 1.0, proc=proc)                        # the plant still runs
+    assert proc.stop() in (0, 1)
+    out = proc.output()
+    assert out.count('recording stopped') == 1 and 'Traceback' not in out, out
+    small_fs('size=4M', remount=True)                         # space again: complete it
+    r = dogclutch('bag-repair', str(bag))
+    assert r.returncode == 0, r.stderr
+    ts = assert_opens_everywhere(bag)
+    assert ts[0] == pytest.approx(0.001) and all(b > a for a, b in zip(ts, ts[1:]))
+
+
+def test_no_inodes_leaves_no_directory_and_a_retry_works(procs, small_fs):
+    fs = small_fs('size=4M,nr_inodes=2')             # the bag directory, but not its file
+    bag = fs / 'run'
+    proc = procs(record=str(bag))
+    assert proc.wait(30) == 2
+    assert 'cannot create recording' in proc.output() and 'Traceback' not in proc.output()
+    assert not bag.exists()
+    small_fs('size=4M,nr_inodes=100', remount=True)
+    proc = procs(record=str(bag), t_end=0.2, real_time_factor=0.0)
+    assert proc.wait(30) == 0, proc.output()
+    assert (bag / 'metadata.yaml').exists()
