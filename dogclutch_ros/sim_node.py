@@ -100,7 +100,7 @@ class SimNode(Node):
                                         autostart=not self.paused)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self._wall0 = None                  # anchored at the first tick, not during start-up
-        self._publish_events(ha.L1)
+        self._publish_start()
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
@@ -137,13 +137,21 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _on_reset(self, request, response):
+        if self.bag is not None:
+            # a recording (and its summary.json) holds one engagement, so replay agrees
+            response.success = False
+            response.message = (f'refused while recording to {self.bag.path}: a recording '
+                                'holds one engagement; start sim_node again to record another')
+            return response
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
-        self.sim.reset(self.p)
+        # Simulated time runs on: /clock and the stamps never go back for use_sim_time peers.
+        t = self.sim.state.t
+        self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self._guard, self._cmd = 0, None
         self.summary = StreamSummary()
         self._anchor()
-        self._publish_events(ha.L1)
-        response.success, response.message = True, 'engagement restarted from t = 0'
+        self._publish_start()
+        response.success, response.message = True, f'engagement restarted at t = {t:.6f} s'
         return response
 
     def _on_pause(self, request, response):
@@ -218,6 +226,8 @@ class SimNode(Node):
                 self._anchor()
                 due = 1
             for _ in range(max(0, due)):
+                if self.done.done():                     # t_end reached: not one tick more
+                    break
                 self._tick()
         else:
             while time.monotonic() - start < 0.005 and not self.done.done():
@@ -260,6 +270,12 @@ class SimNode(Node):
         pub, cid = self._pubs[topic]
         pub.publish(msg)
         self._record(cid, msg, t)
+
+    def _publish_start(self):
+        """Location, guard and stage of a (re)started engagement (latched topics)."""
+        self._publish_events(ha.L1)
+        s = self.sim.state
+        self._pub('stage', UInt8(data=ha.stage(s, self.p)), s.t)
 
     def _publish_events(self, loc, t=None):
         t = self.sim.state.t if t is None else t

@@ -1,5 +1,6 @@
 """sim_node over DDS: real processes, a probe node, this run's own domain."""
 import math
+import os
 import signal
 
 from conftest import case_params
@@ -116,11 +117,67 @@ def test_pause_and_reset(probe, procs):
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
     spin_until(probe.node, lambda: stamp_s(probe.msgs['joint_states'][-1].header.stamp) >
                t_paused + 0.01, proc=proc)
+    x_before = probe.msgs['joint_states'][-1].position[0]
     r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
-    assert r.success
+    assert r.success and 'restarted at t = ' in r.message
     n = len(probe.msgs['joint_states'])
     spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > n + 5, proc=proc)
-    assert min(stamp_s(m.header.stamp) for m in probe.msgs['joint_states'][n:]) < t_paused
+    # the sleeve is back at its start, and simulated time ran on (never back)
+    assert min(m.position[0] for m in probe.msgs['joint_states'][n:]) < x_before
+    stamps = [stamp_s(m.header.stamp) for m in probe.msgs['joint_states']]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    clock = [stamp_s(c) for c in probe.msgs['clock']]
+    assert all(b > a for a, b in zip(clock, clock[1:]))
+
+
+def test_stage_latched_at_start_and_again_after_reset(ros, procs):
+    from std_srvs.srv import SetBool, Trigger
+    proc = procs(idle_force=150.0, start_paused=True)
+    early = Probe('early')
+    n = early.node
+    spin_until(n, lambda: n.count_publishers('/stage') and early.msgs['location'], proc=proc)
+    late = Probe('late')                          # joins after the node published stage
+    spin_until(late.node, lambda: late.msgs['stage'] == [1] and late.msgs['location'] == [1],
+               proc=proc)
+    early.destroy()
+    late.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+    spin_until(late.node, lambda: late.msgs['stage'][-1:] == [4], proc=proc)
+    r = late.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
+    assert r.success
+    spin_until(late.node, lambda: late.msgs['stage'][-1:] == [1], proc=proc)
+    assert late.msgs['location'][-1] in (1, 2)
+    late.destroy()
+
+
+def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path):
+    import json
+    import subprocess
+    import sys
+    from std_srvs.srv import Trigger
+    bag = tmp_path / 'rec'
+    proc = procs(idle_force=150.0, record=str(bag))
+    spin_until(probe.node, lambda: probe.msgs['location'][-1:] == [4], proc=proc, timeout=60)
+    r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
+    assert not r.success and 'refused while recording' in r.message
+    n = len(probe.msgs['joint_states'])
+    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > n + 20, proc=proc)
+    assert proc.stop() == 0
+    times = [t for _, _, t, _ in read_messages(str(bag), raw=True)]
+    assert times == sorted(times)
+    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+    rep = subprocess.run([exe, 'replay', str(bag), '--json'], capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    assert json.loads(rep.stdout) == json.loads((bag / 'summary.json').read_text())
+
+
+@pytest.mark.parametrize('rate', [10000.0, 20000.0])
+def test_catch_up_stops_exactly_at_t_end(procs, tmp_path, rate):
+    """At this rate in real time the ticks cannot keep up: every timer call catches up."""
+    bag = tmp_path / 'tend'
+    proc = procs(rate_hz=rate, real_time_factor=1.0, t_end=500 / rate, record=str(bag))
+    assert proc.wait(60) == 0, proc.output()
+    ts = [t for topic, _, t, _ in read_messages(str(bag)) if topic == '/joint_states']
+    assert len(ts) == 500 and ts[-1] == round(500 / rate * 1e9)
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])
