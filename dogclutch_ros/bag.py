@@ -3,8 +3,9 @@ rosbag2-compatible MCAP bags: writer for the node, crash-tolerant reader for the
 
 No rclpy here: messages arrive serialized (CDR, as rclpy's ``serialize_message`` gives
 them).  A bag is a directory like ``ros2 bag record -o PATH`` makes: ``PATH/PATH_0.mcap``
-and, once closed cleanly, ``PATH/metadata.yaml``.  Chunks are closed and the file flushed
-at least once a second, so after SIGKILL or power loss at most the last second is missing.
+and, once closed cleanly, ``PATH/metadata.yaml``.  Chunks are closed at least once a second
+and written and fsynced by a writer thread, so after SIGKILL or power loss at most the last
+second is missing; :func:`repair` (``dogclutch bag-repair``) completes such a file.
 """
 from array import array
 import io
@@ -111,7 +112,7 @@ class BagWriter:
 
     FLUSH_PERIOD = 1.0          # s of wall time between chunk closes: the loss bound
     CHUNK_BYTES = 8 << 20       # a chunk also closes at this size (very high rates)
-    QUEUE = 8                   # closed chunks waiting for the disk before recording stops
+    BEHIND = 64 << 20           # bytes waiting for a stalled disk before recording stops
 
     def __init__(self, path):
         path = os.path.abspath(path)
@@ -145,7 +146,10 @@ class BagWriter:
         self._last_flush = time.monotonic()
         self.error = None
         self.closed = False
-        self._queue = queue.Queue(self.QUEUE)
+        self._queue = queue.Queue()
+        self._waiting = 0                            # bytes queued, not yet written
+        self._failed = False
+        self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._drain, name='bag writer', daemon=True)
         self._thread.start()
 
@@ -218,28 +222,42 @@ class BagWriter:
         if not self._buf or self.error is not None:
             return
         chunk = (self._buf, self._index, self._t0, self._t1)
+        with self._lock:
+            if self._waiting + len(self._buf) > self.BEHIND:
+                self.error = (f'write to {self.path} stopped: the disk is '
+                              f'{self._waiting / 1e6:.0f} MB behind')
+                return
+            self._waiting += len(self._buf)
         self._new_chunk()
-        try:
-            self._queue.put_nowait(chunk)
-        except queue.Full:
-            self.error = (f'write to {self.path} stopped: the disk is {self.QUEUE} chunks '
-                          f'({self.QUEUE * self.FLUSH_PERIOD:g} s) behind')
+        self._queue.put(chunk)
 
     def _drain(self):
-        """Writer thread: compress, append and fsync what ``_hand_over`` queued."""
+        """Writer thread: compress and append what ``_hand_over`` queued; fsync per batch."""
         while True:
-            item = self._queue.get()
+            batch = [self._queue.get()]
+            while True:                    # behind a slow fsync: write all, then fsync once
+                try:
+                    batch.append(self._queue.get_nowait())
+                except queue.Empty:
+                    break
             try:
-                if item is None:
-                    return
-                if self.error is None:
-                    self._f.write(item if isinstance(item, bytes) else _chunk_bytes(*item))
+                if not self._failed:       # after a failed write the file ends there
+                    for item in batch:
+                        if item is not None:
+                            self._f.write(item if isinstance(item, bytes) else
+                                          _chunk_bytes(*item))
                     self._f.flush()
                     os.fsync(self._f.fileno())
             except (OSError, ValueError) as e:
+                self._failed = True
                 self.error = f'write to {self.path} failed: {getattr(e, "strerror", None) or e}'
             finally:
-                self._queue.task_done()
+                with self._lock:
+                    self._waiting -= sum(len(i[0]) for i in batch if isinstance(i, tuple))
+                for _ in batch:
+                    self._queue.task_done()
+            if None in batch:
+                return
 
 
 def _chunk_bytes(buf, index, t0, t1):

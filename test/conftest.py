@@ -16,5 +16,20 @@ def case_params(name, **over):
 
 
 @pytest.fixture
+def procs(tmp_path):
+    """Start sim_node processes (rosutil.sim_node arguments); stop them after the test."""
+    from rosutil import sim_node
+    started = []
+
+    def start(**kw):
+        pr = sim_node(str(tmp_path), **kw)
+        started.append(pr)
+        return pr
+    yield start
+    for pr in started:
+        pr.stop()
+
+
+@pytest.fixture
 def case():
     return case_params

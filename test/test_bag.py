@@ -209,3 +209,41 @@ def test_cannot_create_leaves_no_directory(tmp_path, monkeypatch, depth):
     monkeypatch.undo()
     BagWriter(str(path)).close()                            # the retry works
     assert (path / 'metadata.yaml').exists()
+
+
+def test_a_stalled_disk_delays_the_writer_but_never_the_caller(tmp_path, monkeypatch):
+    import threading
+    from dogclutch_ros import bag
+    stall = threading.Event()
+    real = bag.os.fsync
+    monkeypatch.setattr(bag.os, 'fsync', lambda fd: stall.wait() and real(fd))
+    w = BagWriter(str(tmp_path / 'b'))
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    for i in range(30):                                     # 30 chunks while fsync hangs
+        assert w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
+        w._hand_over(0.0)
+    assert w.error is None
+    stall.set()
+    w.close()
+    assert [m.data for _, _, _, m in read_messages(str(tmp_path / 'b'))] == \
+        [float(i) for i in range(30)]
+
+
+def test_too_far_behind_stops_recording_once(tmp_path, monkeypatch):
+    import threading
+    from dogclutch_ros import bag
+    stall = threading.Event()
+    real = bag.os.fsync
+    monkeypatch.setattr(bag.os, 'fsync', lambda fd: stall.wait() and real(fd))
+    monkeypatch.setattr(BagWriter, 'BEHIND', 1000)
+    w = BagWriter(str(tmp_path / 'b'))
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    ok = []
+    for i in range(100):
+        ok.append(w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000))
+        w._hand_over(0.0)
+    assert ok[0] and not ok[-1] and 'behind' in w.error
+    stall.set()
+    w.close()
+    got = [m.data for _, _, _, m in read_messages(str(tmp_path / 'b'))]
+    assert got == [float(i) for i in range(len(got))] and 0 < len(got) < 100

@@ -8,7 +8,7 @@ import sys
 from dogclutch_ros.bag import read_messages
 import pytest
 import rosutil
-from rosutil import Probe, sim_node, spin_until, stamp_s
+from rosutil import Probe, spin_until, stamp_s
 
 rosutil.isolate()
 EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
@@ -22,19 +22,6 @@ def probe():
     yield pr
     pr.destroy()
     rclpy.shutdown()
-
-
-@pytest.fixture
-def procs(tmp_path):
-    started = []
-
-    def start(**kw):
-        pr = sim_node(str(tmp_path), **kw)
-        started.append(pr)
-        return pr
-    yield start
-    for pr in started:
-        pr.stop()
 
 
 @pytest.fixture
@@ -83,14 +70,16 @@ def test_sigkilled_recording_repaired_opens_in_mcap_and_rosbags(probe, procs, tm
                timeout=60)
     t_seen = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
     proc.stop(signal.SIGKILL)
+    assert not (bag / 'metadata.yaml').exists()
+    unrepaired = [t * 1e-9 for topic, _, t, _ in read_messages(str(bag))
+                  if topic == '/joint_states']           # replay reads it as it is
     r = dogclutch('bag-repair', str(bag))
     assert r.returncode == 0 and 'chunks' in r.stdout and 'kept' in r.stdout, r.stderr
     ts = assert_opens_everywhere(bag)
     # at most the last second (and the writer's latency) lost; in order, from the start
-    assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.5
+    assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.2
     assert all(b > a for a, b in zip(ts, ts[1:]))
-    assert [t * 1e-9 for topic, _, t, _ in read_messages(str(bag))
-            if topic == '/joint_states'] == ts
+    assert unrepaired[:len(ts)] == ts
 
 
 def test_bag_repair_of_a_bad_path_is_one_line(tmp_path):

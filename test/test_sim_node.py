@@ -8,7 +8,7 @@ from dogclutch_ros.bag import read_messages
 from dogclutch_ros.core import Simulator
 import pytest
 import rosutil
-from rosutil import Probe, sim_node, spin_until, stamp_s
+from rosutil import Probe, spin_until, stamp_s
 
 rosutil.isolate()
 
@@ -26,19 +26,6 @@ def probe(ros):
     pr = Probe()
     yield pr
     pr.destroy()
-
-
-@pytest.fixture
-def procs(tmp_path):
-    started = []
-
-    def start(**kw):
-        pr = sim_node(str(tmp_path), **kw)
-        started.append(pr)
-        return pr
-    yield start
-    for pr in started:
-        pr.stop()
 
 
 def start_when_connected(probe, proc):
@@ -270,20 +257,6 @@ def test_recording_stopped_by_signal_opens_in_rosbags_and_mcap(probe, procs, tmp
         assert t in topics
     got = {m.channel.topic for m in read_ros2_messages(str(bag / 'run_0.mcap'))}
     assert '/joint_states' in got and '/actuator_force' in got
-
-
-def test_recording_killed_by_sigkill_is_readable(probe, procs, tmp_path):
-    bag = tmp_path / 'killed'
-    proc = procs(record=str(bag), idle_force=150.0)
-    spin_until(probe.node, lambda: probe.msgs['joint_states'] and
-               stamp_s(probe.msgs['joint_states'][-1].header.stamp) > 2.5, proc=proc,
-               timeout=60)
-    t_seen = stamp_s(probe.msgs['joint_states'][-1].header.stamp)
-    proc.stop(signal.SIGKILL)
-    assert not (bag / 'metadata.yaml').exists()
-    ts = [t * 1e-9 for topic, _, t, _ in read_messages(str(bag)) if topic == '/joint_states']
-    assert ts[0] == pytest.approx(0.001) and ts[-1] > t_seen - 1.2
-    assert all(b > a for a, b in zip(ts, ts[1:]))
 
 
 def test_command_stale_even_when_it_equals_the_idle_force(probe, procs):
