@@ -108,9 +108,9 @@ def test_pause_and_reset(probe, procs):
     r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
     assert r.success and 'restarted at t = ' in r.message
     n = len(probe.msgs['joint_states'])
-    spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > n + 5, proc=proc)
-    # the sleeve is back at its start, and simulated time ran on (never back)
-    assert min(m.position[0] for m in probe.msgs['joint_states'][n:]) < x_before
+    # the sleeve comes back to its start, and simulated time runs on (never back)
+    spin_until(probe.node, lambda: any(m.position[0] < x_before
+                                       for m in probe.msgs['joint_states'][n:]), proc=proc)
     stamps = [stamp_s(m.header.stamp) for m in probe.msgs['joint_states']]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     clock = [stamp_s(c) for c in probe.msgs['clock']]
