@@ -350,8 +350,12 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         if self.bag is not None:
             self.bag.close()
-            with open(os.path.join(self.bag.path, 'summary.json'), 'w') as f:
-                json.dump(self.summary.result(), f)
+            path = os.path.join(self.bag.path, 'summary.json')
+            try:
+                with open(path, 'w') as f:
+                    json.dump(self.summary.result(), f)
+            except OSError as e:                         # the disk that filled up, say
+                raise BagError(f'cannot write {path}: {e.strerror}') from None
         if self.context.ok() and not self._stop_requested:   # a signal wants out now
             for topic in ('location', 'guard', 'stage'):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
