@@ -314,7 +314,10 @@ def _scan(f, verify):
             s.lost = f'a torn record ({size - pos} bytes) at the end'
             break
         if op == Opcode.DATA_END:
-            s.finished = True
+            # finished only with its footer: a close cut short (disk full) is redone
+            f.seek(size - 8 - 29)
+            s.finished = f.read(9) == _RECORD.pack(Opcode.FOOTER, 20) and \
+                f.seek(size - 8) >= 0 and f.read(8) == _MAGIC
             break
         if op == Opcode.CHUNK:
             if verify and not _chunk_messages(f, pos):

@@ -111,7 +111,7 @@ def test_disk_work_runs_on_the_writer_thread(tmp_path, monkeypatch):
 
 
 def _crashed(tmp_path, chunks=4, per_chunk=100):
-    """Write a bag of ``chunks`` whole chunks, never closed (as after SIGKILL)."""
+    """Write a bag of ``chunks`` whole chunks, not closed (as after SIGKILL); return its writer."""
     from sensor_msgs.msg import JointState
     w = BagWriter(str(tmp_path / 'b'))
     cx = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
@@ -123,7 +123,7 @@ def _crashed(tmp_path, chunks=4, per_chunk=100):
             w.write(cj, serialize_message(JointState(position=[float(i)])), i * 1_000_000)
         w.sync()
         ends.append((tmp_path / 'b' / 'b_0.mcap').stat().st_size)
-    return tmp_path / 'b', ends
+    return tmp_path / 'b', ends, w
 
 
 def _read_everywhere(bag):
@@ -152,7 +152,7 @@ def _read_everywhere(bag):
 @pytest.mark.parametrize('cut', ['none', 'in_last_chunk', 'in_last_indexes', 'at_boundary'])
 def test_repair_makes_a_crashed_bag_readable_by_mcap_and_rosbags(tmp_path, cut):
     from dogclutch_ros.bag import repair
-    bag, ends = _crashed(tmp_path)
+    bag, ends, _ = _crashed(tmp_path)
     f = bag / 'b_0.mcap'
     data = f.read_bytes()
     keep = {'none': (ends[-1], 4), 'in_last_chunk': (ends[-2] + 100, 3),
@@ -169,9 +169,23 @@ def test_repair_makes_a_crashed_bag_readable_by_mcap_and_rosbags(tmp_path, cut):
                                      f'{(100 * keep[1] - 1) * 1e-3:.3f} s kept')
 
 
+@pytest.mark.parametrize('cut', [50, 500, -300, -30, -5])
+def test_repair_redoes_a_close_cut_short(tmp_path, cut):
+    """The disk filled up while close wrote the summary: bag-repair writes it again."""
+    from dogclutch_ros.bag import repair
+    bag, _, w = _crashed(tmp_path, chunks=2)
+    f = bag / 'b_0.mcap'
+    size = f.stat().st_size
+    w.close()
+    data = f.read_bytes()
+    f.write_bytes(data[:size + cut if cut > 0 else cut])   # inside metadata / summary / footer
+    assert '2 chunks, 400 messages' in repair(str(bag))
+    assert _read_everywhere(bag) == [float(i) for i in range(200)]
+
+
 def test_repair_drops_a_corrupt_chunk_and_what_follows(tmp_path):
     from dogclutch_ros.bag import repair
-    bag, ends = _crashed(tmp_path)
+    bag, ends, _ = _crashed(tmp_path)
     f = bag / 'b_0.mcap'
     data = bytearray(f.read_bytes())
     data[ends[1] + 200] ^= 0x10                              # inside the third chunk
