@@ -8,6 +8,7 @@ and written and fsynced by a writer thread, so after SIGKILL or power loss at mo
 second is missing; :func:`repair` (``dogclutch bag-repair``) completes such a file.
 """
 from array import array
+import ctypes
 import io
 import os
 import queue
@@ -93,6 +94,19 @@ _MESSAGE = struct.Struct('<BQHIQQ')              # + channel, sequence, log time
 _CHUNK_HEAD = struct.Struct('<QQQI')             # start, end, uncompressed size and CRC
 
 
+def _big_buffers_to_the_os():
+    """
+    Have glibc mmap every allocation above 256 kB, so freed chunk buffers go back to the OS.
+
+    Its adaptive threshold otherwise moves them onto the heap after the first free, where a
+    backlog of waiting chunks (a disk that stalled) leaves RSS at its high-water mark.
+    """
+    try:
+        ctypes.CDLL(None).mallopt(-3, 256 << 10)         # -3: M_MMAP_THRESHOLD
+    except (OSError, AttributeError):
+        pass                                             # not glibc: nothing to tune
+
+
 def _records(*recs):
     b = RecordBuilder()
     for r in recs:
@@ -141,6 +155,7 @@ class BagWriter:
                     break
             raise BagError(f'cannot create recording {path}: {e.strerror}') from None
         self.path, self._f = path, f
+        _big_buffers_to_the_os()
         self._schemas, self._channels = {}, {}
         self._new_chunk()
         self._last_flush = time.monotonic()
