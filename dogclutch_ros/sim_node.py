@@ -20,6 +20,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -34,7 +35,7 @@ from . import ros_args
 from .bag import BagError, BagWriter, qos_profile
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
-from .core.simulator import Simulator, StageChange
+from .core.simulator import Simulator, StageChange, ZenoError
 from .report import StreamSummary
 
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -43,6 +44,7 @@ STATE_QOS = QoSProfile(depth=10)
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
 JOINTS = ['sleeve_axial', 'sleeve', 'gear']
+TICK_SAMPLES = 100_000       # witness samples one tick may take (Simulator.MAX_SAMPLES)
 
 
 def _stamp(t):
@@ -80,6 +82,8 @@ class SimNode(Node):
         self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
                     for s in NODE_SPECS}
         self.sim = Simulator(self.p)
+        self.sim.MAX_SAMPLES = TICK_SAMPLES       # a stuck tick ends in 0.1 to 1 s
+        self._fault = None
         self.dt = 1.0 / self.cfg['rate_hz']
         self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
         self._bag_err_logged = False
@@ -119,7 +123,7 @@ class SimNode(Node):
                                         autostart=not self.paused)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self._wall0 = None                  # anchored at the first tick, not during start-up
-        self._publish_events(ha.L1)
+        self._publish_start()
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
@@ -156,13 +160,25 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _on_reset(self, request, response):
+        if self.bag is not None:
+            # a recording (and its summary.json) holds one engagement, so replay agrees
+            response.success = False
+            response.message = (f'refused while recording to {self.bag.path}: a recording '
+                                'holds one engagement; start sim_node again to record another')
+            return response
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
-        self.sim.reset(self.p)
+        # Simulated time runs on: /clock and the stamps never go back for use_sim_time peers.
+        t = self.sim.state.t
+        self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
+        self.sim.MAX_SAMPLES = TICK_SAMPLES
         self._guard, self._cmd = 0, None
+        if self._fault:                                  # paused by it: run the new one
+            self._fault, self.paused = None, False
+            self._timer.reset()
         self.summary = StreamSummary()
         self._anchor()
-        self._publish_events(ha.L1)
-        response.success, response.message = True, 'engagement restarted from t = 0'
+        self._publish_start()
+        response.success, response.message = True, f'engagement restarted at t = {t:.6f} s'
         return response
 
     def _on_pause(self, request, response):
@@ -237,6 +253,8 @@ class SimNode(Node):
                 self._anchor()
                 due = 1
             for _ in range(max(0, due)):
+                if self.done.done():                     # t_end reached: not one tick more
+                    break
                 self._tick()
         else:
             while time.monotonic() - start < 0.005 and not self.done.done():
@@ -245,7 +263,14 @@ class SimNode(Node):
     def _tick(self):
         t0 = time.perf_counter()
         F = self._force()
-        self.sim.advance(self.dt, F)
+        try:
+            self.sim.advance(self.dt, F, T_s=self.p.T_s, T_g=self.p.T_g)
+        except ZenoError as e:                           # the state is the one before
+            self._fault = str(e)
+            self.get_logger().error(f'the model cannot step on: {e}; paused until ~/reset')
+            self.paused = True
+            self._timer.cancel()
+            return
         for ev in self.sim.step_events:                  # in the order they happened
             if isinstance(ev, StageChange):
                 self._pub('stage', UInt8(data=ev.stage), ev.t)
@@ -280,6 +305,12 @@ class SimNode(Node):
         pub.publish(msg)
         self._record(cid, msg, t)
 
+    def _publish_start(self):
+        """Location, guard and stage of a (re)started engagement (latched topics)."""
+        self._publish_events(ha.L1)
+        s = self.sim.state
+        self._pub('stage', UInt8(data=ha.stage(s, self.p)), s.t)
+
     def _publish_events(self, loc, t=None):
         t = self.sim.state.t if t is None else t
         self._pub('location', UInt8(data=loc), t)
@@ -290,7 +321,7 @@ class SimNode(Node):
     def _publish_state(self, s, F):
         p = self.p
         th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-        F_c, T_c, T_s = self.sim.outputs(F)
+        F_c, T_c, T_s = self.sim.outputs(F, self.p.T_s, self.p.T_g)
         t = s.t
         js = self._js
         js.header.stamp = _stamp(t)
@@ -322,7 +353,9 @@ class SimNode(Node):
         stale = not self._command_fresh()
         level = DiagnosticStatus.OK
         msgs = []
-        if self.bag is not None and self.bag.error:
+        if self._fault:
+            level, msgs = DiagnosticStatus.ERROR, [f'paused: {self._fault}']
+        elif self.bag is not None and self.bag.error:
             level, msgs = DiagnosticStatus.ERROR, [self.bag.error]
         elif st['overruns'] or st['rejected']:
             level = DiagnosticStatus.WARN
@@ -353,11 +386,33 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         if self.bag is not None:
             self.bag.close()
-            with open(os.path.join(self.bag.path, 'summary.json'), 'w') as f:
-                json.dump(self.summary.result(), f)
+            path = os.path.join(self.bag.path, 'summary.json')
+            try:
+                with open(path, 'w') as f:
+                    json.dump(self.summary.result(), f)
+            except OSError as e:                         # the disk that filled up, say
+                raise BagError(f'cannot write {path}: {e.strerror}') from None
         if self.context.ok() and not self._stop_requested:   # a signal wants out now
             for topic in ('location', 'guard', 'stage'):
                 self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
+
+
+def spin(node):
+    """
+    Run the node's callbacks until it is done or asked to stop.
+
+    Not ``spin_until_future_complete``: without a timeout it adds a done-callback to the
+    future on every executor iteration, a leak of about 15 MB/min at 1 kHz (issue 11).
+    The timeout only bounds how late a signal is seen while paused.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not node._stopping():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
 
 
 def main(args=None):
@@ -377,7 +432,7 @@ def main(args=None):
         # second from the diagnostics timer instead.
         gc.freeze()
         gc.disable()
-        rclpy.spin_until_future_complete(node, node.done)
+        spin(node)
     except (ParameterError, BagError, ParameterException, ros_args.RCLError) as e:
         code = ros_args.fail('sim_node', e)
     except KeyboardInterrupt:                  # before the handler, or a second signal
