@@ -56,6 +56,11 @@ def _parser():
                    help='controller mode: constant, ramp, profile, synchronized')
     d.add_argument('--out', default='out', help='folder for the bag and the plot')
     d.add_argument('--timeout', type=float, default=120.0, help='wall seconds before stopping')
+    d.add_argument('--lockstep', action='store_true',
+                   help='run the pair in lockstep: the recording depends on the parameters only')
+    d.add_argument('--real-time-factor', type=float,
+                   help="sim_node's real_time_factor (default: the file's; 0 = as fast as "
+                   'possible)')
     return ap
 
 

@@ -1,6 +1,9 @@
 """
 controller_node: commands ``actuator_force`` from the plant's measured state.
 
+With ``lockstep`` it answers each joint_states message at once with a ``joint_commands``
+message stamped like it, instead of commanding on a timer.
+
 Modes: constant, ramp, profile (table of time and force), synchronized (impact-free push
 timed from xi'+ and dw, Eq. 7-13 with the real arrival speed).  The plant geometry is read
 from sim_node's own parameters, so there is one source for it.
@@ -22,6 +25,7 @@ from . import ros_args
 from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
 from .core.params import check_value, NODE_SPEC, pitch
+from .lockstep import AXIAL
 from .sim_node import EVENT_QOS, STATE_QOS
 
 PARAMS = (
@@ -36,6 +40,8 @@ PARAMS = (
     ('latency', 1e-3, 'command-to-plant delay the synchronized push starts early by [s]'),
     ('sim_node', 'sim_node', 'name of the plant node (its parameters give the geometry)'),
     ('start_sim', True, 'unpause the plant (~/pause false) once connected'),
+    ('lockstep', False, 'answer each joint_states with joint_commands of its stamp '
+     '(sim_node lockstep); rate_hz is then unused'),
 )
 
 
@@ -56,16 +62,22 @@ class ControllerNode(Node):
         self.state = None
         self.loc = 1
         self.phi = plant['phi']
-        self.pub = self.create_publisher(Float64, 'actuator_force', STATE_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+        self.lockstep = g['lockstep']
+        if self.lockstep:
+            self.pub = self.create_publisher(JointState, 'joint_commands', STATE_QOS)
+            self.create_subscription(JointState, 'joint_states', self._answer, STATE_QOS)
+        else:
+            self.pub = self.create_publisher(Float64, 'actuator_force', STATE_QOS)
+            self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+            self.create_timer(1.0 / g['rate_hz'], self._on_timer)    # ROS time (use_sim_time)
         self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
                                  EVENT_QOS)
-        self.create_timer(1.0 / g['rate_hz'], self._on_timer)        # ROS time (use_sim_time)
         self._start = g['start_sim']
         # A paused plant publishes no /clock, so the start handshake runs on the wall clock.
         self._start_timer = self.create_timer(
             0.05, self._start_plant, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'mode {g["mode"]}, commanding at {g["rate_hz"]:g} Hz')
+        self.get_logger().info(f'mode {g["mode"]}, ' + (
+            'in lockstep' if self.lockstep else f'commanding at {g["rate_hz"]:g} Hz'))
 
     def _call(self, srv, name, req):
         cli = self.create_client(srv, name)
@@ -91,22 +103,29 @@ class ControllerNode(Node):
         self.state = msg
 
     def _start_plant(self):
+        # in lockstep the plant's first state must reach us: it is not sent twice
         if not self._start:
             self._start_timer.cancel()
-        elif self.pub.get_subscription_count() > 0:
+        elif self.pub.get_subscription_count() > 0 and (
+                not self.lockstep or self.count_publishers('joint_states') > 0):
             self._start = False
             self._call_async_unpause()
 
-    def _on_timer(self):
-        s = self.state
-        if s is None:
-            return
+    def _force(self, s):
+        """Force [N] the law gives for the joint_states message ``s``."""
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
         xi_w = wrap(s.position[2] - s.position[1], self.phi)
         dw = s.velocity[2] - s.velocity[1]
-        F = self.law.force(t, s.position[0], s.velocity[0], xi_w, dw, self.loc)
-        self.pub.publish(Float64(data=float(F)))
+        return float(self.law.force(t, s.position[0], s.velocity[0], xi_w, dw, self.loc))
+
+    def _on_timer(self):
+        if self.state is not None:
+            self.pub.publish(Float64(data=self._force(self.state)))
+
+    def _answer(self, s):
+        """Lockstep: the command answering the tick of ``s`` carries its stamp."""
+        self.pub.publish(JointState(header=s.header, name=[AXIAL], effort=[self._force(s)]))
 
     def _call_async_unpause(self):
         cli = self.create_client(SetBool, f'/{self.get_parameter("sim_node").value}/pause')

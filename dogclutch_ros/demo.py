@@ -26,11 +26,19 @@ def main(args):
     os.makedirs(args.out, exist_ok=True)
     bag = os.path.join(args.out, f'run-{stamp}-{args.mode}')
     params = os.path.abspath(args.params)
+    lock = ['-p', 'lockstep:=true'] if args.lockstep else []
+    rtf = [] if args.real_time_factor is None else \
+        ['-p', f'real_time_factor:={args.real_time_factor!r}']
     sim = subprocess.Popen([_exe('sim_node'), '--ros-args', '--params-file', params,
                             '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
-                            '-p', f'record:={bag}'])
+                            '-p', f'record:={bag}', *lock, *rtf])
+    # rcl ranks a file's node section above a -p rule (which is /**): the mode goes in a
+    # later file of its own, or `/**/controller_node: mode` of the file would win
+    mode = bag + '.controller.yaml'
+    with open(mode, 'w') as f:
+        f.write(f'/**/controller_node:\n  ros__parameters:\n    mode: {args.mode}\n')
     ctl = subprocess.Popen([_exe('controller_node'), '--ros-args', '--params-file', params,
-                            '-p', f'mode:={args.mode}'])
+                            '--params-file', mode, *lock])
     try:
         code = sim.wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:

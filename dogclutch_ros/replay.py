@@ -81,8 +81,9 @@ def force_history(path):
     """Return the force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
     out, t_prev = [], 0.0
     for topic, _, t_ns, msg in read_messages(path):
-        if _topic(topic) == '/joint_states' and msg.effort:
-            t = t_ns * 1e-9
+        t = t_ns * 1e-9
+        # a lockstep recording starts with the state at t = 0, the end of no tick
+        if _topic(topic) == '/joint_states' and msg.effort and t > t_prev:
             out.append((t_prev, t, msg.effort[0]))
             t_prev = t
     if not out:

@@ -1,6 +1,10 @@
 """
 sim_node: steps the dog clutch automaton on a steady-clock timer and publishes its state.
 
+With ``lockstep`` it advances a tick only once the ``joint_commands`` answering the last
+state arrived (or ``lockstep_timeout`` passed), so a recording is a function of the
+parameters alone (see lockstep.py).
+
 Topics, QoS and units are listed in the README.  All model parameters (core.params.SPECS)
 and the node's own settings (NODE_SPECS) are declared ROS parameters.
 """
@@ -36,6 +40,7 @@ from .bag import BagError, BagWriter, qos_profile
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
+from .lockstep import Command, CommandError, force_command, Gate, joint_command, JOINTS
 from .report import StreamSummary
 
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -43,7 +48,6 @@ EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 STATE_QOS = QoSProfile(depth=10)
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
-JOINTS = ['sleeve_axial', 'sleeve', 'gear']
 TICK_SAMPLES = 100_000       # witness samples one tick may take (Simulator.MAX_SAMPLES)
 
 
@@ -89,7 +93,8 @@ class SimNode(Node):
         self._bag_err_logged = False
         self.done = Future()
         self._stop_requested = False
-        self._cmd = None                                 # (force, sim time received)
+        self._cmd = None                                 # the last valid Command
+        self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
         self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
                        'rejected': 0,
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
@@ -112,7 +117,10 @@ class SimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', STATE_QOS) \
             if self.cfg['publish_clock'] else None
         self._cmd_cid = self._bag_topic('actuator_force', Float64, STATE_QOS)
+        self._jcmd_cid = self._bag_topic('joint_commands', JointState, STATE_QOS)
         self.create_subscription(Float64, 'actuator_force', self._on_command, STATE_QOS)
+        self.create_subscription(JointState, 'joint_commands', self._on_joint_command,
+                                 STATE_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -127,6 +135,7 @@ class SimNode(Node):
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
+            (', in lockstep with joint_commands' if self._gate else '') +
             (f', recording to {self.bag.path}' if self.bag else ''))
 
     # --- parameters and services ---------------------------------------------------------
@@ -152,7 +161,9 @@ class SimNode(Node):
         except ParameterError as e:
             return SetParametersResult(successful=False, reason=str(e))
         self.cfg.update(node)
-        if 'real_time_factor' in node:
+        if self._gate is not None:
+            self._gate.timeout = self.cfg['lockstep_timeout']
+        if 'real_time_factor' in node or 'lockstep_timeout' in node:
             self._timer.timer_period_ns = int(self._period() * 1e9)
             self._anchor()
         if len(node) < len(params):
@@ -172,6 +183,8 @@ class SimNode(Node):
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self.sim.MAX_SAMPLES = TICK_SAMPLES
         self._guard, self._cmd = 0, None
+        if self._gate is not None:
+            self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
             self._fault, self.paused = None, False
             self._timer.reset()
@@ -188,37 +201,61 @@ class SimNode(Node):
         else:
             self._timer.reset()
         self._anchor()
+        if self._gate is not None:
+            self._gate.restart(time.monotonic())
         response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
 
     def _on_command(self, msg):
-        F = msg.data
+        """actuator_force: not stamped, so it never answers a lockstep tick."""
         self._record(self._cmd_cid, msg, self.sim.state.t)
-        if not math.isfinite(F) or abs(F) > self.cfg['max_force']:
-            self._stats['rejected'] += 1
-            self.get_logger().warn(
-                f'rejected actuator_force {F!r} N: must be finite and |F| <= '
-                f'{self.cfg["max_force"]:g} N; holding the last valid force',
-                throttle_duration_sec=1.0)
+        self._accept(lambda held, t: force_command(msg.data, held, t, self.cfg['max_force']))
+
+    def _on_joint_command(self, msg):
+        """joint_commands: efforts by joint name; in lockstep its stamp names the tick."""
+        st = msg.header.stamp
+        answers = self._gate is None or self._gate.answers(st.sec * 1_000_000_000 + st.nanosec)
+        if not answers:                  # a late or repeated answer: not this tick's input
             return
-        self._cmd = (F, self.sim.state.t)
+        self._record(self._jcmd_cid, msg, self.sim.state.t)
+        self._accept(lambda held, t: joint_command(
+            msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
+        if self._gate is not None:
+            self._lockstep()
+
+    def _accept(self, make):
+        """Hold the Command ``make(held, t)`` builds; a refused one is counted and logged."""
+        try:
+            self._cmd = make(self._cmd or self._idle(), self.sim.state.t)
+        except CommandError as e:
+            self._stats['rejected'] += 1
+            self.get_logger().warn(f'rejected {e}; holding the last valid command',
+                                   throttle_duration_sec=1.0)
 
     # --- stepping --------------------------------------------------------------------------
     def _period(self):
         """Timer period [s]; sets the tick's work budget (none when as fast as possible)."""
         rtf = self.cfg['real_time_factor']
         self._budget = self.dt / rtf if rtf > 0 else math.inf
-        return self.dt / rtf if rtf > 0 else 1e-3
+        if rtf > 0:
+            return self.dt / rtf
+        # lockstep as fast as possible advances on a command's arrival: the timer only
+        # notices a timeout (to within a tenth of it)
+        return min(0.1, self.cfg['lockstep_timeout'] / 10) if self._gate else 1e-3
 
     def _anchor(self):
         self._wall0, self._tick0 = time.monotonic(), self._stats['ticks']
 
     def _command_fresh(self):
         return self._cmd is not None and \
-            self.sim.state.t - self._cmd[1] <= self.cfg['command_timeout']
+            self.sim.state.t - self._cmd.t <= self.cfg['command_timeout']
 
-    def _force(self):
-        return self._cmd[0] if self._command_fresh() else self.cfg['idle_force']
+    def _idle(self):
+        """Inputs while no command is fresh: idle_force and the parameters' T_s, T_g."""
+        return Command(self.cfg['idle_force'], self.p.T_s, self.p.T_g, -math.inf)
+
+    def _inputs(self):
+        return self._cmd if self._command_fresh() else self._idle()
 
     def request_stop(self, signum=None, frame=None):
         """
@@ -236,6 +273,11 @@ class SimNode(Node):
             self.done.set_result(True)
         return self.done.done()
 
+    def _due(self, now):
+        """Ticks the wall clock asks for now (real_time_factor > 0)."""
+        return self._tick0 + int((now - self._wall0) * self.cfg['real_time_factor'] / self.dt) \
+            - self._stats['ticks']
+
     def _on_timer(self):
         if self._stopping() or self.paused:
             return
@@ -243,9 +285,10 @@ class SimNode(Node):
         start = time.monotonic()
         if self._wall0 is None:
             self._anchor()
-        if rtf > 0:
-            due = self._tick0 + int((start - self._wall0) * rtf / self.dt) - \
-                self._stats['ticks']
+        if self._gate is not None:
+            self._lockstep()
+        elif rtf > 0:
+            due = self._due(start)
             if due > 1:                                  # started a period late: catch up
                 self._stats['late'] += due - 1
                 self._stats['last_late'] = self.sim.state.t
@@ -260,11 +303,40 @@ class SimNode(Node):
             while time.monotonic() - start < 0.005 and not self.done.done():
                 self._tick()
 
+    def _lockstep(self):
+        """
+        Advance one tick if its command is in (or the wait timed out) and the pace allows.
+
+        Called by the timer and on each answering command: as fast as possible the plant
+        moves on the command's arrival; in real time never earlier than the wall clock.
+        """
+        if self._stopping() or self.paused or self._fault:
+            return
+        now = time.monotonic()
+        gate = self._gate
+        if gate.awaiting is None:         # the state of tick k goes out before it is answered
+            if self._pubs['joint_states'][0].get_subscription_count() == 0:
+                return                    # no controller yet: it would miss tick k
+            self._publish_state(self.sim.state, self._inputs())
+            gate.published(self._js_ns, now)
+            return
+        if self.cfg['real_time_factor'] > 0:
+            due = self._due(now)
+            if due > 50:                  # far behind (a long wait): do not race to catch up
+                self._anchor()
+                due = 1
+            if due < 1:
+                return
+        if gate.open(now):
+            self._tick()
+            if not self.done.done() and not self._fault:
+                gate.published(self._js_ns, time.monotonic())
+
     def _tick(self):
         t0 = time.perf_counter()
-        F = self._force()
+        u = self._inputs()
         try:
-            self.sim.advance(self.dt, F, T_s=self.p.T_s, T_g=self.p.T_g)
+            self.sim.advance(self.dt, u.F, T_s=u.T_s, T_g=u.T_g)
         except ZenoError as e:                           # the state is the one before
             self._fault = str(e)
             self.get_logger().error(f'the model cannot step on: {e}; paused until ~/reset')
@@ -278,7 +350,7 @@ class SimNode(Node):
                 self._guard = ev.guard
                 self._publish_events(ev.dst, ev.t)
         s = self.sim.state
-        self._publish_state(s, F)
+        self._publish_state(s, u)
         st = self._stats
         st['ticks'] += 1
         st['window_ticks'] += 1
@@ -318,16 +390,18 @@ class SimNode(Node):
         self.summary.location(t, loc)
         self.summary.guard(t, self._guard)
 
-    def _publish_state(self, s, F):
+    def _publish_state(self, s, u):
+        """State after a tick with the Command ``u`` (its stamp kept for the lockstep gate)."""
         p = self.p
         th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-        F_c, T_c, T_s = self.sim.outputs(F, self.p.T_s, self.p.T_g)
+        F_c, T_c, T_s = self.sim.outputs(u.F, u.T_s, u.T_g)
         t = s.t
         js = self._js
         js.header.stamp = _stamp(t)
+        self._js_ns = int(round(t * 1e9))
         js.position = [s.x, th_s, th_g]
         js.velocity = [s.v, w_s, w_g]
-        js.effort = [F, T_s, -T_s]
+        js.effort = [u.F, T_s, -T_s]
         self._pub('joint_states', js, t)
         self._pub('xi_wrapped', Float64(data=ha.wrap(s.xi, p.phi)), t)
         self._pub('dw', Float64(data=s.dw), t)
@@ -357,9 +431,10 @@ class SimNode(Node):
             level, msgs = DiagnosticStatus.ERROR, [f'paused: {self._fault}']
         elif self.bag is not None and self.bag.error:
             level, msgs = DiagnosticStatus.ERROR, [self.bag.error]
-        elif st['overruns'] or st['rejected']:
+        elif st['overruns'] or st['rejected'] or (self._gate and self._gate.misses):
             level = DiagnosticStatus.WARN
-            msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands')
+            msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands' +
+                        (f', {self._gate.misses} lockstep misses' if self._gate else ''))
         if st['late']:
             msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
         values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
@@ -368,6 +443,8 @@ class SimNode(Node):
                   f'{st["last_late"]:.3f}',
                   'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
                   'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
+                  'lockstep_misses': str(self._gate.misses) if self._gate else '',
+                  'lockstep_stale_commands': str(self._gate.stale) if self._gate else '',
                   'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
                   'paused': str(self.paused), 'gc_ms': f'{t_gc * 1e3:.3f}',
                   'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
