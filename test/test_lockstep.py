@@ -1,0 +1,156 @@
+"""Lockstep and joint_commands over DDS: a recording is a function of the parameters alone."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+from dogclutch_ros.bag import read_messages
+from dogclutch_ros.lockstep import Command, CommandError, joint_command
+import pytest
+import rosutil
+from rosutil import Probe, spin_until
+
+rosutil.isolate()
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+DETERMINED = ('/joint_states', '/joint_commands', '/location', '/guard', '/stage',
+              '/xi_wrapped', '/dw', '/contact_force', '/contact_torque',
+              '/contact_force_peak', '/contact_torque_peak')
+
+
+@pytest.fixture(scope='module')
+def ros():
+    import rclpy
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+def streams(bag):
+    """Every recorded message but /diagnostics (wall-clock figures), decoded, by topic."""
+    out = {t: [] for t in DETERMINED}
+    for topic, _, t_ns, m in read_messages(bag):
+        if topic in out:
+            if hasattr(m, 'header'):
+                m = (m.header.stamp.sec, m.header.stamp.nanosec, list(m.name),
+                     list(m.position), list(m.velocity), list(m.effort))
+            else:
+                m = m.data
+            out[topic].append((t_ns, m))
+    return out
+
+
+def lockstep_demo(out, timeout=170):
+    """``dogclutch demo --lockstep`` of the synchronized shift as fast as possible."""
+    r = subprocess.run([EXE, 'demo', '--params', 'config/default.yaml', '--mode',
+                        'synchronized', '--lockstep', '--real-time-factor', '0', '--out',
+                        str(out), '--timeout', '120'], capture_output=True, text=True,
+                       timeout=timeout, cwd=rosutil.ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    bag = next(os.path.join(out, d) for d in os.listdir(out)
+               if os.path.isdir(os.path.join(out, d)))
+    with open(os.path.join(bag, 'summary.json')) as f:
+        return streams(bag), json.load(f)
+
+
+def test_lockstep_recording_is_the_same_on_a_busy_machine(tmp_path):
+    idle, idle_summary = lockstep_demo(tmp_path / 'idle')
+    hogs = [subprocess.Popen(['sh', '-c', 'while :; do :; done']) for _ in range(2)]
+    try:
+        busy, busy_summary = lockstep_demo(tmp_path / 'busy')
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    js = idle['/joint_states']
+    assert [t for t, _ in js] == [k * 1_000_000 for k in range(len(js))]  # every tick, from 0
+    assert len(idle['/joint_commands']) == len(js) - 1     # each state but the last answered
+    for topic in DETERMINED:
+        assert busy[topic] == idle[topic], topic
+    assert busy_summary == idle_summary
+    assert busy_summary['outcome'] == 'engaged' and busy_summary['face_impacts'] == 0
+
+
+def answer(probe, F=150.0, **torques):
+    """Answer every joint_states message once with joint_commands of its stamp."""
+    from sensor_msgs.msg import JointState
+    pub = probe.node.create_publisher(JointState, 'joint_commands', 10)
+    names = ['sleeve_axial', *torques]
+    seen = set()
+
+    def on_state(m):
+        key = (m.header.stamp.sec, m.header.stamp.nanosec)
+        if key not in seen:
+            seen.add(key)
+            pub.publish(JointState(header=m.header, name=names,
+                                   effort=[F, *torques.values()]))
+    probe.node.create_subscription(JointState, 'joint_states', on_state, 10)
+    return pub
+
+
+def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs):
+    proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=30.0, t_end=0.05,
+                 start_paused=True)
+    probe = Probe()
+    try:
+        pub = answer(probe, -10.0, sleeve=100.0, gear=-4.0)   # against the stop
+        n = probe.node
+        spin_until(n, lambda: pub.get_subscription_count() and n.count_publishers('/guard'),
+                   proc=proc)
+        from std_srvs.srv import SetBool
+        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+        spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
+                   proc.p.poll() is not None, timeout=60)      # the probe answers meanwhile
+        assert proc.wait() == 0, proc.output()
+    finally:
+        probe.destroy()
+    js = probe.msgs['joint_states']
+    assert [rosutil.stamp_s(m.header.stamp) for m in js] == \
+        pytest.approx([k * 1e-3 for k in range(51)], abs=1e-12)
+    assert all(m.effort[0] == -10.0 for m in js[1:])
+    # the torques act from the first tick: omega_s = T_s / J_s t, omega_g = dw0 + T_g / J_g t
+    w_s, w_g = js[-1].velocity[1], js[-1].velocity[2]
+    assert w_s == pytest.approx(100.0 / 2.0 * 0.05, rel=1e-9)
+    assert w_g == pytest.approx(500 * math.pi / 30 - 4.0 / 0.2 * 0.05, rel=1e-9)
+
+
+def test_an_unanswered_tick_times_out_and_counts_a_miss(ros, procs):
+    proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=0.05, idle_force=150.0)
+    probe = Probe()                                # listens, never answers
+    try:
+        spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 3 and
+                   probe.diag('lockstep_misses') not in (None, '', '0'), proc=proc)
+    finally:
+        probe.destroy()
+    from diagnostic_msgs.msg import DiagnosticStatus
+    assert probe.msgs['diagnostics'][-1].status[0].level == DiagnosticStatus.WARN
+    assert probe.msgs['joint_states'][-1].effort[0] == 150.0          # idle_force holds
+
+
+@pytest.mark.parametrize('efforts', [[150.0, math.nan], [150.0, 2e4], [math.inf, 0.0]])
+def test_bad_joint_commands_rejected(ros, procs, efforts):
+    from sensor_msgs.msg import JointState
+    proc = procs(max_torque=1e4)
+    probe = Probe()
+    try:
+        pub = probe.node.create_publisher(JointState, 'joint_commands', 10)
+        spin_until(probe.node, lambda: pub.get_subscription_count() > 0, proc=proc)
+
+        def rejected():
+            pub.publish(JointState(name=['sleeve_axial', 'sleeve'], effort=efforts))
+            return probe.diag('rejected_commands') not in (None, '0')
+        spin_until(probe.node, rejected, proc=proc)
+    finally:
+        probe.destroy()
+    assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
+    assert 'rejected sleeve' in proc.output() or 'rejected sleeve_axial' in proc.output()
+
+
+def test_joint_command_keeps_what_it_does_not_name():
+    held = Command(10.0, 1.0, 2.0, 0.0)
+    c = joint_command(['wheel', 'gear'], [5.0, -3.0], held, 0.5, 100.0, 10.0)
+    assert c == Command(10.0, 1.0, -3.0, 0.5)
+    with pytest.raises(CommandError, match='no effort'):
+        joint_command(['sleeve_axial'], [], held, 0.5, 100.0, 10.0)
+    with pytest.raises(CommandError, match='sleeve effort'):
+        joint_command(['sleeve'], [11.0], held, 0.5, 100.0, 10.0)
