@@ -3,9 +3,9 @@ Benchmark of the lockstep pair: sim_node and the shipped controller_node, as fas
 
 Run:  bash tools/bench.sh lockstep [--seconds 20]
 sim_node (config/default.yaml, lockstep, real_time_factor 0, run until stopped) and
-controller_node (lockstep, the file's mode: constant) over DDS; prints one table row: ticks per wall second (median of
-the node's 1 s diagnostics windows, first one left out), lockstep misses, and the CPU % of
-each process.
+controller_node (lockstep, the file's mode: constant) over DDS; prints one table row: ticks
+per wall second (median of the node's 1 s diagnostics windows, first one left out),
+lockstep misses, and the CPU % of each process.
 """
 import argparse
 import os
@@ -20,9 +20,9 @@ import rosutil  # noqa: E402, I100
 
 rosutil.isolate()
 
+from bench_node import cpu_seconds  # noqa: E402, I100
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 import rclpy  # noqa: E402, I100
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from bench_node import cpu_seconds  # noqa: E402, I202
 
 
 def run(seconds, log_dir):

@@ -37,7 +37,8 @@ PARAMS = (
     ('profile_t', [0.0], 'profile times from the first state [s]'),
     ('profile_F', [150.0], 'profile forces [N], linear in between'),
     ('hold_force', 20.0, 'force once engaged [N] (0 releases)'),
-    ('latency', 1e-3, 'command-to-plant delay the synchronized push starts early by [s]'),
+    ('latency', 1e-3, 'command-to-plant delay the synchronized push starts early by [s]; '
+     'unused in lockstep, where a command acts from the state it answers'),
     ('sim_node', 'sim_node', 'name of the plant node (its parameters give the geometry)'),
     ('start_sim', True, 'unpause the plant (~/pause false) once connected'),
     ('lockstep', False, 'answer each joint_states with joint_commands of its stamp '
@@ -53,6 +54,8 @@ class ControllerNode(Node):
         for name, default, text in PARAMS:
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
         g = {n: self.get_parameter(n).value for n, _, _ in PARAMS}
+        if g['lockstep']:
+            g['latency'] = 0.0
         plant = self._plant(g['sim_node'])
         self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
                             ramp_limit=g['ramp_limit'],

@@ -88,7 +88,7 @@ class Gate:
         self.answered = True
         return True
 
-    def open(self, now):
+    def may_advance(self, now):
         """Whether the plant may advance: answered, or the timeout passed (a miss)."""
         if self.answered:
             return True

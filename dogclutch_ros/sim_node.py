@@ -203,6 +203,7 @@ class SimNode(Node):
         self._anchor()
         if self._gate is not None:
             self._gate.restart(time.monotonic())
+            self._lockstep()                 # the first state now, not a timer period later
         response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
 
@@ -251,7 +252,7 @@ class SimNode(Node):
             self.sim.state.t - self._cmd.t <= self.cfg['command_timeout']
 
     def _idle(self):
-        """Inputs while no command is fresh: idle_force and the parameters' T_s, T_g."""
+        """Return the inputs while no command is fresh: idle_force, the parameters' T_s, T_g."""
         return Command(self.cfg['idle_force'], self.p.T_s, self.p.T_g, -math.inf)
 
     def _inputs(self):
@@ -327,7 +328,7 @@ class SimNode(Node):
                 due = 1
             if due < 1:
                 return
-        if gate.open(now):
+        if gate.may_advance(now):
             self._tick()
             if not self.done.done() and not self._fault:
                 gate.published(self._js_ns, time.monotonic())

@@ -5,7 +5,10 @@ import os
 import subprocess
 import sys
 
+from conftest import case_params
 from dogclutch_ros.bag import read_messages
+from dogclutch_ros.core import Simulator
+from dogclutch_ros.core.control import closed_loop, ForceLaw
 from dogclutch_ros.lockstep import Command, CommandError, joint_command
 import pytest
 import rosutil
@@ -69,6 +72,14 @@ def test_lockstep_recording_is_the_same_on_a_busy_machine(tmp_path):
         assert busy[topic] == idle[topic], topic
     assert busy_summary == idle_summary
     assert busy_summary['outcome'] == 'engaged' and busy_summary['face_impacts'] == 0
+    # and it is the closed loop of the force law with the plant, without ROS
+    p = case_params('default')
+    plant = {'x0': p.x0, 'x_fed': p.x_fed, 'Phi_b': p.Phi_b, 'phi': p.phi, 'm': p.m}
+    offline = closed_loop(Simulator(p), ForceLaw('synchronized', F=150.0, latency=0.0,
+                                                 plant=plant), 2.0)
+    live = busy_summary['transitions']
+    assert [t['guard'] for t in live] == [t.guard for t in offline]
+    assert [t['t'] for t in live] == pytest.approx([t.t for t in offline], abs=1e-9)
 
 
 def answer(probe, F=150.0, **torques):
@@ -88,8 +99,9 @@ def answer(probe, F=150.0, **torques):
     return pub
 
 
-def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs):
-    proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=30.0, t_end=0.05,
+@pytest.mark.parametrize('rtf', [0.0, 1.0])                # as fast as possible; paced
+def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs, rtf):
+    proc = procs(lockstep=True, real_time_factor=rtf, lockstep_timeout=30.0, t_end=0.05,
                  start_paused=True)
     probe = Probe()
     try:
@@ -108,6 +120,7 @@ def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs
     assert [rosutil.stamp_s(m.header.stamp) for m in js] == \
         pytest.approx([k * 1e-3 for k in range(51)], abs=1e-12)
     assert all(m.effort[0] == -10.0 for m in js[1:])
+    assert proc.output().count('rejected') == 0 and probe.diag('lockstep_misses') in (None, '0')
     # the torques act from the first tick: omega_s = T_s / J_s t, omega_g = dw0 + T_g / J_g t
     w_s, w_g = js[-1].velocity[1], js[-1].velocity[2]
     assert w_s == pytest.approx(100.0 / 2.0 * 0.05, rel=1e-9)
