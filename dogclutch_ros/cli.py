@@ -6,6 +6,7 @@ import sys
 
 from . import report
 from .bag import BagError
+from .core.control import MODES
 from .core.params import check_value, from_values, load_file, ParameterError
 from .core.simulator import ZenoError
 
@@ -17,7 +18,8 @@ def _parser():
     s.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
     s.add_argument('--t-end', type=float, help='simulated time [s] (default: t_end of file)')
     s.add_argument('--csv', help='write the trajectory to this CSV file')
-    s.add_argument('--plot', help="write a PNG in the layout of the paper's Fig. 13-15")
+    s.add_argument('--plot', help="write a plot in the layout of the paper's Fig. 13-15 to "
+                   'exactly this path: PNG, or the format its extension names (.pdf, .svg)')
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')
@@ -26,7 +28,7 @@ def _parser():
     r = sub.add_parser('replay', help='summarise, plot or play back a sim_node recording')
     r.add_argument('bag', help='bag directory (or its .mcap file) written by sim_node')
     r.add_argument('--csv', help='write the recorded trajectory to this CSV file')
-    r.add_argument('--plot', help='write a PNG like `simulate --plot`')
+    r.add_argument('--plot', help='write a plot like `simulate --plot`')
     r.add_argument('--json', action='store_true', help='print the summary as one JSON object')
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
@@ -49,11 +51,23 @@ def _parser():
     w.add_argument('--json', action='store_true', help='print the results as JSON')
     d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
     d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
-    d.add_argument('--mode', default='constant',
-                   help='controller mode: constant, ramp, profile, synchronized')
+    d.add_argument('--mode', default='constant', help=f'controller mode: {", ".join(MODES)}')
     d.add_argument('--out', default='out', help='folder for the bag and the plot')
     d.add_argument('--timeout', type=float, default=120.0, help='wall seconds before stopping')
     return ap
+
+
+def _check_outputs(args):
+    """Refuse, before any work, output paths that cannot be written as given."""
+    for opt in ('csv', 'plot'):
+        path = getattr(args, opt, None)
+        if path and (os.path.isdir(path) or not os.path.isdir(os.path.dirname(path) or '.')):
+            raise ParameterError(f'--{opt} {path}: not a file in an existing folder')
+    if getattr(args, 'plot', None):
+        report.image_format(args.plot)
+    out = getattr(args, 'out', None)
+    if out and os.path.exists(out) and not os.path.isdir(out):
+        raise ParameterError(f'--out {out} is not a folder')
 
 
 def _fail(msg):
@@ -127,6 +141,7 @@ def replay(args):
 def main(argv=None):
     args = _parser().parse_args(argv)
     try:
+        _check_outputs(args)
         if args.cmd == 'demo':
             from . import demo
             return demo.main(args)

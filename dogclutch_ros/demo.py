@@ -10,8 +10,10 @@ import subprocess
 import sys
 import time
 
-from . import replay
+from . import replay, report
 from .bag import BagError
+from .core.control import MODES
+from .core.params import from_values, load_file, ParameterError
 
 
 def _exe(name):
@@ -20,12 +22,15 @@ def _exe(name):
 
 
 def main(args):
-    """Run the two-node demo; return the exit code."""
+    """Run the two-node demo; return the exit code (1: the bag is damaged)."""
+    if args.mode not in MODES:
+        raise ParameterError(f'--mode {args.mode!r} is not one of {", ".join(MODES)}')
+    params = os.path.abspath(args.params)
+    p = from_values(load_file(params))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     stamp = time.strftime('%Y%m%d-%H%M%S')
     os.makedirs(args.out, exist_ok=True)
-    bag = os.path.join(args.out, f'run-{stamp}-{args.mode}')
-    params = os.path.abspath(args.params)
+    bag = os.path.join(args.out, f'run-{stamp}-{args.mode}')    # a name from MODES only
     sim = subprocess.Popen([_exe('sim_node'), '--ros-args', '--params-file', params,
                             '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
                             '-p', f'record:={bag}'])
@@ -43,13 +48,15 @@ def main(args):
     if code != 0:
         print(f'dogclutch: error: sim_node ended with exit code {code}', file=sys.stderr)
         return code or 1
-    summ, rows, _ = replay.load(bag)
+    summ, rows, reader = replay.load(bag)
     png = bag + '.png'
-    from . import report
-    from .core.params import from_values, load_file
-    report.write_plot(png, rows, from_values(load_file(params)), title=os.path.basename(bag))
+    report.write_plot(png, rows, p, title=os.path.basename(bag))
     print(report.human(summ, f'{os.path.basename(args.params)}, controller {args.mode}'))
     print(f'  recording {bag}\n  plot {png}')
+    if reader.damage:
+        sys.stdout.flush()
+        replay.warn(reader)
+        return 1
     if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
         raise BagError(f'{bag} was not closed cleanly')
     return 0

@@ -1,10 +1,11 @@
 """``dogclutch replay BAG``: summary, CSV, plot and live playback of a sim_node recording."""
 import json
 import os
+import sys
 import time
 
 from . import report
-from .bag import BagError, mcap_file, read_messages
+from .bag import BagError, BagReader, read_messages
 
 EXPECTED = {'/joint_states': 'sensor_msgs/msg/JointState', '/location': 'std_msgs/msg/UInt8',
             '/guard': 'std_msgs/msg/UInt8', '/xi_wrapped': 'std_msgs/msg/Float64',
@@ -21,9 +22,14 @@ def _topic(name):
 
 
 def load(path):
-    """Read a bag: return (summary, rows, cut_short). Raise BagError on bad input."""
+    """
+    Read a bag: return (summary, rows, reader); the reader says what damage it found.
+
+    Raise BagError on bad input, and when damage leaves nothing to summarise.
+    """
+    bag = BagReader(path)
     summ = report.StreamSummary()
-    rows, seen = [], {}
+    rows, seen, wrong = [], {}, None
     state = {'location': 1, 'guard': 0, 'stage': 1}
     pending = None
 
@@ -36,15 +42,14 @@ def load(path):
                      p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
                      state['location'], state['guard'], state['stage'],
                      p.get('/contact_force_peak', 0.0), p.get('/contact_torque_peak', 0.0)))
-    n = 0
-    for topic, typ, t_ns, msg in read_messages(path):
-        n += 1
+    for topic, typ, t_ns, msg in bag.messages():
         key = _topic(topic)
         want = EXPECTED.get(key)
         if want is None:
             continue
         if typ != want:
-            raise BagError(f'topic {topic} has type {typ}, expected {want}')
+            wrong = wrong or f'topic {topic} has type {typ}, expected {want}'
+            continue
         seen[key] = True
         t = t_ns * 1e-9
         if key == '/location':
@@ -69,22 +74,47 @@ def load(path):
     if pending is not None:
         flush(pending)
     missing = [t for t in REQUIRED if t not in seen]
+    damage = f' ({bag.describe()})' if bag.damage else ''
+    if wrong:
+        raise BagError(wrong + damage)
     if missing:
+        if damage:
+            raise BagError(f'{bag.describe()}: no {", ".join(missing)} messages could be read')
         raise BagError(f'{path} has no {", ".join(missing)} messages: not a sim_node '
-                       f'recording ({n} messages read)')
-    cut = not os.path.exists(os.path.join(path, 'metadata.yaml')) if os.path.isdir(path) \
-        else False
-    return summ.result(), rows, cut
+                       f'recording ({bag.count} messages read)')
+    return summ.result(), rows, bag
+
+
+def integrity(bag):
+    """Return what the JSON summary says of a bag's state: integrity, lost [s], damage."""
+    def s(t_ns):
+        return None if t_ns is None else t_ns * 1e-9
+    return {'integrity': bag.integrity,
+            'lost': [{'t_start': s(x.t_start_ns), 't_end': s(x.t_end_ns), 'reason': x.reason}
+                     for x in bag.lost],
+            'damage': list(bag.damage)}
+
+
+def warn(bag):
+    """Print the one warning line of a damaged bag to stderr."""
+    def s(t_ns, end):
+        return end if t_ns is None else f'{t_ns * 1e-9:.4f} s'
+    lost = ', '.join(f'{s(x.t_start_ns, "start")} to {s(x.t_end_ns, "end")}' for x in bag.lost)
+    print(f'dogclutch: warning: {bag.describe()}' + (f'; messages lost: {lost}' if lost else '')
+          + '; the summary covers what could be read', file=sys.stderr)
 
 
 def force_history(path):
     """Return the force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
     out, t_prev = [], 0.0
-    for topic, _, t_ns, msg in read_messages(path):
+    bag = BagReader(path)
+    for topic, _, t_ns, msg in bag.messages():
         if _topic(topic) == '/joint_states' and msg.effort:
             t = t_ns * 1e-9
             out.append((t_prev, t, msg.effort[0]))
             t_prev = t
+    if bag.damage:
+        raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
     if not out:
         raise BagError(f'{path} has no /joint_states messages with an applied force')
     return out
@@ -148,21 +178,20 @@ def publish(path, rate, delay=2.0):
 
 
 def main(args):
-    """Run ``dogclutch replay``; return the exit code."""
-    mcap_file(args.bag)
-    summ, rows, cut = load(args.bag)
+    """Run ``dogclutch replay``; return the exit code (1: the bag is damaged, see README)."""
+    summ, rows, bag = load(args.bag)
     if args.csv:
         report.write_csv(args.csv, rows)
     if args.plot:
         from .core.params import from_values
         report.write_plot(args.plot, rows, from_values({}), title=os.path.basename(args.bag))
     if args.json:
-        print(json.dumps(summ))
+        print(json.dumps({**summ, **integrity(bag)}))
     else:
         print(report.human(summ, os.path.basename(os.path.normpath(args.bag))))
-        if cut:
-            print('  note: the recording was cut short (no metadata.yaml); all complete '
-                  'chunks were read')
+    if bag.damage:
+        sys.stdout.flush()
+        warn(bag)
     if args.publish:
         publish(args.bag, args.rate, args.delay)
-    return 0
+    return 1 if bag.damage else 0

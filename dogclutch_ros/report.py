@@ -5,9 +5,10 @@ The summary keys are shared by ``dogclutch simulate`` and (later) ``dogclutch re
 """
 import csv
 import math
+import os
 
 from .core import automaton as ha
-from .core.params import RPM
+from .core.params import ParameterError, RPM
 from .core.simulator import outcome_of, Simulator
 
 COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wrapped',
@@ -101,10 +102,27 @@ def write_csv(path, rows):
         w.writerows(rows)
 
 
-def write_plot(path, rows, p, title=''):
-    """PNG in the layout of the paper's Fig. 13-15 (x_s, dw, F_c, T_c, l, g, stage)."""
+def image_format(path):
+    """
+    Return the image format a plot path asks for: its extension, PNG when it has none.
+
+    Raise ParameterError for an extension matplotlib cannot write.
+    """
     import matplotlib
     matplotlib.use('Agg')
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    ext = os.path.splitext(path)[1][1:].lower()
+    known = FigureCanvasAgg.get_supported_filetypes()
+    if ext and ext not in known:
+        raise ParameterError(f'--plot {path}: unknown image format .{ext} (use one of '
+                             f'{", ".join("." + k for k in sorted(known))}, or no extension '
+                             'for PNG)')
+    return ext or 'png'
+
+
+def write_plot(path, rows, p, title=''):
+    """Image (:func:`image_format`) in the layout of the paper's Fig. 13-15 at exactly ``path``."""
+    fmt = image_format(path)
     import matplotlib.pyplot as plt
     import numpy as np
     a = np.asarray(rows, dtype=float)
@@ -129,7 +147,7 @@ def write_plot(path, rows, p, title=''):
     if title:
         ax[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format=fmt)
     plt.close(fig)
 
 
