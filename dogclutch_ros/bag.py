@@ -486,7 +486,7 @@ class _Scan:
             pos += _HEAD.size + n
 
     def cut(self, pos, where, in_chunk=False):
-        """The data section ends at ``pos`` without its data end record."""
+        """Note that the data section ends at ``pos``, without its data end record."""
         if self.complete:
             self.damaged(f'byte {pos}: the data section ends without a data end record')
             return

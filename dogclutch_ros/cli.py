@@ -115,9 +115,9 @@ def sweep(args):
         raise ParameterError(f'--workers {args.workers} must be >= 1')
     dws = sw.grid(args.dw_rpm, '--dw-rpm')
     Fs = sw.grid(args.force, '--force') if args.force else [p.F_act]
+    os.makedirs(args.out, exist_ok=True)
     res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler,
                  engine=args.engine)
-    os.makedirs(args.out, exist_ok=True)
     sw.write_csv(os.path.join(args.out, 'sweep.csv'), res)
     plots = sw.write_plots(args.out, res, dws, Fs)
     if args.json:

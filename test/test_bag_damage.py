@@ -16,8 +16,8 @@ import sys
 
 from dogclutch_ros import cli
 from dogclutch_ros.bag import BagReader, BagWriter, qos_profile
-from mcap.records import Chunk, Message
 from mcap.data_stream import ReadDataStream
+from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
 import pytest
 import rosutil
@@ -30,7 +30,7 @@ CHUNKS = 5                                   # of the re-chunked copy
 
 @pytest.fixture(scope='module')
 def bags(tmp_path_factory):
-    """A sim_node recording of case 2 (one chunk) and the same messages in CHUNKS chunks."""
+    """Record case 2 with sim_node (one chunk); write the same messages in CHUNKS chunks."""
     d = tmp_path_factory.mktemp('bags')
     one = str(d / 'case2')
     proc = rosutil.sim_node(str(d), record=one, idle_force=150.0, real_time_factor=0.0,
@@ -144,7 +144,7 @@ def splice(data, at, new):
 
 
 def other_frame(ch, n):
-    """A valid zstd frame of the same length but other content: decompresses, fails CRC."""
+    """Return a valid zstd frame of other content, ``n`` B: it decompresses, fails the CRC."""
     import zstandard
     raw = bytearray(zstandard.decompress(ch.data))
     raw[len(raw) // 2] ^= 0xff
@@ -260,17 +260,16 @@ def test_force_from_a_damaged_bag_is_an_error_naming_the_damage(bags, tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
-def _garbage(p):
-    p.write_bytes(random.Random(3).randbytes(5000))
+def _file(p, content):
+    p.write_bytes(content)
     return p
 
 
 @pytest.mark.parametrize('make,words', [
     (lambda p: (p / 'd').mkdir() or p / 'd', ['holds no .mcap file']),
-    (lambda p: (p / 'e.mcap').write_bytes(b'') or p / 'e.mcap', ['is empty']),
-    (lambda p: _garbage(p / 'g.mcap'), ['not an MCAP file']),
-    (lambda p: (p / 'm.mcap').write_bytes(b'\x89MCAP0\r\n') or p / 'm.mcap',
-     ['truncated', 'cut short']),
+    (lambda p: _file(p / 'e.mcap', b''), ['is empty']),
+    (lambda p: _file(p / 'g.mcap', random.Random(3).randbytes(5000)), ['not an MCAP file']),
+    (lambda p: _file(p / 'm.mcap', b'\x89MCAP0\r\n'), ['truncated', 'cut short']),
     (lambda p: (p / 'b' / 'b_0.mcap').mkdir(parents=True) or p / 'b', ['cannot read']),
     (lambda p: '/dev/null', ['not a bag directory or an .mcap file']),
 ])

@@ -71,3 +71,70 @@ def test_bad_parameter_file_is_one_clear_line(tmp_path, body, words):
 def test_missing_file():
     r = run('simulate', '--params', '/nonexistent/p.yaml')
     assert r.returncode == 2 and 'cannot read' in r.stderr
+
+
+def _in_process(capsys, *args):
+    from dogclutch_ros import cli
+    code = cli.main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_demo_mode_is_one_of_the_controller_modes_and_stays_in_out(tmp_path):
+    r = run('demo', '--mode', 'constant/../../x', '--out', str(tmp_path / 'out'),
+            '--timeout', '20')
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert '--mode' in r.stderr and 'synchronized' in r.stderr
+    assert not (tmp_path / 'x').exists() and not (tmp_path / 'out').exists()
+
+
+def test_unknown_plot_format_is_one_line_before_any_work(tmp_path):
+    c = tmp_path / 'c.csv'
+    r = run('simulate', '--params', os.path.join(CONFIG, 'case2.yaml'), '--csv', str(c),
+            '--plot', str(tmp_path / 'x.xyz'))
+    assert r.returncode == 2 and 'Traceback' not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and '.xyz' in r.stderr and '.png' in r.stderr
+    assert not c.exists()
+
+
+@pytest.mark.parametrize('cmd', ['replay', 'sweep'])
+def test_bad_outputs_refused_before_any_work(tmp_path, capsys, cmd):
+    (tmp_path / 'file').write_text('')
+    args = ['replay', str(tmp_path / 'no-bag-needed'), '--plot', str(tmp_path / 'p.xyz')] \
+        if cmd == 'replay' else ['sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                                 '--dw-rpm', '0:100:2', '--out', str(tmp_path / 'file')]
+    code, _, err = _in_process(capsys, *args)
+    assert code == 2 and ('.xyz' in err if cmd == 'replay' else 'not a folder' in err), err
+
+
+def _recording(path):
+    """Write a minimal sim_node-like bag: two ticks and one transition."""
+    from dogclutch_ros.bag import BagWriter, qos_profile
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import UInt8
+    w = BagWriter(str(path))
+    cid = {t: w.add_topic(t, ty, qos_profile()) for t, ty in (
+        ('/joint_states', 'sensor_msgs/msg/JointState'), ('/location', 'std_msgs/msg/UInt8'),
+        ('/guard', 'std_msgs/msg/UInt8'))}
+    for i in (1, 2):
+        js = JointState(position=[0.001 * i, 0.0, 0.0], velocity=[0.1, 0.0, 0.0],
+                        effort=[150.0])
+        w.write(cid['/joint_states'], serialize_message(js), i * 1_000_000)
+    w.write(cid['/location'], serialize_message(UInt8(data=3)), 2_000_000)
+    w.write(cid['/guard'], serialize_message(UInt8(data=2)), 2_000_000)
+    w.close()
+    return str(path)
+
+
+@pytest.mark.parametrize('name,magic', [('plotfile', b'\x89PNG'), ('fig.svg', b'<?xml'),
+                                        ('fig.PNG', b'\x89PNG')])
+def test_plot_is_written_at_exactly_the_given_path(tmp_path, capsys, name, magic):
+    bag = _recording(tmp_path / 'bag')
+    for cmd in (['simulate', '--params', os.path.join(CONFIG, 'case2.yaml')],
+                ['replay', bag]):
+        d = tmp_path / cmd[0]
+        d.mkdir()
+        code, _, err = _in_process(capsys, *cmd, '--plot', str(d / name))
+        assert code == 0, err
+        assert os.listdir(d) == [name] and (d / name).read_bytes().startswith(magic)

@@ -34,6 +34,7 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     # At 500 rpm one millisecond of command delay is 3 deg of xi, so whether the first
     # arrival meets a face depends on DDS timing; engaging does not.
     assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
+    assert (summ.pop('integrity'), summ.pop('lost'), summ.pop('damage')) == ('ok', [], [])
     with open(os.path.join(bag, 'summary.json')) as f:
         assert json.load(f) == summ                        # what the node saw live
     from dogclutch_ros.bag import read_messages
@@ -72,8 +73,8 @@ def test_replay_of_a_sigkilled_run(tmp_path):
     proc.stop(signal.SIGKILL)
     png = tmp_path / 'k.png'
     r = dogclutch('replay', str(bag), '--plot', str(png), '--csv', str(tmp_path / 'k.csv'))
-    assert r.returncode == 0, r.stderr
-    assert 'engaged at' in r.stdout and 'cut short' in r.stdout
+    assert r.returncode == 1, r.stderr                     # truncated: see README
+    assert 'engaged at' in r.stdout and 'cut short' in r.stderr
     assert png.stat().st_size > 1000
 
 
