@@ -30,26 +30,28 @@ CHUNKS = 5                                   # of the re-chunked copy
 
 @pytest.fixture(scope='module')
 def bags(tmp_path_factory):
-    """Record case 2 with sim_node (one chunk); write the same messages in CHUNKS chunks."""
+    """Record case 2 with sim_node; write its messages again in one and in CHUNKS chunks."""
     d = tmp_path_factory.mktemp('bags')
-    one = str(d / 'case2')
-    proc = rosutil.sim_node(str(d), record=one, idle_force=150.0, real_time_factor=0.0,
-                            exit_on_engaged=True, rate_hz=250.0)   # 600 messages: fast
+    rec = str(d / 'case2')
+    proc = rosutil.sim_node(str(d), record=rec, idle_force=150.0, real_time_factor=0.0,
+                            exit_on_engaged=True, rate_hz=250.0)   # 400 messages: fast
     assert proc.wait(60) == 0, proc.output()
     proc.stop()
-    msgs = list(BagReader(one).messages(raw=True))
-    w = BagWriter(str(d / 'multi'))
-    cids = {}
-    for i, (topic, typ, t, data) in enumerate(msgs):
-        if topic not in cids:
-            cids[topic] = w.add_topic(topic, typ, qos_profile())
-        # a chunk closes when a write finds FLUSH_PERIOD passed: every len/CHUNKS messages
-        w.FLUSH_PERIOD = 0.0 if (i + 1) % (len(msgs) // CHUNKS + 1) == 0 else 1e9
-        assert w.write(cids[topic], data, t)
-    w.close()
-    multi = str(d / 'multi' / 'multi_0.mcap')
-    assert len(chunks(read(multi))) == CHUNKS
-    return {'one': os.path.join(one, 'case2_0.mcap'), 'multi': multi, 'dir': d}
+    msgs = list(BagReader(rec).messages(raw=True))
+    out = {'dir': d}
+    for name, n in (('one', 1), ('multi', CHUNKS)):
+        w = BagWriter(str(d / name))
+        cids = {}
+        for i, (topic, typ, t, data) in enumerate(msgs):
+            if topic not in cids:
+                cids[topic] = w.add_topic(topic, typ, qos_profile())
+            # a chunk closes when a write finds FLUSH_PERIOD passed: every len/n messages
+            w.FLUSH_PERIOD = 0.0 if n > 1 and (i + 1) % (len(msgs) // n + 1) == 0 else 1e9
+            assert w.write(cids[topic], data, t)
+        w.close()
+        out[name] = str(d / name / f'{name}_0.mcap')
+        assert len(chunks(read(out[name]))) == n
+    return out
 
 
 def read(path):
@@ -110,10 +112,10 @@ def damaged_copies(data):
     index_recs = [r for r in recs if r[1] == 0x07]
     for pos, op, n in [r for r in recs if r[1] != 0x07] + rng.sample(index_recs, 10):
         picks = [pos + rng.randrange(9) for _ in range(2)]            # opcode and length
-        picks += [pos + 9 + rng.randrange(n) for _ in range(3 if n else 0)]
+        picks += [pos + 9 + rng.randrange(n) for _ in range(2 if n else 0)]
         if op == 0x06:
             picks += [pos + 9 + rng.randrange(44) for _ in range(8)]   # chunk header fields
-            picks += [pos + 53 + rng.randrange(n - 44) for _ in range(16)]   # zstd data
+            picks += [pos + 53 + rng.randrange(n - 44) for _ in range(15)]   # zstd data
         for at in picks:
             yield f'flip {at} in 0x{op:02x}@{pos}', flip(data, at, rng.randrange(8))
     tail = list(range(4)) + rng.sample(range(len(data) - 37, len(data)), 12)
@@ -173,7 +175,7 @@ def test_replay_of_damaged_copies_never_exits_0_with_other_numbers(bags, tmp_pat
         tally[kind] = tally.get(kind, 0) + 1
         flips += label.startswith('flip')
     print(f'\n{sum(tally.values())} damaged copies ({flips} bit flips):', tally)
-    assert flips >= 300
+    assert flips >= 350
     assert tally.get('corrupt, summary of the rest, exit 1', 0) > 100    # the rest is read
     assert tally.get('truncated, summary of the rest, exit 1', 0) > 20
 
@@ -255,9 +257,9 @@ def test_force_from_a_damaged_bag_is_an_error_naming_the_damage(bags, tmp_path):
     assert r.returncode == 2 and 'Traceback' not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and 'corrupt' in r.stderr
     assert f'byte {pos}: chunk' in r.stderr
-    ok = subprocess.run([EXE, 'simulate', '--params', cfg, '--force-from', bags['multi'],
-                         '--json'], capture_output=True, text=True, timeout=60)
-    assert ok.returncode == 0, ok.stderr
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert cli.main(['simulate', '--params', cfg, '--force-from', bags['multi']]) == 0
 
 
 def _file(p, content):
@@ -274,12 +276,14 @@ def _file(p, content):
     (lambda p: '/dev/null', ['not a bag directory or an .mcap file']),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, make, words):
-    r = subprocess.run([EXE, 'replay', str(make(tmp_path))], capture_output=True, text=True,
-                       timeout=60)
-    assert r.returncode == 2 and 'Traceback' not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    path = str(make(tmp_path))
+    code, out, err = replay(path)
+    assert code == 2 and not out and len(err.strip().splitlines()) == 1, err
     for w in words:
-        assert w in r.stderr
+        assert w in err
+    if path.endswith(('g.mcap', 'null')):           # and through the console script
+        r = subprocess.run([EXE, 'replay', path], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and r.stderr == err
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason='root reads any file')
