@@ -131,7 +131,7 @@ def _recording(path):
                                         ('fig.PNG', b'\x89PNG')])
 def test_plot_is_written_at_exactly_the_given_path(tmp_path, capsys, name, magic):
     bag = _recording(tmp_path / 'bag')
-    for cmd in (['simulate', '--params', os.path.join(CONFIG, 'case2.yaml')],
+    for cmd in (['simulate', '--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.002'],
                 ['replay', bag]):
         d = tmp_path / cmd[0]
         d.mkdir()

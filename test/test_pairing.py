@@ -94,7 +94,7 @@ def _bag(path, topics):
     (lambda p: (p / 'x.mcap').write_text('not a bag') and str(p / 'x.mcap'),
      ['not an MCAP file']),
     (lambda p: (p / 'y.mcap').write_bytes(b'\x89MCAP0\r\n\x01\x02') and str(p / 'y.mcap'),
-     ['not a readable MCAP file']),
+     ['is truncated', 'cut short']),
     (lambda p: _bag(p / 'b', [('/dw', 'std_msgs/msg/Float64')]),
      ['no /joint_states, /location, /guard']),
     (lambda p: _bag(p / 'c', [('/joint_states', 'std_msgs/msg/Float64')]),
