@@ -20,11 +20,10 @@ import time
 import zlib
 
 from mcap.data_stream import ReadDataStream, RecordBuilder
-from mcap.exceptions import EndOfFile, McapError
+from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
 from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata,
                           MetadataIndex, Schema, Statistics, SummaryOffset)
-from mcap.stream_reader import StreamReader
 import yaml
 import zstandard
 
@@ -531,60 +530,15 @@ def _metadata(s, file_name):
 def mcap_file(path):
     """Return the .mcap file of a bag directory, or the path itself if it is a file."""
     if os.path.isdir(path):
-        files = sorted(f for f in os.listdir(path) if f.endswith('.mcap'))
+        try:
+            files = sorted(f for f in os.listdir(path) if f.endswith('.mcap'))
+        except OSError as e:
+            raise BagError(f'cannot read {path}: {e.strerror}') from None
         if not files:
             raise BagError(f'{path} holds no .mcap file')
         return os.path.join(path, files[0])
-    if not os.path.isfile(path):
+    if not os.path.exists(path):
         raise BagError(f'{path}: no such bag')
+    if not os.path.isfile(path):
+        raise BagError(f'{path} is not a bag directory or an .mcap file')
     return path
-
-
-def read_messages(path, raw=False):
-    """
-    Yield ``(topic, type_name, log_time_ns, message)`` in file order, decoding CDR.
-
-    With ``raw`` the message is the CDR bytes as recorded.
-
-    Reads records front to back, so a file cut short by a crash (no summary, a torn last
-    chunk) yields everything before the cut and then ends quietly.
-    """
-    from mcap_ros2.decoder import DecoderFactory
-    f = mcap_file(path)
-    factory = DecoderFactory()
-    schemas, channels, decoders = {}, {}, {}
-    with open(f, 'rb') as stream:
-        head = stream.read(8)
-        if head != b'\x89MCAP0\r\n':
-            raise BagError(f'{f} is not an MCAP file')
-        stream.seek(0)
-        reader = StreamReader(stream, skip_magic=False, emit_chunks=False)
-        it = reader.records
-        started = False
-        while True:
-            try:
-                rec = next(it)
-            except StopIteration:
-                return
-            except (McapError, EOFError, ValueError, KeyError, struct.error) as e:
-                if started:
-                    return            # cut short: everything complete so far was yielded
-                raise BagError(f'{f} is not a readable MCAP file: {e}') from None
-            started = True
-            kind = type(rec).__name__
-            if kind == 'Schema':
-                schemas[rec.id] = rec
-            elif kind == 'Channel':
-                channels[rec.id] = rec
-            elif kind == 'Message':
-                ch = channels.get(rec.channel_id)
-                if ch is None:
-                    continue
-                sc = schemas[ch.schema_id]
-                if raw:
-                    yield ch.topic, sc.name, rec.log_time, bytes(rec.data)
-                    continue
-                dec = decoders.get(sc.id)
-                if dec is None:
-                    dec = decoders[sc.id] = factory.decoder_for(ch.message_encoding, sc)
-                yield ch.topic, sc.name, rec.log_time, dec(rec.data)

@@ -1,7 +1,8 @@
 """The bag writer and reader without ROS: format, crash tolerance, errors."""
 import errno
 
-from dogclutch_ros.bag import BagError, BagWriter, definition, qos_profile, read_messages
+from dogclutch_ros.bag import BagError, BagWriter, definition, qos_profile
+from dogclutch_ros.bag_read import read_messages
 import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from conftest import case_params
-from dogclutch_ros.bag import read_messages
+from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
 from dogclutch_ros.core.control import closed_loop, ForceLaw
 from dogclutch_ros.lockstep import Command, CommandError, joint_command

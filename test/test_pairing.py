@@ -34,9 +34,10 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     # At 500 rpm one millisecond of command delay is 3 deg of xi, so whether the first
     # arrival meets a face depends on DDS timing; engaging does not.
     assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
+    assert (summ.pop('integrity'), summ.pop('lost'), summ.pop('damage')) == ('ok', [], [])
     with open(os.path.join(bag, 'summary.json')) as f:
         assert json.load(f) == summ                        # what the node saw live
-    from dogclutch_ros.bag import read_messages
+    from dogclutch_ros.bag_read import read_messages
     times = [t for _, _, t, _ in read_messages(bag, raw=True)]
     assert times == sorted(times)                          # recorded in time order
     sim = dogclutch('simulate', '--params', 'config/case2.yaml', '--force-from', bag, '--json')
@@ -72,8 +73,8 @@ def test_replay_of_a_sigkilled_run(tmp_path):
     proc.stop(signal.SIGKILL)
     png = tmp_path / 'k.png'
     r = dogclutch('replay', str(bag), '--plot', str(png), '--csv', str(tmp_path / 'k.csv'))
-    assert r.returncode == 0, r.stderr
-    assert 'engaged at' in r.stdout and 'cut short' in r.stdout
+    assert r.returncode == 1, r.stderr                     # truncated: see README
+    assert 'engaged at' in r.stdout and 'cut short' in r.stderr
     assert png.stat().st_size > 1000
 
 
@@ -93,7 +94,7 @@ def _bag(path, topics):
     (lambda p: (p / 'x.mcap').write_text('not a bag') and str(p / 'x.mcap'),
      ['not an MCAP file']),
     (lambda p: (p / 'y.mcap').write_bytes(b'\x89MCAP0\r\n\x01\x02') and str(p / 'y.mcap'),
-     ['not a readable MCAP file']),
+     ['is truncated', 'cut short']),
     (lambda p: _bag(p / 'b', [('/dw', 'std_msgs/msg/Float64')]),
      ['no /joint_states, /location, /guard']),
     (lambda p: _bag(p / 'c', [('/joint_states', 'std_msgs/msg/Float64')]),

@@ -5,7 +5,7 @@ import signal
 import subprocess
 import sys
 
-from dogclutch_ros.bag import read_messages
+from dogclutch_ros.bag_read import read_messages
 import pytest
 import rosutil
 from rosutil import Probe, spin_until, stamp_s

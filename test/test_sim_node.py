@@ -4,7 +4,7 @@ import os
 import signal
 
 from conftest import case_params
-from dogclutch_ros.bag import read_messages
+from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
 import pytest
 import rosutil
