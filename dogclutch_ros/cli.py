@@ -53,6 +53,15 @@ def _parser():
                    help='controller mode: constant, ramp, profile, synchronized')
     d.add_argument('--out', default='out', help='folder for the bag and the plot')
     d.add_argument('--timeout', type=float, default=120.0, help='wall seconds before stopping')
+    f = sub.add_parser('fit', help='fit model parameters to rig bags (joint_states, force)')
+    f.add_argument('bags', nargs='+', metavar='BAG', help='bag directories (or .mcap files)')
+    f.add_argument('--free', required=True, help='parameters to fit, e.g. k,d,mu,d_t,J_s')
+    f.add_argument('--params', help='start values and the fixed ones (config/*.yaml)')
+    f.add_argument('--out', default='out/fit', help='folder for fit.json, fitted.yaml, plot')
+    f.add_argument('--xi0-grid', type=int, default=48,
+                   help='initial angles tried per bag before the fit (0: the file\'s xi0_deg)')
+    f.add_argument('--quiet', action='store_true', help='no progress bar')
+    f.add_argument('--json', action='store_true', help='print the result as one JSON object')
     return ap
 
 
@@ -130,6 +139,9 @@ def main(argv=None):
         if args.cmd == 'demo':
             from . import demo
             return demo.main(args)
+        if args.cmd == 'fit':
+            from . import fit
+            return fit.main(args)
         return {'simulate': simulate, 'replay': replay, 'sweep': sweep}[args.cmd](args)
     except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)

@@ -109,7 +109,7 @@ def chunks(dws, Fs, K, size):
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
-def _progress(done, prev, total, t0, stream=sys.stderr):
+def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='engagements'):
     """Draw the bar; off a terminal only when a tenth more is done (logs stay short)."""
     tty = stream.isatty()
     if not tty and done < total and 10 * done // total == 10 * prev // total:
@@ -117,7 +117,7 @@ def _progress(done, prev, total, t0, stream=sys.stderr):
     rate = done / max(1e-9, time.monotonic() - t0)
     bar = '#' * int(30 * done / total)
     start, end = ('\r', '\n' if done == total else ' ') if tty else ('', '\n')
-    stream.write(f'{start}sweep [{bar:<30}] {done}/{total} engagements, {rate:,.0f}/s{end}')
+    stream.write(f'{start}{label} [{bar:<30}] {done}/{total} {unit}, {rate:,.0f}/s{end}')
     stream.flush()
 
 

@@ -1,0 +1,244 @@
+"""
+What an impact leaves in 1 kHz samples: contact episodes and their features.
+
+Contacts last 0.1 ms (face, stops) to 0.5 ms (flanks), so a 1 kHz sample rarely falls in
+one, and sampled force peaks say nothing.  Between contacts the motion is known exactly
+(``m x'' = F``, shafts under their torques), so a tick whose speed change breaks that law
+holds a contact.  Consecutive such ticks are one *episode*; the samples before and after
+it are free flight, and extrapolating them to the contact gives continuous features:
+
+- axial episode (face, end stop): arrival and release time at the contact level (x0,
+  x_s,i or x0 + h_t), rebound speed, and the change of each shaft speed across it (the
+  face friction: the drop of dw);
+- rotational episode (flank): the time where the relative-angle lines before and after
+  meet, and the change of each shaft speed (the rebound of dw; their ratio is J_g / J_s);
+- time to engage: that time of the first flank episode after which |dw| <= omega_tol at
+  the final position.
+
+The same function extracts them from a bag and from the simulation sampled at the bag's
+times, with the same :class:`Noise` (estimated once from the bag), so the two compare like
+with like.  Each feature carries its standard deviation from that noise.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+K_WINDOW = 20            # free samples averaged on each side of an episode, at most
+MAD = 1.4826             # median absolute deviation -> standard deviation (normal noise)
+TOL = 8.0                # a tick holds a contact beyond TOL standard deviations
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Measurement noise estimated from a bag [m, m/s, rad, rad/s]; thresholds from it."""
+
+    x: float
+    v: float
+    xi: float
+    w: float
+
+    @property
+    def tol_v(self):
+        """Speed change per tick [m/s] beyond free flight that marks an axial contact."""
+        return TOL * np.sqrt(2.0) * self.v
+
+    @property
+    def tol_dw(self):
+        """Change of dw per tick [rad/s] beyond free flight that marks a flank contact."""
+        return TOL * 2.0 * self.w
+
+
+@dataclass
+class Samples:
+    """Sampled signals (SI): t, x, v, w_s, w_g, xi = theta_g - theta_s; F over each tick."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    w_s: np.ndarray
+    w_g: np.ndarray
+    xi: np.ndarray
+    F: np.ndarray
+
+    @property
+    def dw(self):
+        return self.w_g - self.w_s
+
+
+@dataclass
+class Features:
+    """Episodes of one run: rows of AX_COLS / ROT_COLS values, their sigmas, t_engage."""
+
+    ax: np.ndarray
+    ax_sig: np.ndarray
+    rot: np.ndarray
+    rot_sig: np.ndarray
+    t_engage: float
+    t_engage_sig: float
+
+
+AX_COLS = ('t_arrive', 't_release', 'v_rebound', 'dw_s', 'dw_g')
+ROT_COLS = ('t_flank', 'dw_s', 'dw_g')
+KIND = {'t_arrive': 'time', 't_release': 'time', 't_flank': 'time', 't_engage': 'time',
+        'v_rebound': 'speed', 'dw_s': 'rotation', 'dw_g': 'rotation'}
+
+
+def _free_accel(s, p):
+    """Free-flight accelerations per tick: axial [m/s^2], sleeve, gear [rad/s^2]."""
+    return s.F / p.m, p.T_s / p.J_s, p.T_g / p.J_g
+
+
+def _steps(s):
+    return np.diff(np.concatenate(([0.0], s.t)))
+
+
+def estimate_noise(s, p):
+    """Robust noise levels of a bag from its free-flight ticks (floors keep them > 0)."""
+    h = _steps(s)[1:]
+    a, a_s, a_g = _free_accel(s, p)
+    dv = np.diff(s.v) - a[1:] * h
+    sig_v = MAD * np.median(np.abs(dv - np.median(dv))) / np.sqrt(2.0)
+    dws = np.concatenate((np.diff(s.w_s) - a_s * h, np.diff(s.w_g) - a_g * h))
+    sig_w = MAD * np.median(np.abs(dws)) / np.sqrt(2.0)
+    rx = np.diff(s.x) - 0.5 * (s.v[1:] + s.v[:-1]) * h
+    var_x = (MAD * np.median(np.abs(rx))) ** 2 - 0.5 * (sig_v * h.mean()) ** 2
+    rxi = np.diff(s.xi) - 0.5 * (s.dw[1:] + s.dw[:-1]) * h
+    var_xi = (MAD * np.median(np.abs(rxi))) ** 2 - (sig_w * h.mean()) ** 2
+    return Noise(max(np.sqrt(max(var_x, 0.0) / 2.0), 1e-7), max(sig_v, 1e-5),
+                 max(np.sqrt(max(var_xi, 0.0) / 2.0), 1e-6), max(sig_w, 1e-4))
+
+
+def _runs(mask):
+    """``[(a, b)]``: maximal runs of True in ``mask`` (inclusive indices)."""
+    out, a = [], None
+    for i, m in enumerate(mask):
+        if m and a is None:
+            a = i
+        elif not m and a is not None:
+            out.append((a, i - 1))
+            a = None
+    if a is not None:
+        out.append((a, len(mask) - 1))
+    return out
+
+
+def _window(calm, j, step, n):
+    """Free samples next to sample ``j`` going ``step`` (-1 back, +1 on), at most K_WINDOW."""
+    out = [j]
+    while len(out) < K_WINDOW:
+        nxt = out[-1] + step
+        tick = out[-1] if step < 0 else nxt       # the tick between the two samples
+        if nxt < 0 or nxt >= n or not calm[tick]:
+            break
+        out.append(nxt)
+    return np.array(out)
+
+
+def _cross(x, v, acc, L, lo, hi):
+    """Offset tau [s] in [lo, hi] where ``x + v tau + acc tau^2 / 2`` meets L (nearest)."""
+    c = x - L
+    if abs(acc) < 1e-300:
+        tau = -c / v if v != 0.0 else 0.5 * (lo + hi)
+        return min(max(tau, lo), hi)
+    disc = v * v - 2.0 * acc * c
+    if disc < 0.0:
+        return min(max(-v / acc, lo), hi)
+    r = np.sqrt(disc)
+    roots = ((-v - r) / acc, (-v + r) / acc)
+    mid = 0.5 * (lo + hi)
+    tau = min(roots, key=lambda q: 0.0 if lo <= q <= hi else min(abs(q - lo), abs(q - hi)) +
+              1e-9 * abs(q - mid))
+    return min(max(tau, lo), hi)
+
+
+def extract(s, p, noise):
+    """Return the :class:`Features` of sampled signals ``s`` (params ``p``: geometry, m, J)."""
+    n = len(s.t)
+    h = _steps(s)
+    a, a_s, a_g = _free_accel(s, p)
+    dw = s.dw
+    ax_hit, rot_hit = contact_ticks(s, p, noise)
+    calm = ~(ax_hit | rot_hit)
+
+    def shafts(idx, t_ref):
+        """Mean shaft speeds of window samples extrapolated to t_ref, and the count."""
+        dt = t_ref - s.t[idx]
+        return (np.mean(s.w_s[idx] + a_s * dt), np.mean(s.w_g[idx] + a_g * dt), len(idx))
+
+    def jumps(before, after, t0, t1):
+        ws0, wg0, k0 = shafts(_window(calm, before, -1, n), t0)
+        ws1, wg1, k1 = shafts(_window(calm, after, +1, n), t1)
+        sig = noise.w * np.sqrt(1.0 / k0 + 1.0 / k1)
+        return ws1 - ws0, wg1 - wg0, sig
+
+    levels = np.array([p.x_s_i, p.x0, p.x_f])
+    ax, ax_sig = [], []
+    for i0, i1 in _runs(ax_hit):
+        if i0 == 0:
+            continue
+        j = i0 - 1
+        L = levels[np.argmin(np.abs(levels - 0.5 * (s.x[j] + s.x[i1])))]
+        tau = _cross(s.x[j], s.v[j], a[i0], L, 0.0, h[i0])
+        t_a = s.t[j] + tau
+        v_a = s.v[j] + a[i0] * tau
+        sig_ta = np.hypot(noise.x, noise.v * tau) / max(abs(v_a), noise.tol_v)
+        if i1 == n - 1:                                 # still in contact when the bag ends
+            ax.append((t_a, np.nan, np.nan, np.nan, np.nan))
+            ax_sig.append((sig_ta, 1.0, 1.0, 1.0, 1.0))
+            continue
+        tau = _cross(s.x[i1], s.v[i1], a[i1], L, -h[i1], 0.0)
+        t_r = s.t[i1] + tau
+        v_r = s.v[i1] + a[i1] * tau
+        sig_tr = np.hypot(noise.x, noise.v * tau) / max(abs(v_r), noise.tol_v)
+        d_s, d_g, sig_w = jumps(j, i1, t_a, t_r)
+        ax.append((t_a, t_r, v_r, d_s, d_g))
+        ax_sig.append((sig_ta, sig_tr, noise.v, sig_w, sig_w))
+    rot, rot_sig = [], []
+    t_eng, t_eng_sig = np.nan, 1.0
+    for i0, i1 in _runs(rot_hit):
+        if i0 == 0 or i1 == n - 1:
+            continue
+        j = i0 - 1
+        lines = []
+        for k, step in ((j, -1), (i1, +1)):
+            idx = _window(calm, k, step, n)
+            dt = s.t[k] - s.t[idx]
+            slope = np.mean(dw[idx] + (a_g - a_s) * dt)
+            lines.append((s.t[k], np.mean(s.xi[idx] + dw[idx] * dt + 0.5 * (a_g - a_s) * dt ** 2),
+                          slope, len(idx)))
+        (t0, q0, d0, k0), (t1, q1, d1, k1) = lines
+        t_f = (q1 - q0 + d0 * t0 - d1 * t1) / (d0 - d1)
+        span = K_WINDOW * float(np.median(h))
+        sig_t = np.sqrt((noise.xi ** 2 + 2.0 * (noise.w * span) ** 2) *
+                        (1.0 / k0 + 1.0 / k1)) / abs(d0 - d1)
+        d_s, d_g, sig_w = jumps(j, i1, t_f, t_f)
+        rot.append((t_f, d_s, d_g))
+        rot_sig.append((sig_t, sig_w, sig_w))
+        if np.isnan(t_eng) and abs(d1) <= p.omega_tol and s.x[i1] >= p.x_f - p.x_fed:
+            t_eng, t_eng_sig = t_f, sig_t
+    shape = lambda rows, c: np.array(rows, float).reshape(-1, c)   # noqa: E731
+    return Features(shape(ax, 5), shape(ax_sig, 5), shape(rot, 3), shape(rot_sig, 3),
+                    t_eng, t_eng_sig)
+
+
+def contact_ticks(s, p, noise):
+    """``(axial, rotational)``: tick i (from sample i-1 to i) breaks the free-flight law."""
+    h = _steps(s)[1:]
+    a, a_s, a_g = _free_accel(s, p)
+    ax = np.zeros(len(s.t), bool)
+    rot = np.zeros(len(s.t), bool)
+    ax[1:] = np.abs(np.diff(s.v) - a[1:] * h) > noise.tol_v
+    rot[1:] = np.abs(np.diff(s.dw) - (a_g - a_s) * h) > noise.tol_dw
+    return ax, rot
+
+
+def initial_speeds(s, p, noise):
+    """``(omega_s0, dw0)`` [rad/s] at t = 0 from the free samples before the first contact."""
+    ax, rot = contact_ticks(s, p, noise)
+    hit = np.flatnonzero(ax | rot)
+    first = int(hit[0]) if len(hit) else len(s.t)
+    idx = np.arange(0, max(1, min(first, K_WINDOW)))
+    _, a_s, a_g = _free_accel(s, p)
+    w_s = np.mean(s.w_s[idx] - a_s * s.t[idx])
+    w_g = np.mean(s.w_g[idx] - a_g * s.t[idx])
+    return w_s, w_g - w_s

@@ -1,0 +1,166 @@
+"""
+What a test rig measures, as sim_node records it, and synthetic rigs made from known values.
+
+A rig has encoders and a force command, nothing else: ``joint_states`` (joints
+``sleeve_axial``, ``sleeve``, ``gear``; position [m, rad, rad], velocity [m/s, rad/s,
+rad/s], effort [N, N m, N m]) and ``actuator_force`` (std_msgs/Float64 [N]).  Location,
+guard and contact peaks are simulation outputs; a rig has none of them.
+
+:func:`joint_values` is the ``joint_states`` layout written once (ROS-free).
+:func:`load` reads a bag into :class:`Record` arrays; :func:`write_synthetic` writes a bag
+of the exact model sampled at 1 kHz with encoder noise and quantisation (no DDS).
+"""
+from dataclasses import asdict, dataclass
+import json
+import os
+
+import numpy as np
+
+from .bag import BagError, BagWriter, qos_profile, read_messages
+from .core import automaton as ha
+from .core.simulator import Simulator
+
+JOINTS = ('sleeve_axial', 'sleeve', 'gear')
+JOINT_STATES = ('/joint_states', 'sensor_msgs/msg/JointState')
+ACTUATOR_FORCE = ('/actuator_force', 'std_msgs/msg/Float64')
+
+
+def joint_values(sim, F):
+    """``(position, velocity, effort)`` of ``joint_states`` for a Simulator, force F [N]."""
+    s, p = sim.state, sim.p
+    th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
+    _, _, T_s = sim.outputs(F)
+    return [s.x, th_s, th_g], [s.v, w_s, w_g], [F, T_s, -T_s]
+
+
+@dataclass
+class Record:
+    """
+    A bag's measured samples, one row per ``joint_states`` message (SI units).
+
+    ``F[i]`` is the force [N] applied over ``(t[i-1], t[i]]`` (``t[-1] = 0``): the effort
+    of the sleeve_axial joint where recorded, else the last ``actuator_force`` command.
+    """
+
+    name: str
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    th_s: np.ndarray
+    w_s: np.ndarray
+    th_g: np.ndarray
+    w_g: np.ndarray
+    F: np.ndarray
+    extra: dict            # topics a rig has not, when present (report only): name -> count
+
+
+def _topic(name):
+    return '/' + name.rsplit('/', 1)[-1]
+
+
+def load(path):
+    """Read a bag into a :class:`Record`; BagError (one line) when it cannot be fitted."""
+    rows, cmds, extra = [], [], {}
+    for topic, typ, t_ns, msg in read_messages(path):
+        key = _topic(topic)
+        if key == JOINT_STATES[0] and typ == JOINT_STATES[1]:
+            rows.append((t_ns * 1e-9, msg))
+        elif key == ACTUATOR_FORCE[0] and typ == ACTUATOR_FORCE[1]:
+            cmds.append((t_ns * 1e-9, msg.data))
+        else:
+            extra[key] = extra.get(key, 0) + 1
+    name = os.path.basename(os.path.normpath(path))
+    if len(rows) < 10:
+        raise BagError(f'{path} has {len(rows)} {JOINT_STATES[0]} messages: a fit needs the '
+                       'sleeve and gear encoders (at least 10 samples)')
+    rows.sort(key=lambda r: r[0])
+    names = list(rows[0][1].name)
+    if not all(j in names for j in JOINTS):
+        raise BagError(f'{path}: {JOINT_STATES[0]} has joints {names}, a fit needs '
+                       f'{", ".join(JOINTS)}')
+    idx = [names.index(j) for j in JOINTS]
+    t = np.array([r[0] for r in rows])
+    try:
+        pos = np.array([[r[1].position[i] for i in idx] for r in rows], dtype=float)
+        vel = np.array([[r[1].velocity[i] for i in idx] for r in rows], dtype=float)
+    except IndexError:
+        raise BagError(f'{path}: {JOINT_STATES[0]} lacks positions or velocities of '
+                       f'{", ".join(JOINTS)}') from None
+    if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+        raise BagError(f'{path}: {JOINT_STATES[0]} holds non-finite positions or velocities')
+    eff = [list(r[1].effort) for r in rows]
+    if all(len(e) > idx[0] for e in eff):
+        F = np.array([e[idx[0]] for e in eff], dtype=float)
+    elif cmds:
+        F = _held(cmds, np.concatenate(([0.0], t[:-1])))
+    else:
+        raise BagError(f'{path} has no applied force: neither {ACTUATOR_FORCE[0]} nor a '
+                       f'sleeve_axial effort in {JOINT_STATES[0]}')
+    if not np.all(np.isfinite(F)):
+        raise BagError(f'{path}: the recorded force is not finite')
+    return Record(name, t, pos[:, 0], vel[:, 0], pos[:, 1], vel[:, 1], pos[:, 2], vel[:, 2],
+                  F, extra)
+
+
+def _held(cmds, t_start):
+    """The last command [N] received at or before each tick start (0 before the first)."""
+    cmds.sort(key=lambda c: c[0])
+    ct = np.array([c[0] for c in cmds])
+    cv = np.array([0.0] + [c[1] for c in cmds])
+    return cv[np.searchsorted(ct, t_start + 1e-12, side='right')]
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Encoder noise (standard deviations) and quantisation steps of a synthetic rig."""
+
+    x: float = 1e-6           # m
+    x_step: float = 1e-6      # m
+    v: float = 1e-3           # m/s
+    th: float = 0.0           # rad
+    th_step: float = 2 * np.pi / 2 ** 16    # rad: a 16-bit encoder
+    w: float = 0.02           # rad/s
+    w_step: float = 0.0       # rad/s
+
+
+def _measure(val, sigma, step, rng):
+    val = val + sigma * rng.standard_normal() if sigma else val
+    return round(val / step) * step if step else val
+
+
+def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3):
+    """
+    Write a rig bag: params ``p`` stepped at ``1/dt`` like sim_node, noisy encoders.
+
+    Topics and layout are sim_node's (``joint_states`` at the end of each tick,
+    ``actuator_force`` at its start); ``synth.json`` beside the MCAP file keeps the truth.
+    """
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    rng = np.random.default_rng(seed)
+    bag = BagWriter(path)
+    qos = qos_profile(depth=10)
+    js_id = bag.add_topic(JOINT_STATES[0], JOINT_STATES[1], qos)
+    cmd_id = bag.add_topic(ACTUATOR_FORCE[0], ACTUATOR_FORCE[1], qos)
+    sim = Simulator(p)
+    sig = ((noise.x, noise.x_step), (noise.th, noise.th_step), (noise.th, noise.th_step))
+    sig_v = ((noise.v, 0.0), (noise.w, noise.w_step), (noise.w, noise.w_step))
+    msg = JointState(name=list(JOINTS))
+    for i in range(1, int(round(t_end / dt)) + 1):
+        F = p.F_act
+        bag.write(cmd_id, serialize_message(Float64(data=F)), int(round(sim.state.t * 1e9)))
+        sim.advance(i * dt - sim.state.t, F, T_s=p.T_s, T_g=p.T_g)
+        pos, vel, eff = joint_values(sim, F)
+        ns = int(round(sim.state.t * 1e9))
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        msg.position = [_measure(q, s, st, rng) for q, (s, st) in zip(pos, sig)]
+        msg.velocity = [_measure(q, s, st, rng) for q, (s, st) in zip(vel, sig_v)]
+        msg.effort = eff
+        bag.write(js_id, serialize_message(msg), ns)
+    bag.close()
+    from .core.params import to_values
+    with open(os.path.join(bag.path, 'synth.json'), 'w', encoding='utf-8') as f:
+        json.dump({'truth': to_values(p), 'noise': asdict(noise), 'seed': seed,
+                   'outcome': sim.outcome()}, f, indent=1)
+    return bag.path
