@@ -59,7 +59,7 @@ def _parser():
     f.add_argument('--params', help='start values and the fixed ones (config/*.yaml)')
     f.add_argument('--out', default='out/fit', help='folder for fit.json, fitted.yaml, plot')
     f.add_argument('--xi0-grid', type=int, default=48,
-                   help='initial angles tried per bag before the fit (0: the file\'s xi0_deg)')
+                   help="initial angles tried per bag before the fit (0: the file's xi0_deg)")
     f.add_argument('--quiet', action='store_true', help='no progress bar')
     f.add_argument('--json', action='store_true', help='print the result as one JSON object')
     return ap

@@ -109,7 +109,7 @@ def estimate_noise(s, p):
 
 
 def _runs(mask):
-    """``[(a, b)]``: maximal runs of True in ``mask`` (inclusive indices)."""
+    """Return the maximal runs ``[(a, b)]`` of True in ``mask`` (inclusive indices)."""
     out, a = [], None
     for i, m in enumerate(mask):
         if m and a is None:

@@ -58,7 +58,7 @@ def prepare(path, p):
 
 
 def simulate(p, bag):
-    """The model sampled at the bag's times under its recorded force: :class:`Samples`."""
+    """Sample the model at the bag's times under its recorded force: :class:`Samples`."""
     sim = Simulator(p)
     n = len(bag.rec.t)
     out = np.empty((6, n))
@@ -122,7 +122,7 @@ class Free:
 
 
 def free_params(names, p0):
-    """The :class:`Free` list for ``--free`` names; bounds from the parameter table."""
+    """Return the :class:`Free` list of ``--free`` names; bounds from the parameter table."""
     out = []
     for n in names:
         if n not in FITTABLE:
@@ -212,7 +212,7 @@ def _progress_bar(total, t0, stream=sys.stderr):
 
 
 def xi0_start(prob, u, i, grid):
-    """The best of ``grid`` initial angles over one pitch for bag i (others held)."""
+    """Return the best of ``grid`` initial angles over one pitch for bag i (others held)."""
     j = len(prob.free) + 2 * i
     best, cost = u[j], math.inf
     for xi in (np.arange(grid) + 0.5) * prob.p0.phi / grid:
@@ -224,7 +224,7 @@ def xi0_start(prob, u, i, grid):
     return best
 
 
-def fit(p0, free_names, paths, xi0_grid=48, max_nfev=60, progress=True):
+def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     """Run the fit; return the result dict (what fit.json holds)."""
     t_start = time.monotonic()
     free = free_params(free_names, p0)
@@ -243,8 +243,9 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=60, progress=True):
         if xi0_grid:
             u[nf + 2 * i] = xi0_start(prob, u, i, xi0_grid)
     xs = np.array([f.scale for f in free] + [DEG, 1e-2] * len(bags))
-    opts = dict(bounds=(lo, hi), loss='soft_l1', f_scale=3.0, x_scale=xs,
-                jac_sparsity=prob.sparsity(), diff_step=1e-6, max_nfev=max_nfev, method='trf')
+    opts = {'bounds': (lo, hi), 'loss': 'soft_l1', 'f_scale': 3.0, 'x_scale': xs,
+            'jac_sparsity': prob.sparsity(), 'diff_step': 1e-6, 'max_nfev': max_nfev,
+            'method': 'trf', 'ftol': 1e-5, 'xtol': 1e-5}
     res = least_squares(prob, u, **opts)
     prob.reweight(res.x)
     res = least_squares(prob, res.x, **opts)
@@ -254,7 +255,7 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=60, progress=True):
 
 
 def report(prob, res, wall):
-    """The result dict: values, 95 % intervals, identifiability, per-bag residuals."""
+    """Return the result dict: values, 95 % intervals, identifiability, residuals."""
     free, nf = prob.free, len(prob.free)
     J, r = res.jac.toarray() if hasattr(res.jac, 'toarray') else res.jac, res.fun
     m, n = J.shape
@@ -318,7 +319,7 @@ def report(prob, res, wall):
 
 
 def write_params(path, p0, result):
-    """A config/*.yaml-style parameter file with the fitted values (sim_node, simulate)."""
+    """Write a config/*.yaml-style parameter file of the fitted values (sim_node, simulate)."""
     vals = to_values(p0.replace(**result['params_si']))
     if result['bags']:
         vals['xi0_deg'] = result['bags'][0]['xi0_deg']

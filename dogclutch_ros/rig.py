@@ -103,7 +103,7 @@ def load(path):
 
 
 def _held(cmds, t_start):
-    """The last command [N] received at or before each tick start (0 before the first)."""
+    """Return the last command [N] received at or before each tick start (0 before any)."""
     cmds.sort(key=lambda c: c[0])
     ct = np.array([c[0] for c in cmds])
     cv = np.array([0.0] + [c[1] for c in cmds])

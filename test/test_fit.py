@@ -1,0 +1,122 @@
+"""
+`dogclutch fit` on synthetic rigs: known parameters come back inside their intervals.
+
+The rigs are the paper's cases stepped at 1 kHz like sim_node, with encoder noise and
+quantisation (rig.Noise defaults), written offline with the bag writer.  Each fit frees
+k, d, mu, d_t and J_s together, starts 10 % off the truth, and has one short bag
+(fitcases.T_END) with its own xi0 and dw0 as nuisances.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+from conftest import ROOT
+from dogclutch_ros.bag import BagWriter, qos_profile
+from dogclutch_ros.core.params import load_file
+from dogclutch_ros.rig import Noise, write_synthetic
+from fitcases import covered, FREE, synth_fit
+import pytest
+
+SEEDS = range(10)
+
+
+@pytest.fixture(scope='module')
+def fits(tmp_path_factory):
+    cache = {}
+
+    def get(case):
+        if case not in cache:
+            d = tmp_path_factory.mktemp(case)
+            cache[case] = [synth_fit(case, seed, str(d)) for seed in SEEDS]
+        return cache[case]
+    return get
+
+
+@pytest.mark.parametrize('case', ['case1', 'case2', 'case3'])
+def test_truth_inside_the_intervals_in_9_of_10_seeds(fits, case):
+    runs = fits(case)
+    for name in FREE:
+        hits = sum(covered(p, r, name) for p, r in runs)
+        assert hits >= 9, f'{case}: {name} inside its 95 % interval in {hits} of 10 seeds'
+
+
+def test_a_parameter_without_influence_is_reported_not_identifiable(fits):
+    for p, r in fits('case2'):                 # case 2 never touches the face
+        mu = r['free']['mu']
+        assert not mu['identifiable'] and mu['reason'] == 'no influence on the features'
+        assert mu['ci95'] == [0.0, math.inf] and mu['value'] == pytest.approx(0.11)
+    hits = sum(r['free']['mu']['identifiable'] for p, r in fits('case1'))
+    assert hits >= 9, f'case 1 (a long rest on the face): mu identified in {hits} of 10'
+
+
+def _dogclutch(*args):
+    return subprocess.run([sys.executable, '-m', 'dogclutch_ros.cli', *args],
+                          capture_output=True, text=True, cwd=ROOT, timeout=900)
+
+
+def test_fit_end_to_end_writes_json_plot_and_a_params_file(tmp_path):
+    bag = str(tmp_path / 'rig')
+    p = load_file(os.path.join(ROOT, 'config', 'case2.yaml'))
+    from conftest import case_params
+    write_synthetic(bag, case_params('case2'), 0.08, seed=3)
+    out = tmp_path / 'fit'
+    r = _dogclutch('fit', bag, '--free', 'd_t,J_s', '--params', 'config/case2.yaml',
+                   '--out', str(out), '--xi0-grid', '12', '--json')
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert set(res['free']) == {'d_t', 'J_s'}
+    assert abs(res['free']['J_s']['value'] / p['J_s'] - 1) < 0.05
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith('fit [')]
+    assert 2 <= len(lines) <= 12 and lines[-1].startswith('fit [' + '#' * 30)
+    for f in ('fit.json', 'residuals.png', 'fitted.yaml'):
+        assert (out / f).stat().st_size > 0
+    fitted = load_file(str(out / 'fitted.yaml'))
+    assert fitted['d_t'] == pytest.approx(res['free']['d_t']['value'])
+    r = _dogclutch('simulate', '--params', str(out / 'fitted.yaml'), '--json', '--t-end', '0.05')
+    assert r.returncode == 0, r.stderr
+
+
+def _bag_with(path, topics):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    w = BagWriter(path)
+    for topic in topics:
+        if topic == '/joint_states':
+            cid = w.add_topic(topic, 'sensor_msgs/msg/JointState', qos_profile())
+            for i in range(20):
+                w.write(cid, serialize_message(JointState(name=['sleeve_axial', 'sleeve'],
+                                                          position=[0.0, 0.0],
+                                                          velocity=[0.0, 0.0])), i * 1000000)
+        else:
+            cid = w.add_topic(topic, 'std_msgs/msg/Float64', qos_profile())
+            w.write(cid, serialize_message(Float64(data=150.0)), 0)
+    w.close()
+
+
+@pytest.mark.parametrize('make, words', [
+    (lambda d: _bag_with(d, ['/actuator_force']), '0 /joint_states messages'),
+    (lambda d: _bag_with(d, ['/joint_states', '/actuator_force']), 'needs sleeve_axial'),
+    (lambda d: os.makedirs(d) or open(os.path.join(d, 'x.mcap'), 'wb').write(b'junk' * 9),
+     'not an MCAP file'),
+    (lambda d: None, 'no such bag'),
+])
+def test_a_bag_without_what_a_fit_needs_is_one_line_and_exit_2(tmp_path, make, words):
+    bag = str(tmp_path / 'bad')
+    make(bag)
+    r = _dogclutch('fit', bag, '--free', 'k', '--quiet')
+    assert r.returncode == 2
+    assert r.stderr.count('\n') == 1 and words in r.stderr and 'Traceback' not in r.stderr
+
+
+def test_synthetic_rig_is_what_the_model_gives_without_noise(tmp_path):
+    from conftest import case_params
+    from dogclutch_ros import fit
+    p = case_params('case1')
+    write_synthetic(str(tmp_path / 'b'), p, 0.05, Noise(0, 0, 0, 0, 0, 0, 0))
+    bag = fit.prepare(str(tmp_path / 'b'), p)
+    m = fit.simulate(p, bag)
+    assert list(bag.rec.x) == list(m.x) and list(bag.rec.w_g) == list(m.w_g)
+    assert len(bag.rec.t) == 50 and bag.rec.t[0] == pytest.approx(1e-3)
