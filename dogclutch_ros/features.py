@@ -96,10 +96,12 @@ def estimate_noise(s, p):
     """Robust noise levels of a bag from its free-flight ticks (floors keep them > 0)."""
     h = _steps(s)[1:]
     a, a_s, a_g = _free_accel(s, p)
-    dv = np.diff(s.v) - a[1:] * h
-    sig_v = MAD * np.median(np.abs(dv - np.median(dv))) / np.sqrt(2.0)
-    dws = np.concatenate((np.diff(s.w_s) - a_s * h, np.diff(s.w_g) - a_g * h))
-    sig_w = MAD * np.median(np.abs(dws)) / np.sqrt(2.0)
+    # second differences of the speeds: noise alone in free flight and at rest alike (a
+    # long rest on a face would bias first differences), var = 6 sigma^2
+    d2v = np.diff(np.diff(s.v) - a[1:] * h)
+    sig_v = MAD * np.median(np.abs(d2v)) / np.sqrt(6.0)
+    d2w = np.concatenate((np.diff(np.diff(s.w_s) - a_s * h), np.diff(np.diff(s.w_g) - a_g * h)))
+    sig_w = MAD * np.median(np.abs(d2w)) / np.sqrt(6.0)
     rx = np.diff(s.x) - 0.5 * (s.v[1:] + s.v[:-1]) * h
     var_x = (MAD * np.median(np.abs(rx))) ** 2 - 0.5 * (sig_v * h.mean()) ** 2
     rxi = np.diff(s.xi) - 0.5 * (s.dw[1:] + s.dw[:-1]) * h

@@ -7,7 +7,9 @@ from dogclutch_ros import fit
 from dogclutch_ros.rig import write_synthetic
 
 FREE = ('k', 'd', 'mu', 'd_t', 'J_s')
-T_END = {'case1': 0.2, 'case2': 0.12, 'case3': 0.16}   # s: short bags, every contact kind
+# s: short bags; case 3 ends before its sleeve slides out of a flank contact (g9, 0.041 s):
+# after it, where the faces are met again depends chaotically on the flank damping
+T_END = {'case1': 0.2, 'case2': 0.12, 'case3': 0.04}
 START = 1.1        # the fit starts this factor off the truth (k, mu, J_s up; d, d_t down)
 
 
