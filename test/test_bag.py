@@ -2,7 +2,7 @@
 import errno
 
 from dogclutch_ros.bag import BagError, BagWriter, definition, qos_profile
-from dogclutch_ros.bag_read import read_messages
+from dogclutch_ros.bag_read import BagReader, read_messages
 import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
@@ -27,6 +27,14 @@ def test_round_trip_and_metadata(tmp_path):
     got = [(t, m.data) for _, _, t, m in read_messages(str(tmp_path / 'b'))]
     assert got[0] == (0, 0.0) and got[-1] == (2499_000_000, 2499.0) and len(got) == 2500
     assert 'message_count: 2500' in (tmp_path / 'b' / 'metadata.yaml').read_text()
+
+
+def test_a_topic_without_messages_is_an_intact_bag(tmp_path):
+    w = _bag(tmp_path)
+    w.add_topic('/never', 'std_msgs/msg/Float64', qos_profile())   # counted 0 in the summary
+    w.close()
+    r = BagReader(str(tmp_path / 'b'))
+    assert sum(1 for _ in r.messages()) == 2500 and r.integrity == 'ok', r.damage
 
 
 def test_truncated_file_gives_what_was_flushed(tmp_path):
