@@ -154,7 +154,9 @@ def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path)
     exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
     rep = subprocess.run([exe, 'replay', str(bag), '--json'], capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
-    assert json.loads(rep.stdout) == json.loads((bag / 'summary.json').read_text())
+    got = json.loads(rep.stdout)
+    assert (got.pop('integrity'), got.pop('lost'), got.pop('damage')) == ('ok', [], [])
+    assert got == json.loads((bag / 'summary.json').read_text())
 
 
 @pytest.mark.parametrize('rate', [10000.0, 20000.0])
