@@ -171,9 +171,13 @@ def test_catch_up_stops_exactly_at_t_end(procs, tmp_path, rate):
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])
 def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
-    proc = procs()
+    proc = procs(command_timeout=3600.0)     # freshness is a wall-clock race; not tested here
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
-    probe.send(150.0)
+
+    def applied():              # matched on our side is not yet matched on the node's
+        probe.send(150.0)
+        return probe.msgs['joint_states'][-1:] and probe.msgs['joint_states'][-1].effort[0] == 150
+    spin_until(probe.node, applied, proc=proc)
 
     def rejected():
         probe.send(bad)
