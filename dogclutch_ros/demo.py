@@ -21,29 +21,63 @@ def _exe(name):
     return here if os.path.exists(here) else name
 
 
-def main(args):
-    """Run the two-node demo; return the exit code (1: the bag is damaged)."""
-    if args.mode not in MODES:
-        raise ParameterError(f'--mode {args.mode!r} is not one of {", ".join(MODES)}')
-    params = os.path.abspath(args.params)
+def bag_path(out, mode):
+    """Return the recording of a run started now: ``OUT/run-YYYYmmdd-HHMMSS-MODE``."""
+    return os.path.join(out, f'run-{time.strftime("%Y%m%d-%H%M%S")}-{mode}')
+
+
+def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
+    """
+    Check the inputs of a run recording to ``bag``; return (params, sim args, controller args).
+
+    The args follow ``--ros-args``.  The controller's mode goes in a file beside the bag,
+    written here, so a bag that exists already is refused first (it is never overwritten).
+    ``dogclutch demo`` and launch/demo.launch.py start the nodes with these.
+    """
+    if mode not in MODES:
+        raise ParameterError(f'--mode {mode!r} is not one of {", ".join(MODES)}')
     p = from_values(load_file(params))
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    stamp = time.strftime('%Y%m%d-%H%M%S')
-    os.makedirs(args.out, exist_ok=True)
-    bag = os.path.join(args.out, f'run-{stamp}-{args.mode}')    # a name from MODES only
-    lock = ['-p', 'lockstep:=true'] if args.lockstep else []
-    rtf = [] if args.real_time_factor is None else \
-        ['-p', f'real_time_factor:={args.real_time_factor!r}']
-    sim = subprocess.Popen([_exe('sim_node'), '--ros-args', '--params-file', params,
-                            '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
-                            '-p', f'record:={bag}', *lock, *rtf])
+    if os.path.lexists(bag):
+        raise BagError(f'recording {bag} already exists; refusing to overwrite it')
+    os.makedirs(os.path.dirname(bag) or '.', exist_ok=True)
+    lock = ['-p', 'lockstep:=true'] if lockstep else []
+    rtf = [] if real_time_factor is None else ['-p', f'real_time_factor:={real_time_factor!r}']
+    sim = ['--params-file', params, '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
+           '-p', f'record:={bag}', *lock, *rtf]
     # rcl ranks a file's node section above a -p rule (which is /**): the mode goes in a
     # later file of its own, or `/**/controller_node: mode` of the file would win
-    mode = bag + '.controller.yaml'
-    with open(mode, 'w') as f:
-        f.write(f'/**/controller_node:\n  ros__parameters:\n    mode: {args.mode}\n')
-    ctl = subprocess.Popen([_exe('controller_node'), '--ros-args', '--params-file', params,
-                            '--params-file', mode, *lock])
+    mode_file = bag + '.controller.yaml'
+    with open(mode_file, 'w') as f:
+        f.write(f'/**/controller_node:\n  ros__parameters:\n    mode: {mode}\n')
+    return p, sim, ['--params-file', params, '--params-file', mode_file, *lock]
+
+
+def finish(bag, params, mode, p=None):
+    """Print the summary of the recording ``bag`` and write its plot; return the exit code."""
+    p = from_values(load_file(params)) if p is None else p
+    summ, rows, reader = replay.load(bag)
+    png = bag + '.png'
+    report.write_plot(png, rows, p, title=os.path.basename(bag))
+    print(report.human(summ, f'{os.path.basename(params)}, controller {mode}'))
+    print(f'  recording {bag}\n  plot {png}')
+    if reader.damage:
+        sys.stdout.flush()
+        replay.warn(reader)
+        return 1
+    if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
+        raise BagError(f'{bag} was not closed cleanly')
+    return 0
+
+
+def main(args):
+    """Run the two-node demo; return the exit code (1: the bag is damaged)."""
+    params = os.path.abspath(args.params)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    bag = bag_path(args.out, args.mode)
+    p, sim_args, ctl_args = prepare(params, bag, args.mode, args.lockstep,
+                                    args.real_time_factor)
+    sim = subprocess.Popen([_exe('sim_node'), '--ros-args', *sim_args])
+    ctl = subprocess.Popen([_exe('controller_node'), '--ros-args', *ctl_args])
     try:
         code = sim.wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:
@@ -56,15 +90,4 @@ def main(args):
     if code != 0:
         print(f'dogclutch: error: sim_node ended with exit code {code}', file=sys.stderr)
         return code or 1
-    summ, rows, reader = replay.load(bag)
-    png = bag + '.png'
-    report.write_plot(png, rows, p, title=os.path.basename(bag))
-    print(report.human(summ, f'{os.path.basename(args.params)}, controller {args.mode}'))
-    print(f'  recording {bag}\n  plot {png}')
-    if reader.damage:
-        sys.stdout.flush()
-        replay.warn(reader)
-        return 1
-    if not os.path.exists(os.path.join(bag, 'metadata.yaml')):
-        raise BagError(f'{bag} was not closed cleanly')
-    return 0
+    return finish(bag, params, args.mode, p)
