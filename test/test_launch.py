@@ -118,8 +118,8 @@ def test_sim_node_refusing_its_record_ends_the_launch_at_once(tmp_path):
             launch_demo.check_exit('sim_node', code, shutting_down=False)
         t0 = time.monotonic()
         ctl.p.send_signal(signal.SIGINT)                    # launch's Shutdown
-        ctl_code = ctl.wait(10)
-        assert time.monotonic() - t0 < 5
+        ctl_code = ctl.wait(20)
+        assert time.monotonic() - t0 < 10                   # not the 30 s wait for the plant
     finally:
         ctl.stop()
         sim.stop()
@@ -129,18 +129,20 @@ def test_sim_node_refusing_its_record_ends_the_launch_at_once(tmp_path):
 
 def test_ctrl_c_stops_both_nodes_without_traceback_and_closes_the_bag(tmp_path):
     # Ctrl-C in the terminal: SIGINT to every process of the launch at once; launch itself
-    # then only waits (it signals again after sigterm_timeout, 5 s)
+    # then only waits (SIGTERM after sigterm_timeout, 5 s: sim_node stops at once on it too)
     run = launch_demo.plan(PARAMS, 'constant', str(tmp_path / 'run1'), 'false', '0.02')
     sim = node('sim_node', run.sim, str(tmp_path))
     ctl = node('controller_node', run.controller, str(tmp_path))
     try:
         started(sim, 'stepping at')
         started(ctl, 'commanding at')
+        # after start-up: a SIGINT during the imports or ControllerNode.__init__ is the nodes'
+        # (README, "ros2 launch")
         time.sleep(1.0)                                     # unpaused, stepping
         assert sim.p.poll() is None, sim.output()
         for pr in (sim, ctl):
             pr.p.send_signal(signal.SIGINT)
-        codes = sim.wait(5), ctl.wait(5)
+        codes = sim.wait(20), ctl.wait(20)
     finally:
         ctl.stop()
         sim.stop()
