@@ -25,8 +25,8 @@ setup(
     entry_points={
         'console_scripts': [
             'dogclutch = dogclutch_ros.cli:main',
-            'sim_node = dogclutch_ros.sim_node:main',
-            'controller_node = dogclutch_ros.controller_node:main',
+            'sim_node = dogclutch_ros.entry:sim_node',
+            'controller_node = dogclutch_ros.entry:controller_node',
         ],
     },
 )

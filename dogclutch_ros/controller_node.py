@@ -147,7 +147,8 @@ def main(args=None):
         node = ControllerNode()
         rclpy.spin(node)
     except (ValueError, RuntimeError, ParameterException, ros_args.RCLError) as e:
-        code = ros_args.fail('controller_node', e)
+        # a signal shuts the context down under whatever was running: a stop, not an error
+        code = ros_args.fail('controller_node', e) if rclpy.ok() else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

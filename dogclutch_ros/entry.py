@@ -1,0 +1,27 @@
+"""
+Console entry points of the nodes.
+
+A node's module imports rclpy, which takes a second or two; a Ctrl-C in that window (as
+``ros2 launch`` sends to everything it started) ends the process quietly with 130 instead
+of a KeyboardInterrupt traceback from inside the import.
+"""
+import importlib
+import sys
+
+
+def _run(module):
+    try:
+        main = importlib.import_module(module).main
+    except KeyboardInterrupt:
+        return 130
+    return main()
+
+
+def sim_node():
+    """``sim_node``: :func:`dogclutch_ros.sim_node.main`."""
+    sys.exit(_run('dogclutch_ros.sim_node'))
+
+
+def controller_node():
+    """``controller_node``: :func:`dogclutch_ros.controller_node.main`."""
+    sys.exit(_run('dogclutch_ros.controller_node'))
