@@ -17,6 +17,7 @@
     k_t: 6.711927e+6     # not in Table 3: k r^2, the face contact acting at the mean radius
     d_t: 0.6711927      # d r^2 with the case-3 damping
     mu: 0.1
+    mu_flank: 0.0       # flank friction (docs/model.md, decision 8); the paper has none
     F_act: 150.0
     T_s: 0.0           # sleeve-side shaft torque [N m] (drive motor); the paper has none
     T_g: 0.0           # gear-side shaft torque [N m] (drag or load)

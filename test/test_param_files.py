@@ -51,7 +51,7 @@ def test_every_number_has_a_finite_range_that_holds_its_default():
 
 
 def test_shipped_files_apply_to_any_name_and_namespace():
-    for name in ('default', 'case1', 'case2', 'case3'):
+    for name in ('default', 'case1', 'case2', 'case3', 'realistic'):
         path = os.path.join(CONFIG, name + '.yaml')
         assert load_file(path) == load_file(path, '/a/b/sim_node') == load_file(path, '/other')
 

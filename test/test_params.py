@@ -50,7 +50,7 @@ def test_every_spec_default_is_valid():
 
 
 def test_config_files_load():
-    for name in ('default', 'case1', 'case2', 'case3'):
+    for name in ('default', 'case1', 'case2', 'case3', 'realistic'):
         from_values(load_file(os.path.join(CONFIG, name + '.yaml')))
 
 

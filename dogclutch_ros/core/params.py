@@ -71,6 +71,10 @@ SPECS = (
     _s('d_t', 671.1927, 'N m s/rad', 1, 0.0, 1e8, False,
        'side contact damping d_t (Eq. 21); default d r^2'),
     _s('mu', 0.1, '-', 1, 0.0, 2.0, False, 'face friction coefficient mu (Eq. 26-27)'),
+    _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
+       'flank friction coefficient: Coulomb friction mu_flank |T_c| / r on the sliding '
+       'sleeve in side contact and engaged, with sticking (0: the paper, l4 locked at '
+       'x0 + h_t)'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -151,6 +155,7 @@ class Params:
     k_t: float
     d_t: float
     mu: float
+    mu_flank: float
     F_act: float
     T_s: float
     T_g: float
