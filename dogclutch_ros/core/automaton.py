@@ -35,6 +35,8 @@ class State(NamedTuple):
     A unilateral spring that let go keeps its surface where it was (``d_y`` [m], ``y_t``
     [rad] deep) until the parts leave the contact zone: pressing again starts from there,
     so no spring energy appears or vanishes at a re-press (docs/model.md, passivity).
+    ``sx``: under flank friction, the direction the sleeve slides at ``v = 0`` (+1, -1, or 0:
+    stuck); off ``v = 0`` it is sign(v) (:func:`axial_sign`).
     """
 
     t: float
@@ -51,6 +53,7 @@ class State(NamedTuple):
     side: int = 0
     d_y: float = 0.0
     y_t: float = 0.0
+    sx: int = 0
 
 
 class Inputs(NamedTuple):
@@ -172,11 +175,58 @@ def settle(s, p, u):
     """
     Return the state as the inputs ``u`` of a new step find it (one state, not a batch).
 
-    Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them.
+    Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them,
+    and so does a sleeve at rest (v = 0) under flank friction.
     """
     if s.loc == L2 and s.ax_on and s.dw == 0.0:
         return s._replace(side=rest_side(s, p, u))
+    if s.v == 0.0 and flank_friction(s, p):
+        return s._replace(sx=axial_rest(s, p, u))
     return s
+
+
+def flank_friction(s, p, xp=SCALAR):
+    """
+    Where flank friction acts on the sleeve: the flank spring presses (l3) or engaged (l4).
+
+    Only with ``mu_flank > 0`` and the unilateral law (a printed flank spring can pull, so
+    ``|T_c|`` would switch with its sign).  While an end stop presses it takes the axial
+    load and the friction is left out (docs/model.md, flank friction).
+    """
+    if not (p.mu_flank > 0.0 and p.unilateral):
+        return False
+    return ((s.loc == L3) & s.rel_on & xp.not_(s.ax_on)) | (s.loc == L4)
+
+
+def flank_normal(s, p, u, xp=SCALAR):
+    """
+    Return the normal force N = |T_c| / r [N] between the flanks the sleeve slides along.
+
+    In l3 ``|T_c| = side T_c`` of Eq. 21 while the flank spring presses; engaged (l4) the
+    torque the teeth pass between the bodies under T_s, T_g, ``|J_red a_rel|`` (from
+    J_s w_s' = T_s - T_c, J_g w_g' = T_g + T_c with w_s' = w_g').  Elsewhere 0.
+    """
+    fa, fb, fc = flank_law(p, s.xi_c0, s.side)
+    return xp.where((s.loc == L3) & s.rel_on, (fa * s.xi + fb * s.dw - fc) / p.r,
+                    xp.where(s.loc == L4, abs(p.J_red * u.a_rel) / p.r, 0.0))
+
+
+def axial_sign(s, xp=SCALAR):
+    """Direction of axial sliding under flank friction: sign(v), at v = 0 the kept ``sx``."""
+    return xp.where(s.v != 0.0, xp.copysign(1.0, s.v), 1.0 * s.sx)
+
+
+def axial_rest(s, p, u, xp=SCALAR):
+    """
+    At v = 0 under flank friction: 0 where it holds (|F_act| <= mu_flank N), else sign(F_act).
+
+    Engaged on the front stop (l4, x_s >= x0 + h_t) the stop takes a push: only a pull
+    beyond the friction limit moves the sleeve.
+    """
+    lim = p.mu_flank * flank_normal(s, p, u, xp)
+    F = u.F
+    slip = xp.where(F > lim, 1, xp.where(F < -lim, -1, 0))
+    return xp.where((s.loc == L4) & (s.x >= p.x_f) & (slip > 0), 0, slip)
 
 
 def slip_sign(s, p, u, xp=SCALAR):
@@ -223,16 +273,20 @@ def channels(s, p, u, xp=SCALAR):
     Exact trajectories of both channels from ``s`` with the inputs ``u`` held.
 
     Each is ``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` with ``e`` a transient of one of the
-    :func:`oscillators` started at ``(e0, e0')``.  Returns ``(p0, p1, p2, kappa, e0, e0')``
-    of the axial channel (its own oscillator) and ``(p0, p1, p2, kappa_ax, kappa_fl, e0,
-    e0')`` of the relative one (kappa_ax on the axial transient, kappa_fl on the flank's).
+    :func:`oscillators` started at ``(e0, e0')``.  Returns ``(p0, p1, p2, kappa_ax, e0, e0',
+    kappa_fl)`` of the axial channel (e0, e0' of its own oscillator) and ``(p0, p1, p2,
+    kappa_ax, kappa_fl, e0, e0')`` of the relative one (e0, e0' of the flank's); kappa_ax
+    multiplies the axial transient, kappa_fl the flank's.
 
     While pressing, face and both stops obey m x'' + d x' + k (x - L) = F (Eq. 14, 19).  Face
     friction (Eq. 26-27, l2) couples dw to the axial spring: J_red dw' = J_red a_rel -
     mu r N sign(dw) with N = F_c = F - m x'' (coulomb), so int N = F t - m (v - v0) and xi
     is a parabola plus (mu r m / J_red) times the axial transient; 'printed' uses F_c - F,
     without the F t term.  The flank (Eq. 21, 29-30): J_red xi'' + d_t xi' + k_t (xi - xi'0)
-    = J_red a_rel.
+    = J_red a_rel.  Flank friction (:func:`flank_friction`) on the sliding sleeve couples x
+    to the flank the same way: m x'' = F - mu_flank sx side T_c / r with side T_c = J_red
+    (a_rel - xi''), so x is a parabola plus (mu_flank sx side J_red / (r m)) times the
+    flank transient; engaged, N is constant and x a parabola; stuck (sx = 0), x stays.
     """
     w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
     F = u.F
@@ -242,7 +296,7 @@ def channels(s, p, u, xp=SCALAR):
     qe = stop_level(s, p, xp) + F / p.k
     still = on | l4
     ax = (w(on, qe, x), w(still, 0.0, v), w(still, 0.0, 0.5 * (F / p.m)), w(on, 1.0, 0.0),
-          w(on, x - qe, 0.0), w(on, v, 0.0))
+          w(on, x - qe, 0.0), w(on, v, 0.0), 0.0)
     flank = (loc == L3) & s.rel_on
     sgn = slip_sign(s, p, u, xp)
     face = (loc == L2) & on
@@ -257,15 +311,31 @@ def channels(s, p, u, xp=SCALAR):
            w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
            w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
            w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
+    if p.mu_flank > 0.0 and p.unilateral:
+        fr = flank_friction(s, p, xp)
+        sx = axial_sign(s, xp)
+        slide = fr & (sx != 0.0)
+        side3 = slide & (loc == L3)
+        c_x = p.mu_flank * sx * s.side * p.J_red / (p.r * p.m)     # m/rad: x per flank xi
+        F_fr = p.mu_flank * sx * abs(p.J_red * a_rel) / p.r          # N: engaged (l4)
+        ax = (w(side3, x - c_x * (xi - xi_eq), ax[0]),
+              w(slide, w(side3, v - c_x * dw, v), w(fr, 0.0, ax[1])),
+              w(slide, 0.5 * w(side3, F / p.m - c_x * a_rel, (F - F_fr) / p.m),
+                w(fr, 0.0, ax[2])),
+              ax[3], ax[4], ax[5], w(side3, c_x, 0.0))
     return ax, rel
 
 
 # Witness slots: each location arms some of them (Table 2 and the contact flags).  A witness
 # is ``g = a q + b q' - c`` on its slot's channel (0 axial, 1 relative); its event is g
 # crossing zero upward, and its tag says which jump follows (0: the slot is not armed).
-SLOT_CHANNEL = (0, 0, 0, 0, 1, 1)
+# The first slot (the sleeve sticking under flank friction) bounds the other axial ones.
+SLOT_CHANNEL = (0, 0, 0, 0, 0, 1, 1, 1)
 (BOUNDARY, X0_UP, G45, G8, G9, XF_PRESS, XI_PRESS, AX_CONTACT, AX_RELEASE, AX_EXIT,
- FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE, SLIP) = range(1, 18)
+ FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE, SLIP, AX_STICK, AX_SLIP, REVERSE,
+ L4_STOP, PULL_OUT) = range(1, 23)
+G11 = 11           # l4 -> l1: pulled out under flank friction (not in Table 2)
+V_STICK = 1e-12    # m/s: sliding sticks once v has come this far through 0 (docs/model.md)
 
 
 class Witness(NamedTuple):
@@ -279,14 +349,18 @@ class Witness(NamedTuple):
 
 def witnesses(s, p, u, xp=SCALAR):
     """
-    Armed witnesses of ``s``: six :class:`Witness`, one per slot (``SLOT_CHANNEL``).
+    Armed witnesses of ``s``: eight :class:`Witness`, one per slot (``SLOT_CHANNEL``).
 
-    Slots: x rising through a boundary (x0 in stage 1, x0 + x_fed for the stage); x falling
-    through one (g8, g9); the axial spring (face in l2, end stops in l1 and l3: pressing,
-    letting go); leaving an end stop's zone, or slipping after the face stuck; the upper
-    flank or gap edge xi reaches (g1-g3, g6) or g7; the lower flank edge in l1, face
-    sticking (dw to 0) or the flank spring of l3.  A unilateral spring lets go when its
-    force comes to 0; a printed one never does.
+    Slots: the sliding sleeve sticking under flank friction (v through 0); x rising through
+    a boundary (x0 in stage 1, x0 + x_fed for the stage; engaged under flank friction, back
+    on the front stop); x falling through one (g8, g9; engaged, out of the gear at x0); the
+    axial spring (face in l2, end stops in l1 and l3: pressing, letting go); leaving an end
+    stop's zone, or slipping after the face stuck; the upper flank or gap edge xi reaches
+    (g1-g3, g6) or g7; the lower flank edge in l1, face sticking (dw to 0) or the flank
+    spring of l3; in l3 under flank friction a stuck sleeve slipping (mu_flank N falls to
+    |F_act|) or a sliding one's net force changing sign.  A unilateral spring lets go when
+    its force comes to 0; a printed one never does.  Without flank friction the first and
+    last slots are not armed.
     """
     w, x, dw, loc, on = xp.where, s.x, s.dw, s.loc, s.ax_on
     l1, l2, l3 = loc == L1, loc == L2, loc == L3
@@ -347,7 +421,34 @@ def witnesses(s, p, u, xp=SCALAR):
                      w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
-    return up, down, spring, leave, upper, second
+    if not (p.mu_flank > 0.0 and uni):
+        return _NONE, up, down, spring, leave, upper, second, _NONE
+    fr = flank_friction(s, p, xp)
+    l4f = fr & (loc == L4)
+    up = Witness(up.a, up.b, w(l4f, p.x_f, up.c), w(l4f, L4_STOP, up.tag))
+    down = Witness(down.a, down.b, w(l4f, -p.x0, down.c), w(l4f, PULL_OUT, down.tag))
+    # v through 0, a hair past it: a sleeve just set sliding from rest is not stuck at once
+    # by the rounding of its (zero) acceleration
+    sx = axial_sign(s, xp)
+    stick = Witness(0.0, -sx, V_STICK, w(fr & (sx != 0.0), AX_STICK, 0))
+    # l3: a stuck sleeve slips when mu_flank N falls to |F_act|; a sliding one has its net
+    # force sx F_act - mu_flank N change sign (REVERSE), so between events v keeps its sign
+    # and its rate of change, and every axial witness is monotone (Channel.first_event)
+    fl3 = fr & l3
+    m_r = p.mu_flank / p.r
+    held = fl3 & (sx == 0.0) & (u.F != 0.0)
+    ga, gb, gc = m_r * fa, m_r * fb, m_r * fc + sx * u.F      # mu_flank N - sx F_act
+    g_now = ga * s.xi + gb * s.dw - gc
+    T_c = sd * (fa * s.xi + fb * s.dw - fc)
+    g_rate = ga * s.dw + gb * (a_rel - T_c / p.J_red)
+    near = abs(g_now) <= 1e-12 * (abs(ga * s.xi) + abs(gb * s.dw) + abs(gc))
+    o = w(held, -1.0, w(w(near, g_rate > 0.0, g_now > 0.0), -1.0, 1.0))
+    fric = Witness(o * ga, o * gb, w(held, -m_r * fc - abs(u.F), o * gc),
+                   w(held, AX_SLIP, w(fl3 & (sx != 0.0), REVERSE, 0)))
+    return stick, up, down, spring, leave, upper, second, fric
+
+
+_NONE = Witness(0.0, 0.0, 0.0, 0)
 
 
 def blocked(loc, dw):
@@ -392,7 +493,8 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     the sleeve slides back (to l1 below x0; printed: to l2 below x0 + x_fed), g10 engages
     (Table 2).  Every unilateral contact starts at zero compression.  On the face ``side``
     keeps the slip direction while dw = 0 (0: stuck): set where the face is met, where dw
-    comes to 0 (STICK) and where the torque overcomes the friction (SLIP).
+    comes to 0 (STICK) and where the torque overcomes the friction (SLIP).  Flank friction
+    (:func:`_axial_jump`) does the same for the sleeve's ``sx``.
     """
     w, x, dw, loc = xp.where, s.x, s.dw, s.loc
     tag, a, c = w_hit.tag, w_hit.a, w_hit.c
@@ -436,11 +538,36 @@ def jump(s, w_hit, p, u, xp=SCALAR):
                 w(side, a * c, w(g45, s.xi - xw + w(lead, p.Phi_b, p.phi), s.xi_c0)),
                 w(side, w(a > 0.0, 1, -1), w(g45, w(lead, 1, -1), l2_side)),
                 w(ax_release, sg * (x - stop_level(s, p, xp)), w(ax_off | face, 0.0, s.d_y)),
-                w(rel_release, s.side * (s.xi - s.xi_c0), w(rel_off | side, 0.0, s.y_t)))
+                w(rel_release, s.side * (s.xi - s.xi_c0), w(rel_off | side, 0.0, s.y_t)),
+                s.sx)
     guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
               w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
                   g7, 7, w(leave_flank, 9, 0))))))))
+    if p.mu_flank > 0.0 and uni:
+        starts = eng | side | g45 | (tag == REL_CONTACT) | ax_release
+        return _axial_jump(s, new, guard, tag, starts, p, u, xp)
     return new, guard
+
+
+def _axial_jump(s, new, guard, tag, starts, p, u, xp):
+    """
+    Flank friction's part of a jump: the sleeve sticks (AX_STICK) or slips (AX_SLIP).
+
+    Sticking sets v = 0 and the direction by :func:`axial_rest`, as does every jump that can
+    start the friction (``starts``: a flank contact, an end stop letting go, g10).  Engaged,
+    a sleeve sliding back onto the front stop stops there (L4_STOP: the lock of g10 again),
+    and one pulled back to x0 leaves the gear (PULL_OUT, guard 11: l4 -> l1).
+    """
+    w = xp.where
+    stop = tag == L4_STOP
+    rest = (tag == AX_STICK) | stop
+    out = tag == PULL_OUT
+    new = new._replace(x=w(stop, p.x_f, new.x), v=w(rest, 0.0, new.v),
+                       loc=w(out, L1, new.loc),        # the lock let the kept surfaces go
+                       d_y=w(out, 0.0, new.d_y), y_t=w(out, 0.0, new.y_t))
+    sx = w(tag == AX_SLIP, w(u.F > 0.0, 1, -1),
+           w(rest | starts, axial_rest(new, p, u, xp), s.sx))
+    return new._replace(sx=sx), w(out, G11, guard)
 
 
 def energy(s, p):

@@ -103,5 +103,5 @@ def _channels_at(ax, rel, osc, t):
     fast = Fast(ax[4], ax[5], *osc[0], ARRAY)     # face friction rides on the axial transient
     x, v = Channel(*ax[:4], fast).at(t)
     xi, dw = Channel(*rel[:4], fast).at(t)
-    e, ed = Fast(rel[5], rel[6], *osc[1], ARRAY).at(t)
-    return x, v, xi + rel[4] * e, dw + rel[4] * ed
+    e, ed = Fast(rel[5], rel[6], *osc[1], ARRAY).at(t)   # flank friction rides on the flank's
+    return x + ax[6] * e, v + ax[6] * ed, xi + rel[4] * e, dw + rel[4] * ed

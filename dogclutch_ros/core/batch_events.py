@@ -24,7 +24,9 @@ def next_events(ax, rel, ws, T, osc):
     Each member's next event within [0, T]: time [s] (inf: none) and its Witness (tag 0: none).
 
     Pairs (member, armed slot) fall into three groups by the transient their channel carries:
-    none, the axial spring's, or the flank spring's (each group one oscillator).
+    none, the axial spring's, or the flank spring's (each group one oscillator), and a
+    fourth: the axial channel riding on the flank's (flank friction), whose witnesses are
+    monotone up to the member's relative events and are bracketed by their end values.
     """
     n = T.size
     a, b, c, tag = (np.stack([np.broadcast_to(w[k], (n,)) for w in ws], axis=1)
@@ -33,18 +35,19 @@ def next_events(ax, rel, ws, T, osc):
     on_ax = _SLOT_CH[si] == 0
     AX = [np.broadcast_to(f, (n,))[mi] for f in ax]
     RL = [np.broadcast_to(f, (n,))[mi] for f in rel]
-    grp = np.where(on_ax, np.where(AX[3] != 0.0, 1, 0),
+    grp = np.where(on_ax, np.where(AX[6] != 0.0, 3, np.where(AX[3] != 0.0, 1, 0)),
                    np.where(RL[4] != 0.0, 2, np.where(RL[3] != 0.0, 1, 0)))
+    flank = grp >= 2
     coef = (np.where(on_ax, AX[0], RL[0]), np.where(on_ax, AX[1], RL[1]),
             np.where(on_ax, AX[2], RL[2]),
-            np.where(on_ax, AX[3], np.where(grp == 2, RL[4], RL[3])),
-            np.where(grp == 2, RL[5], AX[4]), np.where(grp == 2, RL[6], AX[5]))
+            np.where(grp == 3, AX[6], np.where(on_ax, AX[3], np.where(flank, RL[4], RL[3]))),
+            np.where(flank, RL[5], AX[4]), np.where(flank, RL[6], AX[5]))
     pa, pb, pc = a[mi, si], b[mi, si], c[mi, si]
     Tp = T[mi]
     cand = np.full(mi.size, np.inf)
     bound = np.full(n, np.inf)                   # each member's earliest event so far
-    rows_by = [np.nonzero(grp == g)[0] for g in (0, 1, 2)]
-    chans = [None] * 3
+    rows_by = [np.nonzero(grp == g)[0] for g in (0, 1, 2, 3)]
+    chans = [None] * 4
     for g in (0, 1, 2):                          # exact roots first: they bound the scans
         r = rows_by[g]
         if r.size:
@@ -56,13 +59,22 @@ def next_events(ax, rel, ws, T, osc):
             r = rows_by[g]
             cand[r] = chans[g].transient_events(cand[r], bound, mi[r])
             np.minimum.at(bound, mi, cand)
-    tm = np.full((n, 6), np.inf)
+    r = rows_by[3]
+    if r.size:                                   # after the relative events that bound them
+        chans[3] = _Pairs(r, coef, osc[1], pa, pb, pc, Tp)
+        first = si[r] == 0                       # sticking bounds the other axial witnesses
+        for part in (first, ~first):
+            if part.any():
+                cand[r[part]] = chans[3].monotone_events(
+                    part, np.minimum(bound[mi[r]], Tp[r]))
+                np.minimum.at(bound, mi, cand)
+    tm = np.full((n, len(SLOT_CHANNEL)), np.inf)
     tm[mi, si] = cand
     slot = np.argmin(tm, axis=1)
     t_ev = tm[np.arange(n), slot]
     hit = np.isfinite(t_ev)
     win = hit[mi] & (si == slot[mi])
-    for g in (0, 1, 2):
+    for g in (0, 1, 2, 3):
         if chans[g] is not None:
             w = win[rows_by[g]]
             if w.any():
@@ -129,6 +141,19 @@ class _Pairs:
         out[k] = np.where(end, T, t)             # the root rounded just past the end
         out[self.now] = 0.0
         return out
+
+    def monotone_events(self, part, lim):
+        """Crossings in [0, lim] of pairs ``part``, each monotone there (inf where none)."""
+        out = np.full(part.size, np.inf)
+        k = np.nonzero(part & ~self.now & (self.g0 < 0.0))[0]
+        if k.size:
+            g1 = self._g(k)(lim[k])
+            b = g1 >= 0.0
+            if b.any():
+                kb = k[b]
+                out[kb] = self._refine(kb, np.zeros(kb.size), self.g0[kb], lim[kb], g1[b])
+        out[part & self.now] = 0.0
+        return out[part]
 
     def transient_events(self, out, bound, members):
         """First up-crossings where the transient matters: scan, refine, then polynomial."""

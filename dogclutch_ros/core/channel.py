@@ -226,7 +226,7 @@ class Channel:
             qddd += self.kappa * eddd
         return qdd, qddd
 
-    def first_event(self, ws, T):
+    def first_event(self, ws, T, monotone=False):
         """
         Earliest event among witnesses ``ws`` of this channel within [0, T].
 
@@ -235,7 +235,11 @@ class Channel:
         derivative pointing up (an event exactly on a step boundary).  Between consecutive
         extrema of the transient part the witness is monotone where the polynomial part is
         (:meth:`Fast.extrema_iter`), so those pieces bracket every crossing, grazing ones
-        too.  Returns ``(t, w)`` or ``(None, None)``.
+        too.  With ``monotone`` every witness is known to be monotone on [0, T] (the sleeve
+        sliding under flank friction between the events that change its direction or its
+        net force, automaton.witnesses), so its end values bracket its crossing: its parts
+        may be large and opposite there, where piece bounds could not decide.  Returns
+        ``(t, w)`` or ``(None, None)``.
         """
         q0, qd0 = self.at(0.0)
         derivs = None
@@ -259,7 +263,14 @@ class Channel:
             G = (a * self.p0 + b * self.p1 - c, a * self.p1 + 2.0 * b * self.p2, a * self.p2)
             gf = 0.0 if fast is None else \
                 abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
-            if not gf > _TINY * (abs(c) + abs(G[0]) + abs(G[1]) + abs(G[2])):
+            if monotone:
+                t = None
+                if g0 < 0.0:
+                    g = self._g(a, b, c)
+                    g1 = g(lim)
+                    if g1 >= 0.0:
+                        t = _refine(g, 0.0, g0, lim, g1)
+            elif not gf > _TINY * (abs(c) + abs(G[0]) + abs(G[1]) + abs(G[2])):
                 t = _quad_upcross(*G, 0.0, lim, g0 < 0.0)
                 if t is None and g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0:
                     t = lim                      # the root rounded just past the end

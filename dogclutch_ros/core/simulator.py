@@ -122,12 +122,18 @@ class Simulator:
         out = []
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
-            ax, rel = self._channels(s, u)
+            ax, rel, rides = self._channels(s, u)
             ws = ha.witnesses(s, p, u)
-            t_ev, hit = ax.first_event([w for ch, w in zip(SLOT_CHANNEL, ws)
-                                        if w.tag and ch == 0], T)
-            t_rel, w_rel = rel.first_event([w for ch, w in zip(SLOT_CHANNEL, ws)
-                                            if w.tag and ch == 1], T if t_ev is None else t_ev)
+            ws_ax = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 0]
+            ws_rel = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 1]
+            if rides:
+                # flank friction: the flank's events (its release, the net axial force
+                # changing sign) end the span where every axial witness is monotone
+                t_rel, w_rel = rel.first_event(ws_rel, T)
+                t_ev, hit = ax.first_event(ws_ax, T if t_rel is None else t_rel, True)
+            else:
+                t_ev, hit = ax.first_event(ws_ax, T)
+                t_rel, w_rel = rel.first_event(ws_rel, T if t_ev is None else t_ev)
             if t_rel is not None and (t_ev is None or t_rel < t_ev):
                 t_ev, hit = t_rel, w_rel
             if t_ev is None:
@@ -157,15 +163,23 @@ class Simulator:
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
     def _channels(self, s, u):
-        """Return the automaton's two channels from ``s`` (automaton.channels) as Channels."""
-        (p0, p1, p2, ka, e0, ed0), (r0, r1, r2, kra, krf, f0, fd0) = ha.channels(s, self.p, u)
+        """
+        Return the automaton's two channels from ``s`` (automaton.channels) as Channels.
+
+        And whether the axial one rides on the flank's transient (flank friction).
+        """
+        (p0, p1, p2, ka, e0, ed0, kaf), (r0, r1, r2, kra, krf, f0, fd0) = \
+            ha.channels(s, self.p, u)
         fast = Fast(e0, ed0, *self._osc[0]) if ka else None
+        flank = Fast(f0, fd0, *self._osc[1]) if krf else None
         b = self._budget
         if krf:
-            rel = Channel(r0, r1, r2, krf, Fast(f0, fd0, *self._osc[1]), b)
+            rel = Channel(r0, r1, r2, krf, flank, b)
         else:
             rel = Channel(r0, r1, r2, kra, fast if kra else None, b)
-        return Channel(p0, p1, p2, ka, fast, b), rel
+        if kaf:
+            return Channel(p0, p1, p2, kaf, flank, b), rel, True
+        return Channel(p0, p1, p2, ka, fast, b), rel, False
 
     def _account(self, s, ax, rel, T):
         """Time in location and exact peaks of F_c and T_c over a segment of length T."""
