@@ -3,7 +3,9 @@ Random engagements for the property tests: wide parameter ranges and knife-edges
 
 Each draw is a :class:`Draw`: parameters plus the inputs held over 1 ms ticks.  Knife-edges
 are drawn on purpose: zero damping, starts on the back stop moving into it, arrivals at x0
-and at x0 + h_t exactly on a tick, and angles that meet a tooth corner exactly.
+and at x0 + h_t exactly on a tick, and angles that meet a tooth corner exactly.  Half the
+draws have flank friction (``mu_flank`` in 0..0.3), from a stream of their own, so the
+other values are those drawn before flank friction was modelled.
 """
 import math
 from typing import NamedTuple
@@ -31,8 +33,8 @@ def _log_uniform(rng, lo, hi):
     return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
 
 
-def draw(rng, kind=None):
-    """Draw one engagement (``kind`` from KINDS, or at random)."""
+def draw(rng, kind=None, rng_flank=None):
+    """Draw one engagement (``kind`` from KINDS, or at random; ``mu_flank`` by rng_flank)."""
     kind = kind or KINDS[rng.integers(len(KINDS))]
     base = case_params(('case1', 'case2', 'case3')[rng.integers(3)])
     k = _log_uniform(rng, 1e7, 1e10)
@@ -78,12 +80,14 @@ def draw(rng, kind=None):
     elif kind == 'torque':
         T_s = float(rng.uniform(-200.0, 200.0))
         T_g = float(rng.uniform(-50.0, 50.0))
+    if rng_flank is not None and rng_flank.random() < 0.5:
+        over['mu_flank'] = float(rng_flank.uniform(0.0, 0.3))
     p = base.replace(**over)
     return Draw(p, kind, ha.inputs(p, F, T_s, T_g), 40)
 
 
 def draws(seed, n):
     """``n`` engagements from a fixed seed, every kind of knife-edge among them."""
-    rng = np.random.default_rng(seed)
-    return [draw(rng, KINDS[i % len(KINDS)] if i < 3 * len(KINDS) else None)
+    rng, rng_flank = np.random.default_rng(seed), np.random.default_rng(seed + 1_000_000)
+    return [draw(rng, KINDS[i % len(KINDS)] if i < 3 * len(KINDS) else None, rng_flank)
             for i in range(n)]

@@ -16,7 +16,11 @@ VARIANTS = [('case1', {}), ('case2', {}), ('case3', {}), ('case1', {'contact': '
             ('case2', {'d': 2.0 * math.sqrt(3e9 * 6.0)}),
             ('case2', {'d_t': 2.0 * math.sqrt(6.711927e6 * 0.2 * 2.0 / 2.2)}),
             ('case2', {'mu': 0.0}), ('case2', {'d': 8e4, 'd_t': 3300.0}),
-            ('case2', {'omega_s0_rpm': 1000.0, 'v_s0': 0.2})]
+            ('case2', {'omega_s0_rpm': 1000.0, 'v_s0': 0.2}),
+            # flank friction: the sleeve sticks and slips in every side contact, in an
+            # underdamped case, with light flank damping (long slides)
+            ('case2', {'mu_flank': 0.1}), ('case3', {'mu_flank': 0.3, 't_end': 0.2}),
+            ('case2', {'mu_flank': 1.0, 'd_t': 60.0})]
 
 
 def scalar(p):
