@@ -24,7 +24,7 @@ def jumps(monkeypatch):
 
 
 def engaged(name='case2', **over):
-    """A Simulator of the case, run to its engagement (g10)."""
+    """Return the params and a Simulator of the case run to its engagement (g10)."""
     p = case_params(name, **over)
     sim = Simulator(p)
     sim.run(p.t_end)
