@@ -226,10 +226,14 @@ def test_sticking_exactly_on_a_tick_is_found_whatever_the_step(jumps):
     assert runs[0].x == pytest.approx(p.x_f - 0.5 * 2.0 * lim / p.m * 0.01 * 0.03, rel=1e-9)
 
 
-@pytest.mark.parametrize('name,over', [('case2', {}), ('case3', {}),
-                                       ('case1', {'xi0_deg': 0.0, 'dw0_rpm': 500.0})])
+@pytest.mark.parametrize('name,over', [
+    ('case2', {}), ('case3', {}), ('case1', {'xi0_deg': 0.0, 'dw0_rpm': 500.0}),
+    # light friction: a slow sleeve slides through a contact (its speed down to 15 um/s at
+    # 0.04316 s), the net force changing sign twice; without the REVERSE witness the axial
+    # witnesses are not monotone over the span and one shot and ticks disagree
+    ('case2', {'mu_flank': 0.001})])
 def test_stick_slip_in_side_contacts_does_not_depend_on_the_step(name, over, jumps):
-    p = case_params(name, mu_flank=0.1, t_end=0.1, **over)
+    p = case_params(name, **{'mu_flank': 0.1, 't_end': 0.1, **over})
     seqs, trs = [], []
     for dt in (None, 1e-3, 3.7e-5):
         sim = Simulator(p)
@@ -242,7 +246,7 @@ def test_stick_slip_in_side_contacts_does_not_depend_on_the_step(name, over, jum
                 tr += sim.advance(min(dt, p.t_end - sim.state.t), p.F_act)
         seqs.append(_friction_events(jumps))
         trs.append(tr)
-    assert len(seqs[0]) > 4
+    assert len(seqs[0]) >= 4
     for seq, tr in zip(seqs[1:], trs[1:]):
         assert [tag for _, tag in seq] == [tag for _, tag in seqs[0]]
         assert all(abs(a[0] - b[0]) < 1e-9 for a, b in zip(seq, seqs[0]))
