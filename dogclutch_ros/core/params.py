@@ -72,7 +72,7 @@ SPECS = (
        'side contact damping d_t (Eq. 21); default d r^2'),
     _s('mu', 0.1, '-', 1, 0.0, 2.0, False, 'face friction coefficient mu (Eq. 26-27)'),
     _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
-       'flank friction coefficient: Coulomb friction mu_flank |T_c| / r on the sliding '
+       'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
        'sleeve in side contact and engaged, with sticking (0: the paper, l4 locked at '
        'x0 + h_t)'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
