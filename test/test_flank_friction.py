@@ -271,3 +271,18 @@ def test_the_realistic_file_has_flank_friction():
     sim = Simulator(p)
     sim.run(p.t_end)
     assert sim.outcome() == 'engaged'
+
+
+def test_an_undamped_stop_let_go_at_zero_compression_still_engages():
+    # a random engagement of test_invariants (seed 101): the undamped front stop let go with
+    # its surface d_y = -1e-15 m outside x0 + h_t (rounding, which the step size changes);
+    # the sleeve meeting it again with |dw| <= omega_tol is engaged, in any stepping
+    from engagements import draws, TICK
+    d = draws(101, 250)[82]
+    assert d.p.d == 0.0 and d.p.mu_flank > 0.0
+    one = Simulator(d.p).advance(0.04, d.u.F)
+    sim, ticked = Simulator(d.p), []
+    for _ in range(40):
+        ticked += sim.advance(TICK, d.u.F)
+    assert [t.guard for t in one] == [t.guard for t in ticked] == [3, 7, 2, 7, 10]
+    assert all(abs(a.t - b.t) < 1e-9 for a, b in zip(one, ticked))

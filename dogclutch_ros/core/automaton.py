@@ -513,8 +513,11 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     g7 = tag == G7
     xf = tag == XF_PRESS
     rel_release = tag == REL_RELEASE
+    # pressing the front stop the sleeve is at its surface: x0 + h_t, or d_y < 0 outside it
+    # by rounding where an undamped stop let go at zero compression
+    at_f = engaged | ((s.d_y < 0.0) & (abs(dw) <= p.omega_tol))
     eng = ((g7 & (not uni) & engaged) | (rel_release & engaged)
-           | (xf & ((loc == L1) | xp.not_(s.rel_on)) & engaged))
+           | (xf & ((loc == L1) | xp.not_(s.rel_on)) & at_f))
     g7 = g7 & xp.not_(eng)
     lead = dw >= 0.0
     ax_release = tag == AX_RELEASE
@@ -555,7 +558,7 @@ def _axial_jump(s, new, guard, tag, starts, p, u, xp):
 
     Sticking sets v = 0 and the direction by :func:`axial_rest`, as does every jump that can
     start the friction (``starts``: a flank contact, an end stop letting go, g10).  Engaged,
-    a sleeve sliding back onto the front stop stops there (L4_STOP: the lock of g10 again),
+    a sleeve sliding forward onto the front stop stops there (L4_STOP: the lock of g10),
     and one pulled back to x0 leaves the gear (PULL_OUT, guard 11: l4 -> l1).
     """
     w = xp.where
