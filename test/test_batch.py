@@ -20,7 +20,9 @@ VARIANTS = [('case1', {}), ('case2', {}), ('case3', {}), ('case1', {'contact': '
             # flank friction: the sleeve sticks and slips in every side contact, in an
             # underdamped case, with light flank damping (long slides)
             ('case2', {'mu_flank': 0.1}), ('case3', {'mu_flank': 0.3, 't_end': 0.2}),
-            ('case2', {'mu_flank': 1.0, 'd_t': 60.0})]
+            ('case2', {'mu_flank': 1.0, 'd_t': 60.0}),
+            # shaft torques: a face stick that a load torque slips again is not an end
+            ('case2', {'T_g': -50.0}), ('case2', {'T_s': 30.0, 'T_g': -10.0, 'mu_flank': 0.1})]
 
 
 def scalar(p):

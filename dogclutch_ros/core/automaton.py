@@ -451,9 +451,15 @@ def witnesses(s, p, u, xp=SCALAR):
 _NONE = Witness(0.0, 0.0, 0.0, 0)
 
 
-def blocked(loc, dw):
-    """Resting on a face (l2) with the mismatch dw [rad/s] stuck at zero."""
-    return (loc == L2) & (dw == 0.0)
+def blocked(loc, dw, a_rel=0.0):
+    """
+    Resting on a face (l2) with the mismatch dw [rad/s] stuck at zero, for good.
+
+    ``a_rel`` [rad/s^2] is the relative acceleration the shaft torques give (Inputs): with
+    one the face may still slip (stick/slip, Eq. 26-27), so a run is not ended there; at
+    the end of a run (default 0) a face stick is the outcome 'blocked' whatever the torque.
+    """
+    return (loc == L2) & (dw == 0.0) & (a_rel == 0.0)
 
 
 def impacts(src, dst, guard):

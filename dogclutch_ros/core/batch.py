@@ -40,7 +40,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
 
     ``xi0`` [rad], ``dw0`` [rad/s] and ``F`` [N] broadcast to the batch; the other initial
     conditions and all parameters come from ``p``.  Runs to ``t_end`` [s] (``p.t_end``) at
-    most; a member stops early when engaged (g10) or blocked (resting on a face, dw = 0).
+    most; a member stops early when engaged (g10) or blocked for good (automaton.blocked).
     At most ``width`` members run at once; a finished one makes room for the next, so the
     work per pass stays large while the slow members finish (each pass costs ~2 ms of
     Python whatever its width).
@@ -80,11 +80,10 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
             raise ZenoError(f'more than {max_events} events in engagement {i} (xi0 = '
                             f'{xi0[i]:g} rad, dw0 = {dw0[i]:g} rad/s, F = {F[i]:g} N)')
         engaged = s.loc == L4
-        blocked = ha.blocked(s.loc, s.dw)
-        done = engaged | blocked | ~hit
+        done = engaged | ha.blocked(s.loc, s.dw, u.a_rel) | ~hit
         if done.any():
             out.outcome[live[engaged]] = 0
-            out.outcome[live[blocked]] = 1
+            out.outcome[live[done & ha.blocked(s.loc, s.dw)]] = 1     # outcome_of's rule
             out.t[live[done]] = s.t[done]
             keep = ~done
             live, f, events = live[keep], f[keep], events[keep]

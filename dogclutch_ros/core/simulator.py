@@ -82,7 +82,7 @@ class Simulator:
     @property
     def blocked(self):
         """Resting on a face with the mismatch stuck at zero and no torque to move it."""
-        return bool(ha.blocked(self.state.loc, self.state.dw)) and self.u.a_rel == 0.0
+        return bool(ha.blocked(self.state.loc, self.state.dw, self.u.a_rel))
 
     def advance(self, dt, F_act, stop_when_done=False, T_s=0.0, T_g=0.0):
         """
@@ -158,7 +158,7 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or (ha.blocked(s.loc, s.dw) and a_rel == 0.0)):
+            if stop_when_done and (s.loc == L4 or ha.blocked(s.loc, s.dw, a_rel)):
                 return s, out
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
