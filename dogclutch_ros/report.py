@@ -7,9 +7,10 @@ import csv
 import math
 import os
 
+from . import quality
 from .core import automaton as ha
 from .core.params import ParameterError, RPM
-from .core.simulator import outcome_of, Simulator
+from .core.simulator import outcome_of
 
 COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wrapped',
            'dw', 'F_act', 'F_c', 'T_c', 'location', 'guard', 'stage')
@@ -29,36 +30,56 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     Run the engagement; return (simulator, transitions, rows or None).
 
     The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F)`` held in turn
-    (a recorded history).  Without ``dt_out`` the run jumps from event to event; with it, a
-    row is kept every ``dt_out`` seconds and at every transition.
+    (a recorded history, one entry per tick).  The run goes tick by tick (sim_node's
+    :data:`~dogclutch_ros.quality.TICK`, or the recorded ticks) and stops at the outcome;
+    with ``dt_out`` a row is kept every ``dt_out`` seconds and at every transition.  The
+    shift-quality figures (:mod:`.quality`) are in ``simulator.figures``, with the phase
+    spans in ``simulator.spans``; like a recording they cover the run to the end of the tick
+    in which it stopped.
     """
     t_end = p.t_end if t_end is None else t_end
-    sim = Simulator(p)
+    sim = quality.SegmentSimulator(p)
+    figures = quality.ShiftQuality(p, quality.sample_of(sim.state, p))
     if forces is not None:
-        trans = []
-        for t0, t1, F in forces:
-            if sim.state.loc == ha.L4 or t0 >= t_end:
-                break
-            trans += sim.advance(min(t1, t_end) - sim.state.t, F, stop_when_done=True,
-                                 T_s=p.T_s, T_g=p.T_g)
-        return sim, trans, None
-    if dt_out is None:
-        return sim, sim.run(t_end), None
-    F = p.F_act
+        steps = [(min(t1, t_end), F, True, False) for t0, t1, F in forces if t0 < t_end]
+    else:
+        steps = [(t, p.F_act, tick, row) for t, tick, row in _grid(t_end, dt_out)]
     guard = 0
-    rows = [row(sim.state, p, F, guard)]
+    rows = None if dt_out is None else [row(sim.state, p, p.F_act, guard)]
     trans = []
-    n = int(math.ceil(t_end / dt_out - 1e-9))
-    for i in range(1, n + 1):
-        for tr in sim.advance(min(i * dt_out, t_end) - sim.state.t, F, stop_when_done=True,
-                              T_s=p.T_s, T_g=p.T_g):
+    for t_stop, F, tick, keep in steps:
+        for tr in quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick):
             guard = tr.guard
             trans.append(tr)
-            rows.append(row(tr.state, p, F, guard))
-        rows.append(row(sim.state, p, F, guard))
-        if sim.state.loc == ha.L4 or sim.blocked:
+            if rows is not None:
+                rows.append(row(tr.state, p, F, guard))
+        if keep:
+            rows.append(row(sim.state, p, F, guard))
+        if sim.state.loc == ha.L4 or (forces is None and sim.blocked):
+            if sim.state.t < t_stop:
+                # the rest of the tick, on a copy: the figures end with the tick, as a
+                # recording does, and the summary at the outcome
+                rest = quality.SegmentSimulator(p, sim.state)
+                quality.advance(rest, figures, t_stop - rest.state.t, F, p.T_s, p.T_g, tick,
+                                stop_when_done=False)
             break
+    sim.figures = figures.result()
+    sim.spans = figures.spans
     return sim, trans, rows
+
+
+def _grid(t_end, dt_out):
+    """Step ends ``(t, on a tick, a row)`` up to t_end [s]: the ticks and every dt_out."""
+    ends = {}                            # by time in ps: a row on a tick is one step
+
+    def mark(period, what):
+        for i in range(1, int(math.ceil(t_end / period - 1e-9)) + 1):
+            t = min(i * period, t_end)
+            ends.setdefault(round(t * 1e12), [t, False, False])[what] = True
+    mark(quality.TICK, 1)
+    if dt_out is not None:
+        mark(dt_out, 2)
+    return [tuple(v) for _, v in sorted(ends.items())]
 
 
 def summary(sim, transitions):
@@ -76,6 +97,7 @@ def summary(sim, transitions):
         'peak_face_force_N': t.peak_face_force,
         'peak_side_torque_Nm': t.peak_side_torque,
         'time_in_location_s': {f'l{k}': v for k, v in t.time_in.items()},
+        'figures': sim.figures,
     }
 
 
