@@ -23,6 +23,8 @@ def _parser():
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    s.add_argument('--figures-csv', metavar='CSV',
+                   help='write the shift-quality figures to this CSV file (one row)')
     s.add_argument('--force-from', metavar='BAG',
                    help='apply the force history recorded in a sim_node bag, tick by tick')
     r = sub.add_parser('replay', help='summarise, plot or play back a sim_node recording')
@@ -30,6 +32,10 @@ def _parser():
     r.add_argument('--csv', help='write the recorded trajectory to this CSV file')
     r.add_argument('--plot', help='write a plot like `simulate --plot`')
     r.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    r.add_argument('--params', help='the parameter file the bag was recorded with: the '
+                   'figures that need masses and inertias (impulses, energy) use it')
+    r.add_argument('--figures-csv', metavar='CSV',
+                   help='write the shift-quality figures to this CSV file (one row)')
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
@@ -79,10 +85,11 @@ MAX_ROWS = 1_000_000       # --csv/--plot rows of one run: bounds the memory of 
 
 def _check_outputs(args):
     """Refuse, before any work, output paths that cannot be written as given."""
-    for opt in ('csv', 'plot'):
+    for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
         if path and (os.path.isdir(path) or not os.path.isdir(os.path.dirname(path) or '.')):
-            raise ParameterError(f'--{opt} {path}: not a file in an existing folder')
+            raise ParameterError(f'--{opt.replace("_", "-")} {path}: not a file in an existing '
+                                 'folder')
     if getattr(args, 'plot', None):
         report.image_format(args.plot)
     out = getattr(args, 'out', None)
@@ -119,13 +126,17 @@ def simulate(args):
     summ = report.summary(sim, trans)
     if args.csv:
         report.write_csv(args.csv, rows)
+    if args.figures_csv:
+        report.write_figures_csv(args.figures_csv, summ['figures'])
     if args.plot:
-        report.write_plot(args.plot, rows, p, title=os.path.basename(args.params))
+        report.write_plot(args.plot, rows, p, title=os.path.basename(args.params),
+                          spans=sim.spans)
     if args.json:
         print(json.dumps(summ))
     else:
         print(report.human(summ, os.path.basename(args.params)))
-        for what, path in (('trajectory', args.csv), ('plot', args.plot)):
+        for what, path in (('trajectory', args.csv), ('plot', args.plot),
+                           ('figures', args.figures_csv)):
             if path:
                 print(f'  {what} written to {path}')
     return 0

@@ -55,11 +55,12 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
 def finish(bag, params, mode, p=None):
     """Print the summary of the recording ``bag`` and write its plot; return the exit code."""
     p = from_values(load_file(params)) if p is None else p
-    summ, rows, reader = replay.load(bag)
-    png = bag + '.png'
-    report.write_plot(png, rows, p, title=os.path.basename(bag))
+    summ, rows, reader = replay.load(bag, p)
+    png, figures = bag + '.png', bag + '.figures.csv'
+    report.write_plot(png, rows, p, title=os.path.basename(bag), spans=reader.spans)
+    report.write_figures_csv(figures, summ['figures'])
     print(report.human(summ, f'{os.path.basename(params)}, controller {mode}'))
-    print(f'  recording {bag}\n  plot {png}')
+    print(f'  recording {bag}\n  plot {png}\n  figures {figures}')
     if reader.damage:
         sys.stdout.flush()
         replay.warn(reader)

@@ -204,6 +204,11 @@ class ShiftQuality:
                 c.peak = max(c.peak, F_c if c.face else abs(T_c))
 
     # --- steps ---------------------------------------------------------------------------------
+    @property
+    def last_t(self):
+        """Time [s] of the last step (or of the start; 0 before any)."""
+        return 0.0 if self._last is None else self._last.t
+
     def step(self, s, F, T_s, T_g, tick=True):
         """
         Take the :class:`Sample` ``s`` at the end of a step.

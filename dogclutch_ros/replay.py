@@ -22,14 +22,22 @@ def _topic(name):
     return '/' + name.rsplit('/', 1)[-1]
 
 
-def load(path):
+def load(path, params=None):
     """
     Read a bag: return (summary, rows, reader); the reader says what damage it found.
 
-    Raise BagError on bad input, and when damage leaves nothing to summarise.
+    The summary holds the shift-quality figures (``figures``, :mod:`.quality`); those that
+    need masses and inertias are None without ``params`` (the Params the bag was recorded
+    with), and ``spans`` (the phases, for the plot) is set on the reader.  Raise BagError on
+    bad input, and when damage leaves nothing to summarise.
     """
+    from . import quality
+    from .core import automaton as ha
     bag = BagReader(path)
     summ = report.StreamSummary()
+    start = None if params is None else quality.sample_of(ha.initial_state(params), params)
+    figures = quality.ShiftQuality(params, start)
+    events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     state = {'location': 1, 'guard': 0, 'stage': 1}
     pending = None
@@ -38,11 +46,25 @@ def load(path):
         js = p['js']
         th = list(js.position) + [0.0] * 3
         w = list(js.velocity) + [0.0] * 3
+        F = list(js.effort)[0] if js.effort else 0.0
         rows.append((p['t'], th[0], w[0], th[1], w[1], th[2], w[2], p.get('/xi_wrapped', 0.0),
-                     p.get('/dw', 0.0), list(js.effort)[0] if js.effort else 0.0,
+                     p.get('/dw', 0.0), F,
                      p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
                      state['location'], state['guard'], state['stage'],
                      p.get('/contact_force_peak', 0.0), p.get('/contact_torque_peak', 0.0)))
+        # the jumps up to this tick first: the location read so far may be a later one's
+        while events and events[0][0] <= p['t']:
+            t, kind, args = events.pop(0)
+            getattr(figures, kind)(t, *args)
+        E = None if params is None else quality.kinetic(params, th[0], w[0], th[1], w[1],
+                                                        th[2], w[2])
+        t_prev = figures.last_t
+        figures.step(quality.Sample(p['t'], th[0], w[0], th[1], w[1], th[2], w[2],
+                                    p.get('/dw', 0.0), figures.loc, E), F,
+                     *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))
+        if p['t'] > t_prev:
+            figures.peak(t_prev, p['t'], p.get('/contact_force_peak', 0.0),
+                         p.get('/contact_torque_peak', 0.0))
     for topic, typ, t_ns, msg in bag.messages():
         key = _topic(topic)
         want = EXPECTED.get(key)
@@ -57,10 +79,15 @@ def load(path):
             summ.location(t, msg.data)
             state['location'] = msg.data
         elif key == '/guard':
+            n = len(summ.trans)
             summ.guard(t, msg.data)
             state['guard'] = msg.data
+            if len(summ.trans) > n:            # a jump: the figures take it at its time
+                tr = summ.trans[-1]
+                events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
         elif key == '/stage':
             state['stage'] = msg.data
+            events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
         elif key == '/joint_states':
             if pending is not None:
                 flush(pending)
@@ -74,6 +101,8 @@ def load(path):
                         dw=msg.data if key == '/dw' else None)
     if pending is not None:
         flush(pending)
+    for t, kind, args in events:                  # after the last tick (a cut-short bag)
+        getattr(figures, kind)(t, *args)
     missing = [t for t in REQUIRED if t not in seen]
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
@@ -83,7 +112,8 @@ def load(path):
             raise BagError(f'{bag.describe()}: no {", ".join(missing)} messages could be read')
         raise BagError(f'{path} has no {", ".join(missing)} messages: not a sim_node '
                        f'recording ({bag.count} messages read)')
-    return summ.result(), rows, bag
+    bag.spans = figures.spans
+    return {**summ.result(), 'figures': figures.result()}, rows, bag
 
 
 def integrity(bag):
@@ -181,12 +211,16 @@ def publish(path, rate, delay=2.0):
 
 def main(args):
     """Run ``dogclutch replay``; return the exit code (1: the bag is damaged, see README)."""
-    summ, rows, bag = load(args.bag)
+    from .core.params import from_values, load_file
+    p = from_values(load_file(args.params)) if args.params else None
+    summ, rows, bag = load(args.bag, p)
     if args.csv:
         report.write_csv(args.csv, rows)
+    if args.figures_csv:
+        report.write_figures_csv(args.figures_csv, summ['figures'])
     if args.plot:
-        from .core.params import from_values
-        report.write_plot(args.plot, rows, from_values({}), title=os.path.basename(args.bag))
+        report.write_plot(args.plot, rows, p or from_values({}), title=os.path.basename(args.bag),
+                          spans=bag.spans)
     if args.json:
         print(json.dumps({**summ, **integrity(bag)}))
     else:

@@ -115,7 +115,39 @@ def human(summ, name=''):
         f'peak side torque {summ["peak_side_torque_Nm"] / 1e3:.2f} kN m',
         '  time in ' + ', '.join(f'{k} {v:.4f} s' for k, v in tl.items()),
         f'  transitions ({len(summ["transitions"])}): {guards or "none"}',
-    ])
+    ] + figures_text(summ.get('figures')))
+
+
+def _num(v, fmt):
+    return 'n/a' if v is None else format(v, fmt)
+
+
+def figures_text(fig):
+    """Lines for people of the shift-quality figures (:mod:`.quality`); none without."""
+    if not fig:
+        return []
+    ph = ', '.join(f'{ph} {fig[f"t_{ph}_s"]:.4f} s' for ph in quality.PHASES)
+    return [
+        f'  phases: {ph}',
+        f'  impulses: face {_num(fig["face_impulse_sum_Ns"], ".4g")} N s ('
+        + ' '.join(_num(j, '.3g') for j in fig['face_impulses_Ns']) + '), side '
+        f'{_num(fig["side_impulse_sum_Nms"], ".4g")} N m s ('
+        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')',
+        f'  later impacts: peak face force {fig["peak_face_force_later_N"] / 1e3:.1f} kN, '
+        f'peak side torque {fig["peak_side_torque_later_Nm"] / 1e3:.2f} kN m',
+        f'  dissipated {_num(fig["energy_dissipated_J"], ".4g")} J, peak gear jerk '
+        f'{fig["jerk_peak_rad_s3"]:.4g} rad/s^3',
+    ]
+
+
+def write_figures_csv(path, fig):
+    """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces)."""
+    with open(path, 'w', newline='', encoding='utf-8') as f:
+        w = csv.writer(f)
+        w.writerow(quality.FIELDS + quality.LISTS)
+        w.writerow([fig[k] for k in quality.FIELDS]
+                   + [' '.join('' if j is None else repr(j) for j in fig[k])
+                      for k in quality.LISTS])
 
 
 def write_csv(path, rows):
@@ -144,8 +176,16 @@ def image_format(path):
     return ext or 'png'
 
 
-def write_plot(path, rows, p, title=''):
-    """Image (:func:`image_format`) in the layout of the paper's Fig. 13-15 at exactly ``path``."""
+PHASE_COLOURS = {'travel': '#ffffff', 'face': '#f4a582', 'overlap': '#92c5de',
+                 'rattle': '#fddbc7', 'engaged': '#a6dba0'}
+
+
+def write_plot(path, rows, p, title='', spans=()):
+    """
+    Image (:func:`image_format`) in the layout of the paper's Fig. 13-15 at exactly ``path``.
+
+    ``spans``: the phases ``(t_start, t_end, phase)`` of :mod:`.quality`, shaded.
+    """
     fmt = image_format(path)
     import matplotlib.pyplot as plt
     import numpy as np
@@ -168,6 +208,16 @@ def write_plot(path, rows, p, title=''):
         ax[i].set_ylabel(lab)
     ax[5].set_yticks(range(0, 11, 2))
     ax[-1].set_xlabel('t [s]')
+    seen = set()
+    for t0, t1, ph in spans:
+        if ph == 'travel':
+            continue                     # the unshaded background
+        for a_ in ax:
+            a_.axvspan(t0, t1, color=PHASE_COLOURS[ph], alpha=0.6, lw=0,
+                       label=None if ph in seen or a_ is not ax[0] else ph)
+        seen.add(ph)
+    if seen:
+        ax[0].legend(loc='lower right', fontsize=7, title='phase', title_fontsize=7)
     if title:
         ax[0].set_title(title)
     fig.tight_layout()

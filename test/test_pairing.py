@@ -35,6 +35,7 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     # arrival meets a face depends on DDS timing; engaging does not.
     assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
     assert (summ.pop('integrity'), summ.pop('lost'), summ.pop('damage')) == ('ok', [], [])
+    summ.pop('figures')                                    # replay's own (test_quality.py)
     with open(os.path.join(bag, 'summary.json')) as f:
         assert json.load(f) == summ                        # what the node saw live
     from dogclutch_ros.bag_read import read_messages

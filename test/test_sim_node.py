@@ -156,6 +156,7 @@ def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path)
     assert rep.returncode == 0, rep.stderr
     got = json.loads(rep.stdout)
     assert (got.pop('integrity'), got.pop('lost'), got.pop('damage')) == ('ok', [], [])
+    got.pop('figures')                                     # replay's own (test_quality.py)
     assert got == json.loads((bag / 'summary.json').read_text())
 
 
