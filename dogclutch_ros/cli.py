@@ -41,11 +41,16 @@ def _parser():
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
     r.add_argument('--delay', type=float, default=2.0,
                    help='seconds --publish waits for listeners to connect (default 2)')
-    w = sub.add_parser('sweep', help='engagement statistics over mismatch speed and force')
+    w = sub.add_parser('sweep', help='engagement statistics over a grid of parameters')
     w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
-    w.add_argument('--dw-rpm', required=True, help='mismatch speeds A:B:N [rpm]')
-    w.add_argument('--force', help='actuator forces A:B:N [N] (default: F_act of the file; '
-                   'negative: --force=-50:50:3)')
+    w.add_argument('--vary', action='append', default=[], metavar='NAME=A:B:N',
+                   help='vary a parameter of the file over N values from A to B (its units; '
+                   'repeatable: the grid is the product), e.g. --vary z=8:16:5')
+    w.add_argument('--dw-rpm', help='mismatch speeds A:B:N [rpm]: --vary dw0_rpm=A:B:N')
+    w.add_argument('--force', help='actuator forces A:B:N [N]: --vary F_act=A:B:N '
+                   '(negative: --force=-50:50:3)')
+    w.add_argument('--no-figures', action='store_true',
+                   help='leave out the shift-quality figures (a tick-by-tick run each)')
     w.add_argument('--samples', type=int, default=36,
                    help='engagements per grid point, xi0 stratified over one pitch')
     w.add_argument('--t-end', type=float, help='simulated time of each engagement [s]')
@@ -151,18 +156,22 @@ def sweep(args):
         raise ParameterError(f'--samples {args.samples} must be >= 1')
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f'--workers {args.workers} must be >= 1')
-    dws = sw.grid(args.dw_rpm, '--dw-rpm')
-    Fs = sw.grid(args.force, '--force') if args.force else [p.F_act]
+    axes = [sw.axis(name, text, opt) for name, text, opt in
+            (('dw0_rpm', args.dw_rpm, '--dw-rpm'), ('F_act', args.force, '--force'))
+            if text is not None]
+    axes = sorted(axes, key=lambda a: a.name != 'dw0_rpm') + [sw.vary(v) for v in args.vary]
+    res = sw.run(p, axes, args.samples, workers=args.workers, scheduler=args.scheduler,
+                 engine=args.engine, figures=not args.no_figures)
     os.makedirs(args.out, exist_ok=True)
-    res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler,
-                 engine=args.engine)
-    sw.write_csv(os.path.join(args.out, 'sweep.csv'), res)
-    plots = sw.write_plots(args.out, res, dws, Fs)
+    sw.write_csv(os.path.join(args.out, 'sweep.csv'), res, axes)
+    plots = sw.write_plots(args.out, res, axes)
     if args.json:
         print(json.dumps(res))
     else:
+        names = [a.name for a in axes if a.name not in sw.PER_ENGAGEMENT]
         for r in res:
-            print(f"dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
+            varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
+            print(f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
                   f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
                   f"(Eq. 12-13: {r['p_free_analytic']:.3f})  blocked {r['p_blocked']:.3f}")
         print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))

@@ -1,31 +1,62 @@
 """
-``dogclutch sweep``: engagement statistics over a grid of mismatch speed and force.
+``dogclutch sweep``: engagement statistics over a grid of any model parameters.
 
-At each grid point K engagements are simulated to their outcome with the initial relative
-angle stratified over one pitch (``xi0_j = (j + 1/2) phi / K``: reproducible, no seed).
-The engagements, in grid order, are split into chunks; a chunk is one batch of
-:mod:`dogclutch_ros.core.batch` (or, with ``engine='scalar'``, a loop over
-:class:`Simulator`), run on local processes or a Dask cluster.
+Each varied parameter (``--vary NAME=A:B:N``, any number parameter of
+:data:`~dogclutch_ros.core.params.SPEC`; ``--dw-rpm`` and ``--force`` are ``dw0_rpm`` and
+``F_act``) spans one axis; the grid is their product.  At each grid point K engagements are
+simulated to their outcome with the initial relative angle stratified over one pitch
+(``xi0_j = (j + 1/2) phi / K``: reproducible, no seed).  The batch engine
+(:mod:`dogclutch_ros.core.batch`) takes ``dw0`` and ``F_act`` per engagement and shares the
+other parameters per call, so the grid is grouped by the values of the others (``z``,
+``Phi_b_deg``, ``T_g``, ...): one Params per group.  A group's engagements, in grid order,
+are split into chunks; a chunk is one batch (or, with ``engine='scalar'``, a loop over the
+simulator), run on local processes or a Dask cluster.  The shift-quality figures
+(:mod:`dogclutch_ros.quality`) of each engagement come from the exact tick-by-tick run of
+``dogclutch simulate`` (the batch has no ticks); a grid point gives their means.
 """
 import csv
+import itertools
 import math
 import os
 import statistics
 import sys
 import time
+from typing import NamedTuple
 
 import numpy as np
 
+from . import quality, report
 from .core import batch
 from .core.control import arrival, free_window
-from .core.params import check_value, ParameterError, RPM
-from .core.simulator import OUTCOMES, Simulator
+from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
+from .core.simulator import OUTCOMES
 
 ENGINES = ('batch', 'scalar')
+PER_ENGAGEMENT = ('dw0_rpm', 'F_act')     # what the batch takes per member
 
-FIELDS = ('dw_rpm', 'F_act', 'samples', 'p_engaged_free', 'p_engaged', 'p_blocked',
-          't_engage_median', 't_engage_p90', 'face_impacts_mean', 'side_impacts_mean',
-          'p_free_analytic', 'p_boka')
+STATS = ('samples', 'p_engaged_free', 'p_engaged', 'p_blocked', 't_engage_median',
+         't_engage_p90', 'face_impacts_mean', 'side_impacts_mean', 'p_free_analytic',
+         'p_boka')
+FIELDS = ('dw_rpm', 'F_act') + STATS + quality.FIELDS
+
+
+class Axis(NamedTuple):
+    """One varied parameter: its name in the parameter table and its values (file units)."""
+
+    name: str
+    values: tuple
+
+
+class Engagement(NamedTuple):
+    """One engagement of the sweep; ``figures`` (quality.FIELDS) None when not asked for."""
+
+    dw_rpm: float
+    F_act: float
+    outcome: str
+    face_impacts: int
+    side_impacts: int
+    t_engaged: float
+    figures: dict = None
 
 
 def grid(text, name):
@@ -44,30 +75,120 @@ def grid(text, name):
     return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
-def engagement(p):
-    """Simulate one constant-force engagement: (outcome, face, side, t_engaged or None)."""
-    sim = Simulator(p)
-    sim.run(p.t_end)
+def axis(name, text, option=None):
+    """
+    The :class:`Axis` of parameter ``name`` over ``text`` (``A:B:N``), values checked.
+
+    Every value is checked against the parameter table (range, an integer for ``z``);
+    ``option`` names the option in messages (default ``--vary NAME``).
+    """
+    option = option or f'--vary {name}'
+    spec = SPEC.get(name)
+    if spec is None:
+        raise ParameterError(f"{option}: unknown parameter '{name}' (known: "
+                             f"{', '.join(n for n in SPEC if _numeric(n))})")
+    if not _numeric(name):
+        raise ParameterError(f"{option}: parameter '{name}' is not a number "
+                             f'({spec.range_text}): it cannot be swept')
+    if name == 'xi0_deg':
+        raise ParameterError(f'{option}: xi0_deg is sampled over one pitch at every grid '
+                             'point (--samples)')
+    values = grid(text, option)
+    for v in values:
+        try:
+            check_value(name, v)
+        except ParameterError as e:
+            raise ParameterError(f'{option}: {e}') from None
+    if name == 'z':
+        values = [int(v) for v in values]
+    if len(set(values)) < len(values):
+        raise ParameterError(f'{option} {text!r} repeats a value')
+    return Axis(name, tuple(values))
+
+
+def vary(spec):
+    """Parse one ``--vary NAME=A:B:N``."""
+    name, eq, text = spec.partition('=')
+    if not eq or not name.strip() or not text.strip():
+        raise ParameterError(f'--vary {spec!r} must be NAME=A:B:N (a parameter of the file, '
+                             'e.g. z=8:16:5)')
+    return axis(name.strip(), text.strip())
+
+
+def _numeric(name):
+    d = SPEC[name].default
+    return isinstance(d, (int, float)) and not isinstance(d, bool) and not SPEC[name].choices
+
+
+class Point(NamedTuple):
+    """A grid point: the varied values (file units), its group's Params, its dw and F."""
+
+    values: dict
+    p: object
+    dw_rpm: float
+    F_act: float
+    group: tuple
+
+
+def points(p, axes):
+    """
+    The grid points of ``axes`` over the base Params ``p``, in grid order (first axis outer).
+
+    A point's Params are checked as a whole (e.g. ``Phi_b_deg`` below the pitch of ``z``),
+    so a grid that holds a bad combination is refused before any work.
+    """
+    names = [a.name for a in axes]
+    if len(set(names)) < len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise ParameterError(f"parameter '{twice}' is varied twice (--dw-rpm is dw0_rpm, "
+                             '--force is F_act)')
+    groups, out = {}, []
+    for combo in itertools.product(*(a.values for a in axes)):
+        values = dict(zip(names, combo))
+        shared = tuple((n, v) for n, v in values.items() if n not in PER_ENGAGEMENT)
+        if shared not in groups:
+            try:
+                groups[shared] = from_values({**to_values(p), **dict(shared)})
+            except ParameterError as e:
+                raise ParameterError(f"grid point {', '.join(f'{n}={v:g}' for n, v in shared)}"
+                                     f': {e}') from None
+        out.append(Point(values, groups[shared], values.get('dw0_rpm', p.dw0 / RPM),
+                         values.get('F_act', p.F_act), shared))
+    return out
+
+
+def engagement(p, figures=True):
+    """
+    Simulate one constant-force engagement as ``dogclutch simulate`` does.
+
+    Returns ``(outcome, face, side, t_engaged or None, figures or None)``.
+    """
+    sim, _, _ = report.simulate(p)
     out = sim.outcome()
+    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
     return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        sim.state.t if out == OUTCOMES[0] else None
+        sim.state.t if out == OUTCOMES[0] else None, fig
 
 
-def run_chunk(p, items, K, engine='batch'):
+def run_chunk(p, items, K, engine='batch', figures=True):
     """
     Engagements ``items`` = [(dw_rpm, F, j), ...], j of K (picklable unit of work).
 
-    Returns rows ``(dw_rpm, F, outcome, face_impacts, side_impacts, t_engaged or None)``.
+    Returns :class:`Engagement` rows.  With ``figures`` each engagement is also run tick by
+    tick for its shift-quality figures (the batch runs event to event: it has no ticks).
     """
     dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
     xi0 = (j + 0.5) * p.phi / K
+    members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
+               for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
     if engine == 'scalar':
-        return [(d, f) + engagement(p.replace(dw0=d * RPM, F_act=f, xi0=x))
-                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
+        return [Engagement(d, f, *engagement(q, figures))
+                for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     r = batch.run(p, xi0, dw * RPM, F)
-    return [(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
-            for d, f, o, nf, ns, t in zip(dw.tolist(), F.tolist(), r.outcome, r.face_impacts,
-                                          r.side_impacts, r.t)]
+    figs = [engagement(q)[4] if figures else None for q in members]
+    return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None, fg)
+            for d, f, o, nf, ns, t, fg in zip(dw.tolist(), F.tolist(), r.outcome,
+                                              r.face_impacts, r.side_impacts, r.t, figs)]
 
 
 def p_free_analytic(p, dw, F):
@@ -85,28 +206,50 @@ def p_boka(p, dw, F):
     return min(1.0, (phi_ff + p.Phi_b) / p.phi)
 
 
-def aggregate(p, dw_rpm, F, rows):
-    """Statistics of one grid point from its engagement rows."""
+def aggregate(point, rows):
+    """Statistics of one grid point from its :class:`Engagement` rows (figures: means)."""
+    p, dw_rpm, F = point.p, point.dw_rpm, point.F_act
     n = len(rows)
-    t = sorted(r[5] for r in rows if r[5] is not None)
-    return {
-        'dw_rpm': dw_rpm, 'F_act': F, 'samples': n,
-        'p_engaged_free': sum(r[2] == 'engaged' and r[3] == 0 for r in rows) / n,
-        'p_engaged': sum(r[2] == 'engaged' for r in rows) / n,
-        'p_blocked': sum(r[2] == 'blocked' for r in rows) / n,
+    t = sorted(r.t_engaged for r in rows if r.t_engaged is not None)
+    out = {'dw_rpm': dw_rpm, 'F_act': F}
+    out.update((k, v) for k, v in point.values.items() if k not in PER_ENGAGEMENT)
+    out.update({
+        'samples': n,
+        'p_engaged_free': sum(r.outcome == 'engaged' and r.face_impacts == 0 for r in rows) / n,
+        'p_engaged': sum(r.outcome == 'engaged' for r in rows) / n,
+        'p_blocked': sum(r.outcome == 'blocked' for r in rows) / n,
         't_engage_median': statistics.median(t) if t else None,
         't_engage_p90': t[min(len(t) - 1, int(0.9 * len(t)))] if t else None,
-        'face_impacts_mean': sum(r[3] for r in rows) / n,
-        'side_impacts_mean': sum(r[4] for r in rows) / n,
+        'face_impacts_mean': sum(r.face_impacts for r in rows) / n,
+        'side_impacts_mean': sum(r.side_impacts for r in rows) / n,
         'p_free_analytic': p_free_analytic(p, dw_rpm * RPM, F),
         'p_boka': p_boka(p, dw_rpm * RPM, F),
-    }
+    })
+    for k in quality.FIELDS:
+        vals = [r.figures[k] for r in rows if r.figures is not None and r.figures[k] is not None]
+        out[k] = math.fsum(vals) / len(vals) if vals else None   # exact: in any order
+    return out
 
 
-def chunks(dws, Fs, K, size):
-    """Split the grid's engagements (dw, F, j), in grid order, into lists of ``size``."""
-    items = [(dw, F, j) for dw in dws for F in Fs for j in range(K)]
-    return [items[i:i + size] for i in range(0, len(items), size)]
+def fields(axes):
+    """CSV columns of a sweep over ``axes``: FIELDS with the other varied names after F_act."""
+    extra = tuple(a.name for a in axes if a.name not in PER_ENGAGEMENT)
+    return FIELDS[:2] + extra + FIELDS[2:]
+
+
+def chunks(pts, K, size):
+    """
+    Split the grid's engagements into units of work ``(group, Params, items)``.
+
+    Items are ``(dw_rpm, F, j)`` in grid order, at most ``size`` a unit, one group a unit
+    (a batch shares its Params).
+    """
+    by_group = {}
+    for pt in pts:
+        by_group.setdefault(pt.group, (pt.p, []))[1].extend(
+            (pt.dw_rpm, pt.F_act, j) for j in range(K))
+    return [(g, q, items[i:i + size]) for g, (q, items) in by_group.items()
+            for i in range(0, len(items), size)]
 
 
 def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='engagements'):
@@ -121,93 +264,122 @@ def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='eng
     stream.flush()
 
 
-def run(p, dws, Fs, K, workers=None, scheduler=None, progress=True, chunk=None,
-        engine='batch'):
+def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
+        engine='batch', figures=True):
     """
-    Run the sweep; return the list of per-point result dicts (grid order).
+    Run the sweep over ``axes`` (:class:`Axis`); return the per-point result dicts.
 
-    ``chunk``: engagements per unit of work (default: a quarter of each worker's share, at
-    most 16384: a batch runs faster the wider it is, and the progress bar still moves).
+    Grid order, the first axis outermost.  ``chunk``: engagements per unit of work (default:
+    a quarter of each worker's share, at most 16384: a batch runs faster the wider it is,
+    and the progress bar still moves).  ``figures``: the shift-quality figures (a tick-by-tick
+    run of each engagement, the slower part).
     """
     if engine not in ENGINES:
         raise ParameterError(f'engine {engine!r} must be one of {", ".join(ENGINES)}')
-    for dw in dws:                   # the batch takes them as they are: check them here
-        check_value('dw0_rpm', dw)
-    for F in Fs:
-        check_value('F_act', F)
-    total = len(dws) * len(Fs) * K
+    pts = points(p, axes)
+    total = len(pts) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
-    tasks = chunks(dws, Fs, K, size)
+    tasks = chunks(pts, K, size)
     by_point, done, t0 = {}, 0, time.monotonic()
-    for rows in _execute(p, K, tasks, workers, scheduler, engine):
+    for group, rows in _execute(K, tasks, workers, scheduler, engine, figures):
         for r in rows:
-            by_point.setdefault((r[0], r[1]), []).append(r)
+            by_point.setdefault((group, r.dw_rpm, r.F_act), []).append(r)
         done += len(rows)
         if progress:
             _progress(done, done - len(rows), total, t0)
-    return [aggregate(p, dw, F, by_point[(dw, F)]) for dw in dws for F in Fs]
+    return [aggregate(pt, by_point[(pt.group, pt.dw_rpm, pt.F_act)]) for pt in pts]
 
 
-def _execute(p, K, tasks, workers, scheduler, engine):
+def _execute(K, tasks, workers, scheduler, engine, figures):
+    """Yield ``(group, rows)`` of each unit of work as it completes."""
     if scheduler is not None:
         from dask.distributed import as_completed, Client
         client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-        futs = [client.submit(run_chunk, p, items, K, engine, pure=False) for items in tasks]
+        futs = {client.submit(run_chunk, q, items, K, engine, figures, pure=False): g
+                for g, q, items in tasks}
         for fut in as_completed(futs):
-            yield fut.result()
+            yield futs[fut], fut.result()
         return
     if workers == 1:
-        for items in tasks:
-            yield run_chunk(p, items, K, engine)
+        for g, q, items in tasks:
+            yield g, run_chunk(q, items, K, engine, figures)
         return
     from concurrent.futures import as_completed, ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = [ex.submit(run_chunk, p, items, K, engine) for items in tasks]
+        futs = {ex.submit(run_chunk, q, items, K, engine, figures): g for g, q, items in tasks}
         for fut in as_completed(futs):
-            yield fut.result()
+            yield futs[fut], fut.result()
 
 
-def write_csv(path, results):
-    """Write one row per grid point (FIELDS)."""
+def write_csv(path, results, axes=()):
+    """Write one row per grid point (:func:`fields`)."""
     with open(path, 'w', newline='', encoding='utf-8') as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w = csv.DictWriter(f, fieldnames=fields(axes))
         w.writeheader()
         w.writerows(results)
 
 
-def write_plots(out, results, dws, Fs):
-    """Probability vs mismatch speed (per force), and heat maps when both vary."""
+LABELS = {'dw0_rpm': 'mismatch speed dw0 [rpm]', 'F_act': 'actuator force [N]'}
+HEATMAPS = ('p_engaged_free', 'p_engaged', 't_face_s', 'face_impulse_sum_Ns',
+            'energy_dissipated_J', 'jerk_peak_rad_s3')
+
+
+def _key(name):
+    """Result key of a varied name (dw0_rpm is the dw_rpm column)."""
+    return 'dw_rpm' if name == 'dw0_rpm' else name
+
+
+def _label(name):
+    return LABELS.get(name, f'{name} [{SPEC[name].unit}]')
+
+
+def write_plots(out, results, axes):
+    """
+    Probability along the first varied axis (a curve per value of the others, up to 8).
+
+    With exactly two varied axes (of more than one value) also heat maps of the
+    probabilities and of some figures (:data:`HEATMAPS`); more axes: the table (sweep.csv).
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     paths = []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for F in Fs:
-        rs = [r for r in results if r['F_act'] == F]
-        x = [r['dw_rpm'] for r in rs]
-        ax.plot(x, [r['p_engaged_free'] for r in rs], 'o-', label=f'simulated, no face impact, '
-                f'{F:g} N')
-        ax.plot(x, [r['p_free_analytic'] for r in rs], '--', label=f'Eq. 12-13, {F:g} N')
-        ax.plot(x, [r['p_engaged'] for r in rs], 's:', label=f'simulated, engaged, {F:g} N')
-        ax.plot(x, [r['p_boka'] for r in rs], '-.', label=f'Boka (phi_ff + Phi_b) / phi, {F:g} N')
-    ax.set_xlabel('mismatch speed dw0 [rpm]')
-    ax.set_ylabel('probability')
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    paths.append(os.path.join(out, 'probability.png'))
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-    if len(dws) > 1 and len(Fs) > 1:
-        import numpy as np
-        for key in ('p_engaged_free', 'p_engaged'):
-            z = np.array([[next(r[key] for r in results if r['dw_rpm'] == dw and r['F_act'] == F)
-                           for dw in dws] for F in Fs])
+    moving = [a for a in axes if len(a.values) > 1] or list(axes[:1])
+    if moving:
+        x_ax, others = moving[0], [a for a in moving[1:]]
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for combo in list(itertools.product(*(a.values for a in others)))[:8]:
+            rs = [r for r in results if all(r[_key(a.name)] == v for a, v in zip(others, combo))]
+            x = [r[_key(x_ax.name)] for r in rs]
+            lab = ', '.join(f'{a.name} {v:g}' for a, v in zip(others, combo))
+            lab = f', {lab}' if lab else ''
+            ax.plot(x, [r['p_engaged_free'] for r in rs], 'o-',
+                    label=f'simulated, no face impact{lab}')
+            ax.plot(x, [r['p_free_analytic'] for r in rs], '--', label=f'Eq. 12-13{lab}')
+            ax.plot(x, [r['p_engaged'] for r in rs], 's:', label=f'simulated, engaged{lab}')
+            ax.plot(x, [r['p_boka'] for r in rs], '-.',
+                    label=f'Boka (phi_ff + Phi_b) / phi{lab}')
+        ax.set_xlabel(_label(x_ax.name))
+        ax.set_ylabel('probability')
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=6)
+        fig.tight_layout()
+        paths.append(os.path.join(out, 'probability.png'))
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    if len(moving) == 2:
+        a, b = moving
+        for key in HEATMAPS:
+            z = np.array([[next(r[key] for r in results if r[_key(a.name)] == va
+                                and r[_key(b.name)] == vb) for va in a.values]
+                          for vb in b.values], dtype=float)      # None: NaN, left blank
+            prob = key.startswith('p_')
             fig, ax = plt.subplots(figsize=(7, 4.5))
-            im = ax.pcolormesh(dws, Fs, z, vmin=0, vmax=1, shading='nearest')
-            fig.colorbar(im, label=key)
-            ax.set_xlabel('mismatch speed dw0 [rpm]')
-            ax.set_ylabel('actuator force [N]')
+            im = ax.pcolormesh(a.values, b.values, z, shading='nearest',
+                               **({'vmin': 0, 'vmax': 1} if prob else {}))
+            fig.colorbar(im, label=key + ('' if prob else ' (mean)'))
+            ax.set_xlabel(_label(a.name))
+            ax.set_ylabel(_label(b.name))
             fig.tight_layout()
             paths.append(os.path.join(out, f'heatmap_{key}.png'))
             fig.savefig(paths[-1], dpi=110)

@@ -12,6 +12,11 @@ import pytest
 EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
 
 
+def dw_F(dws, Fs):
+    """The axes of the shorthands --dw-rpm and --force."""
+    return [sweep.Axis('dw0_rpm', tuple(dws)), sweep.Axis('F_act', tuple(Fs))]
+
+
 def test_grid():
     assert sweep.grid('0:500:3', 'x') == [0.0, 250.0, 500.0]
     assert sweep.grid('150', 'x') == [150.0]
@@ -42,10 +47,11 @@ def test_sweep_engagement_equals_simulate(tmp_path):
 
 def test_reproducible_and_independent_of_workers():
     p = case_params('case2')
-    a = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=1, progress=False)
-    b = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=2, progress=False, chunk=3)
+    a = sweep.run(p, dw_F([100.0, 400.0], [150.0]), 8, workers=1, progress=False)
+    b = sweep.run(p, dw_F([100.0, 400.0], [150.0]), 8, workers=2, progress=False, chunk=3)
     assert a == b                                        # exactly: members do not interact
-    c = sweep.run(p, [100.0, 400.0], [150.0], 8, workers=1, progress=False, engine='scalar')
+    c = sweep.run(p, dw_F([100.0, 400.0], [150.0]), 8, workers=1, progress=False,
+                  engine='scalar')
     for ra, rc in zip(a, c):                             # the scalar path: to rounding
         assert ra == pytest.approx(rc, abs=1e-12)
 
@@ -55,8 +61,8 @@ def test_no_face_impact_probability_agrees_with_eq_12_13():
     # where a flank met inside the overlap is a face impact (g1)
     p = case_params('case2', contact='printed')
     K = 360
-    for r in sweep.run(p, [100.0, 300.0, 500.0], [100.0, 200.0], K, workers=2,
-                       progress=False):
+    for r in sweep.run(p, dw_F([100.0, 300.0, 500.0], [100.0, 200.0]), K, workers=2,
+                       progress=False, figures=False):
         assert abs(r['p_engaged_free'] - r['p_free_analytic']) <= 1.5 / K, r
 
 
@@ -65,7 +71,8 @@ def test_a_flank_met_inside_the_overlap_is_no_face_impact():
     # without a face impact than Eq. 12-13 predict
     p = case_params('case2')
     K = 120
-    res = sweep.run(p, [100.0, 500.0], [100.0], K, workers=2, progress=False)
+    res = sweep.run(p, dw_F([100.0, 500.0], [100.0]), K, workers=2, progress=False,
+                    figures=False)
     assert all(r['p_engaged_free'] >= r['p_free_analytic'] - 1.5 / K for r in res), res
     assert any(r['p_engaged_free'] > r['p_free_analytic'] + 5.0 / K for r in res), res
 
@@ -73,7 +80,8 @@ def test_a_flank_met_inside_the_overlap_is_no_face_impact():
 def test_fig11_low_speed_probability_follows_boka():
     p = case_params('case1', t_end=3.0)
     K = 180
-    res = sweep.run(p, [0.0, 6.0, 12.0, 18.0, 24.0], [150.0], K, workers=2, progress=False)
+    res = sweep.run(p, dw_F([0.0, 6.0, 12.0, 18.0, 24.0], [150.0]), K, workers=2,
+                    progress=False, figures=False)
     for r in res:
         # the face impact's own friction impulse (~1.3 rpm) puts the simulation slightly
         # below Bóka, whose friction is mu r F_act alone
@@ -87,9 +95,9 @@ def test_dask_local_cluster_gives_the_same_results():
     p = case_params('case2')
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
-        d = sweep.run(p, [100.0, 400.0], [150.0, 300.0], 6, scheduler=client, progress=False,
-                      chunk=4)
-    assert d == sweep.run(p, [100.0, 400.0], [150.0, 300.0], 6, workers=1, progress=False)
+        d = sweep.run(p, dw_F([100.0, 400.0], [150.0, 300.0]), 6, scheduler=client,
+                      progress=False, chunk=4)
+    assert d == sweep.run(p, dw_F([100.0, 400.0], [150.0, 300.0]), 6, workers=1, progress=False)
 
 
 def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
