@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import quality, report
-from .core import batch
+from .core import automaton as ha, batch
 from .core.control import arrival, free_window
 from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
 from .core.simulator import OUTCOMES
@@ -181,7 +181,10 @@ def run_chunk(p, items, K, engine='batch', figures=True):
     xi0 = (j + 0.5) * p.phi / K
     members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
-    if engine == 'scalar':
+    # core/batch.py ends a member at rest on a face (dw = 0) as blocked even where a shaft
+    # torque makes it slip on (the simulator stops only without one): with torques the
+    # scalar engine gives the outcomes until the batch learns that
+    if engine == 'scalar' or ha.inputs(p, 0.0, p.T_s, p.T_g).a_rel != 0.0:
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     r = batch.run(p, xi0, dw * RPM, F)
@@ -346,7 +349,7 @@ def write_plots(out, results, axes):
     paths = []
     moving = [a for a in axes if len(a.values) > 1] or list(axes[:1])
     if moving:
-        x_ax, others = moving[0], [a for a in moving[1:]]
+        x_ax, others = moving[0], moving[1:]
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for combo in list(itertools.product(*(a.values for a in others)))[:8]:
             rs = [r for r in results if all(r[_key(a.name)] == v for a, v in zip(others, combo))]

@@ -1,4 +1,4 @@
-"""Shift-quality figures (dogclutch_ros.quality): each on a case where it is known by construction."""
+"""Shift-quality figures (dogclutch_ros.quality), each on a case known by construction."""
 import json
 import math
 import os

@@ -119,3 +119,84 @@ def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
                               '--out', str(tmp_path), *args], capture_output=True, text=True)
         assert bad.returncode == 2 and 'Traceback' not in bad.stderr, bad.stderr
         assert all(w in bad.stderr for w in words), bad.stderr
+
+
+def test_vary_z_and_backlash_equals_separate_simulate_runs(tmp_path, capsys):
+    from dogclutch_ros import cli
+    from dogclutch_ros.quality import FIELDS as FIGURES
+    K = 4
+    cfg = os.path.join(CONFIG, 'case1.yaml')
+    out = tmp_path / 'sw'
+    assert cli.main(['sweep', '--params', cfg, '--vary', 'z=8:12:3', '--vary',
+                     'Phi_b_deg=3:5:2', '--dw-rpm', '40', '--samples', str(K), '--workers',
+                     '2', '--out', str(out), '--json']) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert [(r['z'], r['Phi_b_deg']) for r in res] == [(z, b) for z in (8, 10, 12)
+                                                        for b in (3.0, 5.0)]
+    head = (out / 'sweep.csv').read_text().splitlines()[0].split(',')
+    assert head[:4] == ['dw_rpm', 'F_act', 'z', 'Phi_b_deg']
+    for f in ('heatmap_p_engaged.png', 'heatmap_t_face_s.png', 'probability.png'):
+        assert (out / f).read_bytes()[:4] == b'\x89PNG'
+    text = open(cfg).read()
+    for z, b in ((8, 3.0), (12, 5.0)):
+        r = next(r for r in res if (r['z'], r['Phi_b_deg']) == (z, b))
+        runs = []
+        for j in range(K):
+            f = tmp_path / f'z{z}-{j}.yaml'
+            f.write_text(text.replace('z: 10', f'z: {z}')
+                         .replace('Phi_b_deg: 5.0', f'Phi_b_deg: {b!r}')
+                         .replace('xi0_deg: 33.0', f'xi0_deg: {(j + 0.5) * 360.0 / z / K!r}')
+                         .replace('dw0_rpm: 50.0', 'dw0_rpm: 40.0'))
+            assert cli.main(['simulate', '--params', str(f), '--json']) == 0
+            runs.append(json.loads(capsys.readouterr().out))
+        assert r['p_engaged'] == sum(s['outcome'] == 'engaged' for s in runs) / K
+        assert r['face_impacts_mean'] == sum(s['face_impacts'] for s in runs) / K
+        assert r['side_impacts_mean'] == sum(s['side_impacts'] for s in runs) / K
+        for key in FIGURES:
+            assert r[key] == pytest.approx(sum(s['figures'][key] for s in runs) / K,
+                                           rel=1e-12, abs=1e-15), key
+    assert len({r['t_engage_median'] for r in res}) > 1        # the geometry mattered
+
+
+def test_vary_a_shared_torque_batch_equals_scalar():
+    p = case_params('case2')
+    axes = [sweep.Axis('T_g', (-50.0, 0.0, 80.0)), sweep.Axis('dw0_rpm', (100.0, 300.0))]
+    a = sweep.run(p, axes, 6, workers=1, progress=False, figures=False)
+    b = sweep.run(p, axes, 6, workers=1, progress=False, figures=False, engine='scalar')
+    for ra, rb in zip(a, b):
+        assert ra == pytest.approx(rb, abs=1e-12)
+    assert len({r['t_engage_median'] for r in a}) == len(a)   # the torque took effect
+
+
+def test_more_than_two_axes_give_a_table(tmp_path):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                        '--vary', 'x_fed=0.0004:0.0006:2', '--dw-rpm', '100:200:2',
+                        '--force', '150:300:2', '--samples', '2', '--workers', '1',
+                        '--no-figures', '--out', str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = (tmp_path / 'sweep.csv').read_text().splitlines()
+    assert rows[0].split(',')[:3] == ['dw_rpm', 'F_act', 'x_fed'] and len(rows) == 9
+    assert not list(tmp_path.glob('heatmap_*'))
+    assert len([ln for ln in r.stdout.splitlines() if ln.startswith('x_fed ')]) == 8
+
+
+@pytest.mark.parametrize('args,words', [
+    (('--vary', 'zz=1:2:2'), ("unknown parameter 'zz'",)),
+    (('--vary', 'z'), ("--vary 'z' must be NAME=A:B:N",)),
+    (('--vary', 'z=8:12'), ("--vary z '8:12' must be A:B:N",)),
+    (('--vary', 'z=8:9:3'), ("'z' = 8.5", 'integer')),
+    (('--vary', 'z=0:4:3'), ("'z' = 0", 'out of range')),
+    (('--vary', 'Phi_b_deg=-1:5:3'), ('Phi_b_deg', 'out of range')),
+    (('--vary', 'contact=1:2:2'), ("'contact' is not a number",)),
+    (('--vary', 'xi0_deg=0:10:2'), ('sampled over one pitch',)),
+    (('--vary', 'F_act=100:200:2', '--force', '100'), ("'F_act' is varied twice",)),
+    (('--vary', 'z=10:40:2', '--vary', 'Phi_b_deg=5:10:2'),
+     ('grid point z=40, Phi_b_deg=10', 'pitch')),
+])
+def test_bad_vary_specs_are_one_line_and_exit_2(tmp_path, args, words):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                        '--out', str(tmp_path / 'o'), *args], capture_output=True, text=True)
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert all(w in r.stderr for w in words), r.stderr
+    assert not (tmp_path / 'o').exists()                 # refused before any work
