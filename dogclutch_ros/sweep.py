@@ -77,7 +77,7 @@ def grid(text, name):
 
 def axis(name, text, option=None):
     """
-    The :class:`Axis` of parameter ``name`` over ``text`` (``A:B:N``), values checked.
+    Return the :class:`Axis` of parameter ``name`` over ``text`` (``A:B:N``), checked.
 
     Every value is checked against the parameter table (range, an integer for ``z``);
     ``option`` names the option in messages (default ``--vary NAME``).
@@ -132,7 +132,7 @@ class Point(NamedTuple):
 
 def points(p, axes):
     """
-    The grid points of ``axes`` over the base Params ``p``, in grid order (first axis outer).
+    Return the grid points of ``axes`` over the base Params ``p`` (first axis outermost).
 
     A point's Params are checked as a whole (e.g. ``Phi_b_deg`` below the pitch of ``z``),
     so a grid that holds a bad combination is refused before any work.
@@ -328,7 +328,7 @@ HEATMAPS = ('p_engaged_free', 'p_engaged', 't_face_s', 'face_impulse_sum_Ns',
 
 
 def _key(name):
-    """Result key of a varied name (dw0_rpm is the dw_rpm column)."""
+    """Return the result key of a varied name (dw0_rpm is the dw_rpm column)."""
     return 'dw_rpm' if name == 'dw0_rpm' else name
 
 

@@ -13,7 +13,7 @@ EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
 
 
 def dw_F(dws, Fs):
-    """The axes of the shorthands --dw-rpm and --force."""
+    """Return the axes of the shorthands --dw-rpm and --force."""
     return [sweep.Axis('dw0_rpm', tuple(dws)), sweep.Axis('F_act', tuple(Fs))]
 
 
@@ -131,8 +131,8 @@ def test_vary_z_and_backlash_equals_separate_simulate_runs(tmp_path, capsys):
                      'Phi_b_deg=3:5:2', '--dw-rpm', '40', '--samples', str(K), '--workers',
                      '2', '--out', str(out), '--json']) == 0
     res = json.loads(capsys.readouterr().out)
-    assert [(r['z'], r['Phi_b_deg']) for r in res] == [(z, b) for z in (8, 10, 12)
-                                                        for b in (3.0, 5.0)]
+    grid = [(z, b) for z in (8, 10, 12) for b in (3.0, 5.0)]
+    assert [(r['z'], r['Phi_b_deg']) for r in res] == grid
     head = (out / 'sweep.csv').read_text().splitlines()[0].split(',')
     assert head[:4] == ['dw_rpm', 'F_act', 'z', 'Phi_b_deg']
     for f in ('heatmap_p_engaged.png', 'heatmap_t_face_s.png', 'probability.png'):
