@@ -175,10 +175,13 @@ class ShiftQuality:
         jump sets v and dw to 0, so its state is known by construction.
         """
         self._advance_phase(t)
-        if after is None and dst == L4:
-            after = Sample(t, None, 0.0, None, None, None, None, 0.0, L4, None)
-        jump = _Jump(t, src, dst, None if after is None else after.v,
-                     None if after is None else after.dw)
+        if after is not None:
+            v, dw = after.v, after.dw
+        elif dst == L4:
+            v = dw = 0.0                 # g10 sets both
+        else:
+            v = dw = None                # carried from the ticks at the next step
+        jump = _Jump(t, src, dst, v, dw)
         self._jumps.append(jump)
         c = self._open
         if c is not None:                # every jump ends the stay in l2 or l3
