@@ -216,6 +216,13 @@ def test_replay_of_a_sim_node_bag_gives_the_figures_of_simulate(tmp_path):
             assert rep['face_impulses_Ns'][1:] == [None, None]
             assert rep['face_impulse_sum_Ns'] is None
             assert rep['face_impulses_Ns'][0] is not None
+        # the recorded force history offline: the same run, tick for tick
+        forced = json.loads(subprocess.run([EXE, 'simulate', '--params', cfg, '--force-from',
+                                            str(bag), '--json'], capture_output=True,
+                                           text=True).stdout)['figures']
+        for key in quality.FIELDS:
+            if rep[key] is not None:
+                assert close(rep[key], forced[key], key), (case, key, rep[key], forced[key])
         bare = json.loads(subprocess.run([EXE, 'replay', str(bag), '--json'],
                                          capture_output=True, text=True).stdout)['figures']
         assert bare['energy_dissipated_J'] is None and set(bare['side_impulses_Nms']) <= {None}
