@@ -42,8 +42,10 @@ Exact (simulate) against sampled (replay): phases, counts and peaks are exact in
 jumps have their own times; the node records each tick's exact peak), except that a tick
 holding the end of one impact and the next gives its peak to both.  An impulse needs the
 speed at the jumps: replay carries it from the nearest tick through free flight (l1:
-x_s'' = F_act / m, dw' = a_rel), so it is exact unless another contact lies between that
-tick and the jump (impacts less than a tick apart): then it is None, and so is the sum.
+x_s'' = F_act / m, dw' = a_rel), and a bounce off the face (g8 to g1, x0 to x0) gives it
+from its flight time, so it is exact unless another contact lies between the nearest tick
+and the jump otherwise (side impacts less than a tick apart): then it is None, and so is the
+sum.
 The energy uses the state at the start and the end only (the works telescope over ticks);
 replay knows no spring compression, so it counts springs pressing at the run's end as
 dissipated (nothing when the run ends engaged).  Replay takes T_s and T_g from the
@@ -110,10 +112,24 @@ class _Jump(NamedTuple):
     """A jump of the stream, with the speeds (v, dw) [m/s, rad/s] right after it if known."""
 
     t: float
-    src: int
     dst: int
+    guard: int
     v: float
     dw: float
+
+
+def _through_flight(jumps, q, prev, s, q_prev, q_next, a):
+    """Fill the unknown speeds ``q`` at the jumps by ``q' = a`` across free flight (l1)."""
+    if q[0] is None and prev.loc == L1:
+        q[0] = q_prev + a * (jumps[0].t - prev.t)
+    for i in range(1, len(jumps)):
+        if q[i] is None and q[i - 1] is not None and jumps[i - 1].dst == L1:
+            q[i] = q[i - 1] + a * (jumps[i].t - jumps[i - 1].t)
+    if q[-1] is None and jumps[-1].dst == L1:        # s is in l1 too
+        q[-1] = q_next + a * (jumps[-1].t - s.t)
+    for i in range(len(jumps) - 2, -1, -1):
+        if q[i] is None and q[i + 1] is not None and jumps[i].dst == L1:
+            q[i] = q[i + 1] + a * (jumps[i].t - jumps[i + 1].t)
 
 
 class ShiftQuality:
@@ -181,7 +197,7 @@ class ShiftQuality:
             v = dw = 0.0                 # g10 sets both
         else:
             v = dw = None                # carried from the ticks at the next step
-        jump = _Jump(t, src, dst, v, dw)
+        jump = _Jump(t, dst, guard, v, dw)
         self._jumps.append(jump)
         c = self._open
         if c is not None:                # every jump ends the stay in l2 or l3
@@ -244,32 +260,26 @@ class ShiftQuality:
         Speeds at the step's jumps from its two ends, through free flight (l1) only.
 
         In l1 nothing but F_act acts axially (x_s'' = F_act / m) and the relative rotation
-        is free (dw' = a_rel), so a speed carries exactly across l1 and no further.
+        is free (dw' = a_rel), so a speed carries exactly across l1 and no further.  A
+        bounce off the face flies from x0 (g8) back to x0 (g1): its speeds are -+ a tau / 2
+        whatever the ticks.
         """
-        a_x = F / self.p.m
-        a_rel = ha.inputs(self.p, F, T_s, T_g).a_rel
         jumps = self._jumps
-        known = [(j.v, j.dw) if j.v is not None else None for j in jumps]
-        if known[0] is None and prev.loc == L1:
-            dt = jumps[0].t - prev.t
-            known[0] = (prev.v + a_x * dt, prev.dw + a_rel * dt)
-        for i in range(1, len(jumps)):
-            if known[i] is None and known[i - 1] is not None and jumps[i - 1].dst == L1:
-                dt = jumps[i].t - jumps[i - 1].t
-                known[i] = (known[i - 1][0] + a_x * dt, known[i - 1][1] + a_rel * dt)
-        if known[-1] is None and s.loc == L1 and jumps[-1].dst == L1:
-            dt = jumps[-1].t - s.t
-            known[-1] = (s.v + a_x * dt, s.dw + a_rel * dt)
-        for i in range(len(jumps) - 2, -1, -1):
-            if known[i] is None and known[i + 1] is not None and jumps[i].dst == L1:
-                dt = jumps[i].t - jumps[i + 1].t
-                known[i] = (known[i + 1][0] + a_x * dt, known[i + 1][1] + a_rel * dt)
-        by_time = {j.t: k for j, k in zip(jumps, known) if k is not None}
+        a_x = F / self.p.m
+        v, dw = [j.v for j in jumps], [j.dw for j in jumps]
+        for i in range(len(jumps) - 1):
+            if jumps[i].guard == 8 and jumps[i + 1].guard == 1 and v[i] is None:
+                tau = jumps[i + 1].t - jumps[i].t
+                v[i], v[i + 1] = -0.5 * a_x * tau, 0.5 * a_x * tau
+        _through_flight(jumps, v, prev, s, prev.v, s.v, a_x)
+        _through_flight(jumps, dw, prev, s, prev.dw, s.dw, ha.inputs(self.p, F, T_s, T_g).a_rel)
+        at = {j.t: i for i, j in enumerate(jumps)}
         for c in self.contacts[-len(jumps) - 1:]:
-            if c.q_in is None and c.t_in in by_time:
-                c.q_in = by_time[c.t_in][0 if c.face else 1]
-            if c.q_out is None and c.t_out in by_time:
-                c.q_out = by_time[c.t_out][0 if c.face else 1]
+            q = v if c.face else dw
+            if c.q_in is None and c.t_in in at:
+                c.q_in = q[at[c.t_in]]
+            if c.q_out is None and c.t_out in at:
+                c.q_out = q[at[c.t_out]]
 
     # --- result --------------------------------------------------------------------------------
     def impulse(self, c):

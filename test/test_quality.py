@@ -181,6 +181,8 @@ def test_simulate_json_and_figures_csv(tmp_path):
 def close(a, b, key):
     if key.startswith('t_'):                 # a recording stores times to the nanosecond
         return abs(a - b) <= 5e-9
+    if 'impulse' in key:                     # speeds carried over times to the nanosecond
+        return a == pytest.approx(b, rel=1e-6, abs=1e-6)
     return a == pytest.approx(b, rel=1e-6, abs=1e-9)
 
 
@@ -202,20 +204,14 @@ def test_replay_of_a_sim_node_bag_gives_the_figures_of_simulate(tmp_path):
         rep = json.loads(r.stdout)['figures']
         assert png.read_bytes()[:4] == b'\x89PNG'
         for key in quality.FIELDS:
-            if rep[key] is not None or case == 'case2':
-                assert close(rep[key], sim[key], key), (case, key, rep[key], sim[key])
+            assert close(rep[key], sim[key], key), (case, key, rep[key], sim[key])
         for key in quality.LISTS:
             assert len(rep[key]) == len(sim[key])
             for a, b in zip(rep[key], sim[key]):
-                assert a is None or close(a, b, key), (case, key, rep[key], sim[key])
-        if case == 'case2':                   # every impact apart from the others
-            assert None not in rep['side_impulses_Nms']
-        else:
-            # the second face contact ends, and the third begins, within one tick (a flight
-            # of 0.47 ms): no tick in free flight next to them, so replay cannot tell
-            assert rep['face_impulses_Ns'][1:] == [None, None]
-            assert rep['face_impulse_sum_Ns'] is None
-            assert rep['face_impulses_Ns'][0] is not None
+                assert close(a, b, key), (case, key, rep[key], sim[key])
+        # case 1: the second face contact ends, and the third begins, within one tick (a
+        # flight of 0.47 ms, no tick next to them): the flight time gives their speeds
+        assert None not in rep['face_impulses_Ns'] + rep['side_impulses_Nms']
         # the recorded force history offline: the same run, tick for tick
         forced = json.loads(subprocess.run([EXE, 'simulate', '--params', cfg, '--force-from',
                                             str(bag), '--json'], capture_output=True,
