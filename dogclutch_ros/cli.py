@@ -23,6 +23,8 @@ def _parser():
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    s.add_argument('--figures-csv', metavar='CSV',
+                   help='write the shift-quality figures to this CSV file (one row)')
     s.add_argument('--force-from', metavar='BAG',
                    help='apply the force history recorded in a sim_node bag, tick by tick')
     r = sub.add_parser('replay', help='summarise, plot or play back a sim_node recording')
@@ -30,16 +32,25 @@ def _parser():
     r.add_argument('--csv', help='write the recorded trajectory to this CSV file')
     r.add_argument('--plot', help='write a plot like `simulate --plot`')
     r.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    r.add_argument('--params', help='the parameter file the bag was recorded with: the '
+                   'figures that need masses and inertias (impulses, energy) use it')
+    r.add_argument('--figures-csv', metavar='CSV',
+                   help='write the shift-quality figures to this CSV file (one row)')
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
     r.add_argument('--delay', type=float, default=2.0,
                    help='seconds --publish waits for listeners to connect (default 2)')
-    w = sub.add_parser('sweep', help='engagement statistics over mismatch speed and force')
+    w = sub.add_parser('sweep', help='engagement statistics over a grid of parameters')
     w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
-    w.add_argument('--dw-rpm', required=True, help='mismatch speeds A:B:N [rpm]')
-    w.add_argument('--force', help='actuator forces A:B:N [N] (default: F_act of the file; '
-                   'negative: --force=-50:50:3)')
+    w.add_argument('--vary', action='append', default=[], metavar='NAME=A:B:N',
+                   help='vary a parameter of the file over N values from A to B (its units; '
+                   'repeatable: the grid is the product), e.g. --vary z=8:16:5')
+    w.add_argument('--dw-rpm', help='mismatch speeds A:B:N [rpm]: --vary dw0_rpm=A:B:N')
+    w.add_argument('--force', help='actuator forces A:B:N [N]: --vary F_act=A:B:N '
+                   '(negative: --force=-50:50:3)')
+    w.add_argument('--no-figures', action='store_true',
+                   help='leave out the shift-quality figures (a tick-by-tick run each)')
     w.add_argument('--samples', type=int, default=36,
                    help='engagements per grid point, xi0 stratified over one pitch')
     w.add_argument('--t-end', type=float, help='simulated time of each engagement [s]')
@@ -79,10 +90,11 @@ MAX_ROWS = 1_000_000       # --csv/--plot rows of one run: bounds the memory of 
 
 def _check_outputs(args):
     """Refuse, before any work, output paths that cannot be written as given."""
-    for opt in ('csv', 'plot'):
+    for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
         if path and (os.path.isdir(path) or not os.path.isdir(os.path.dirname(path) or '.')):
-            raise ParameterError(f'--{opt} {path}: not a file in an existing folder')
+            raise ParameterError(f'--{opt.replace("_", "-")} {path}: not a file in an existing '
+                                 'folder')
     if getattr(args, 'plot', None):
         report.image_format(args.plot)
     out = getattr(args, 'out', None)
@@ -119,13 +131,17 @@ def simulate(args):
     summ = report.summary(sim, trans)
     if args.csv:
         report.write_csv(args.csv, rows)
+    if args.figures_csv:
+        report.write_figures_csv(args.figures_csv, summ['figures'])
     if args.plot:
-        report.write_plot(args.plot, rows, p, title=os.path.basename(args.params))
+        report.write_plot(args.plot, rows, p, title=os.path.basename(args.params),
+                          spans=sim.spans)
     if args.json:
         print(json.dumps(summ))
     else:
         print(report.human(summ, os.path.basename(args.params)))
-        for what, path in (('trajectory', args.csv), ('plot', args.plot)):
+        for what, path in (('trajectory', args.csv), ('plot', args.plot),
+                           ('figures', args.figures_csv)):
             if path:
                 print(f'  {what} written to {path}')
     return 0
@@ -140,18 +156,22 @@ def sweep(args):
         raise ParameterError(f'--samples {args.samples} must be >= 1')
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f'--workers {args.workers} must be >= 1')
-    dws = sw.grid(args.dw_rpm, '--dw-rpm')
-    Fs = sw.grid(args.force, '--force') if args.force else [p.F_act]
+    axes = [sw.axis(name, text, opt) for name, text, opt in
+            (('dw0_rpm', args.dw_rpm, '--dw-rpm'), ('F_act', args.force, '--force'))
+            if text is not None]
+    axes = sorted(axes, key=lambda a: a.name != 'dw0_rpm') + [sw.vary(v) for v in args.vary]
+    res = sw.run(p, axes, args.samples, workers=args.workers, scheduler=args.scheduler,
+                 engine=args.engine, figures=not args.no_figures)
     os.makedirs(args.out, exist_ok=True)
-    res = sw.run(p, dws, Fs, args.samples, workers=args.workers, scheduler=args.scheduler,
-                 engine=args.engine)
-    sw.write_csv(os.path.join(args.out, 'sweep.csv'), res)
-    plots = sw.write_plots(args.out, res, dws, Fs)
+    sw.write_csv(os.path.join(args.out, 'sweep.csv'), res, axes)
+    plots = sw.write_plots(args.out, res, axes)
     if args.json:
         print(json.dumps(res))
     else:
+        names = [a.name for a in axes if a.name not in sw.PER_ENGAGEMENT]
         for r in res:
-            print(f"dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
+            varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
+            print(f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
                   f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
                   f"(Eq. 12-13: {r['p_free_analytic']:.3f})  blocked {r['p_blocked']:.3f}")
         print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))
