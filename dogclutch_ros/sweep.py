@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import quality, report
-from .core import automaton as ha, batch
+from .core import batch
 from .core.control import arrival, free_window
 from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
 from .core.simulator import OUTCOMES
@@ -181,10 +181,7 @@ def run_chunk(p, items, K, engine='batch', figures=True):
     xi0 = (j + 0.5) * p.phi / K
     members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
-    # core/batch.py ends a member at rest on a face (dw = 0) as blocked even where a shaft
-    # torque makes it slip on (the simulator stops only without one): with torques the
-    # scalar engine gives the outcomes until the batch learns that
-    if engine == 'scalar' or ha.inputs(p, 0.0, p.T_s, p.T_g).a_rel != 0.0:
+    if engine == 'scalar':
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     r = batch.run(p, xi0, dw * RPM, F)
