@@ -75,6 +75,7 @@ class Features:
     rot_sig: np.ndarray
     t_engage: float
     t_engage_sig: float
+    ax_shared: np.ndarray = None    # per axial episode: its shaft-speed jump holds a flank's
 
 
 AX_COLS = ('t_arrive', 't_release', 'v_rebound', 'dw_s', 'dw_g')
@@ -174,7 +175,7 @@ def extract(s, p, noise):
         return ws1 - ws0, wg1 - wg0, sig
 
     levels = np.array([p.x_s_i, p.x0, p.x_f])
-    ax, ax_sig = [], []
+    ax, ax_sig, shared = [], [], []
     for i0, i1 in _runs(ax_hit):
         if i0 == 0:
             continue
@@ -187,12 +188,16 @@ def extract(s, p, noise):
         if i1 == n - 1:                                 # still in contact when the bag ends
             ax.append((t_a, np.nan, np.nan, np.nan, np.nan))
             ax_sig.append((sig_ta, 1.0, 1.0, 1.0, 1.0))
+            shared.append(False)
             continue
         tau = _cross(s.x[i1], s.v[i1], a[i1], L, -h[i1], 0.0)
         t_r = s.t[i1] + tau
         v_r = s.v[i1] + a[i1] * tau
         sig_tr = np.hypot(noise.x, noise.v * tau) / max(abs(v_r), noise.tol_v)
         d_s, d_g, sig_w = jumps(j, i1, t_a, t_r)
+        # a flank contact inside the same span (an end-stop bounce during a side impact)
+        # makes the same jump a flank feature too: counted there only
+        shared.append(bool(rot_hit[j + 1:i1 + 1].any()))
         ax.append((t_a, t_r, v_r, d_s, d_g))
         ax_sig.append((sig_ta, sig_tr, noise.v, sig_w, sig_w))
     rot, rot_sig = [], []
@@ -220,7 +225,7 @@ def extract(s, p, noise):
             t_eng, t_eng_sig = t_f, sig_t
     shape = lambda rows, c: np.array(rows, float).reshape(-1, c)   # noqa: E731
     return Features(shape(ax, 5), shape(ax_sig, 5), shape(rot, 3), shape(rot_sig, 3),
-                    t_eng, t_eng_sig)
+                    t_eng, t_eng_sig, np.array(shared, bool))
 
 
 def contact_ticks(s, p, noise):

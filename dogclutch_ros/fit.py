@@ -33,6 +33,8 @@ PENALTY = 10.0          # residual of a feature the model does not produce (in s
 Z95 = 1.959964          # two-sided 95 % normal quantile
 SINGULAR = 1e-6         # singular value / largest below this: a direction the data lack
 FITTABLE = ('k', 'd', 'mu', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
+POLISH_ROUNDS = 3       # plain least-squares rounds after the robust one, at most
+AX_JUMPS = slice(3, 5)  # the shaft-speed jumps among fe.AX_COLS
 SPAN = 100.0            # a fit searches start / SPAN .. start * SPAN, within the table's range
 
 
@@ -85,6 +87,7 @@ def _pairs(data, model, sig):
 def residuals(data, model, scale):
     """Residual vector of one bag (fixed length: the data's features, then 2 counts)."""
     ra = _pairs(data.ax, model.ax, data.ax_sig) / scale['ax']
+    ra[data.ax_shared, AX_JUMPS] = 0.0          # that jump is a flank episode's feature
     rr = _pairs(data.rot, model.rot, data.rot_sig) / scale['rot']
     if np.isnan(data.t_engage) and np.isnan(model.t_engage):
         re = 0.0
@@ -187,17 +190,6 @@ class Problem:
             r += m
         return S
 
-    def reweight(self, u):
-        """Scale each bag's axial and flank residuals to unit RMS (residual variance)."""
-        for i, b in enumerate(self.bags):
-            r = self.bag_residuals(u, i)
-            kinds = self.kinds[i]
-            for grp in ('ax', 'rot'):
-                sel = np.array([k.startswith(grp) for k in kinds]) & (np.abs(r) < PENALTY / 2)
-                if sel.sum() >= 4:
-                    rms = math.sqrt(float(np.mean(r[sel] ** 2)))
-                    self.scale[i][grp] *= min(max(rms, 0.3), 30.0)
-
 
 def _progress_bar(total, t0, stream=sys.stderr):
     """One bar for the fit's model evaluations (like sweep's: a line per tenth off a tty)."""
@@ -236,7 +228,7 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     lo = np.array([f.lo for f in free] + [-math.inf] * 2 * len(bags))
     hi = np.array([f.hi for f in free] + [math.inf] * 2 * len(bags))
     # each least_squares round is at most max_nfev iterations of (nf + 3) model runs
-    budget = len(bags) * (xi0_grid + 2 * max_nfev * (nf + 3) + 4)
+    budget = len(bags) * (xi0_grid + (1 + POLISH_ROUNDS) * max_nfev * (nf + 3) + 4)
     if progress:
         prob.progress = _progress_bar(budget, time.monotonic())
     for i in range(len(bags)):
@@ -246,9 +238,20 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     opts = {'bounds': (lo, hi), 'loss': 'soft_l1', 'f_scale': 3.0, 'x_scale': xs,
             'jac_sparsity': prob.sparsity(), 'diff_step': 1e-6, 'max_nfev': max_nfev,
             'method': 'trf', 'ftol': 1e-5, 'xtol': 1e-5}
+    # robust first (a start far off mismatches episodes: penalties the soft loss caps) ...
     res = least_squares(prob, u, **opts)
-    prob.reweight(res.x)
-    res = least_squares(prob, res.x, **opts)
+    # ... then plain least squares to the minimum: the robust round stops on xtol where its
+    # trust region collapses, often well before it (d_t 0.4 % off in case 2, 3 sigma), and
+    # an interval is only worth something around the minimum itself
+    polish = dict(opts, loss='linear', ftol=1e-10, xtol=1e-10, gtol=1e-10)
+    for _ in range(POLISH_ROUNDS):
+        before = 0.5 * float(np.sum(res.fun ** 2))
+        nxt = least_squares(prob, res.x, **polish)
+        if nxt.cost > before:
+            break
+        res = nxt
+        if nxt.status > 0 or nxt.cost > before * (1.0 - 1e-6):    # converged
+            break
     if progress:
         prob.progress(budget)
     return report(prob, res, time.monotonic() - t_start)
@@ -259,7 +262,10 @@ def report(prob, res, wall):
     free, nf = prob.free, len(prob.free)
     J, r = res.jac.toarray() if hasattr(res.jac, 'toarray') else res.jac, res.fun
     m, n = J.shape
-    s2 = float(np.sum(r ** 2)) / max(1, m - n)
+    # residual variance over the rows that carry something (not the zeros of episodes
+    # both sides lack, nor the jumps counted as flank features)
+    m_eff = int(np.count_nonzero(np.any(J != 0, axis=1) | (r != 0)))
+    s2 = float(np.sum(r ** 2)) / max(1, m_eff - n)
     norms = np.linalg.norm(J, axis=0)
     ok = norms > 0
     Jn = J[:, ok] / norms[ok]
