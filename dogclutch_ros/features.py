@@ -216,8 +216,14 @@ def extract(s, p, noise):
         (t0, q0, d0, k0), (t1, q1, d1, k1) = lines
         t_f = (q1 - q0 + d0 * t0 - d1 * t1) / (d0 - d1)
         span = K_WINDOW * float(np.median(h))
-        sig_t = np.sqrt((noise.xi ** 2 + 2.0 * (noise.w * span) ** 2) *
-                        (1.0 / k0 + 1.0 / k1)) / abs(d0 - d1)
+        # each line's value at its anchor and its slope are uncertain; the slope's error
+        # acts over the lever from the anchor to the crossing, which is long where the two
+        # lines are nearly parallel (two flank contacts between the same free samples, as
+        # in case 3, leave dw almost as it was): such a time then carries nothing
+        var_q = noise.xi ** 2 + 2.0 * (noise.w * span) ** 2
+        sig_t = np.sqrt(var_q * (1.0 / k0 + 1.0 / k1) +
+                        noise.w ** 2 * ((t_f - t0) ** 2 / k0 + (t_f - t1) ** 2 / k1)) / \
+            abs(d0 - d1)
         d_s, d_g, sig_w = jumps(j, i1, t_f, t_f)
         rot.append((t_f, d_s, d_g))
         rot_sig.append((sig_t, sig_w, sig_w))

@@ -35,6 +35,7 @@ SINGULAR = 1e-6         # singular value / largest below this: a direction the d
 FITTABLE = ('k', 'd', 'mu', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
 POLISH_ROUNDS = 3       # plain least-squares rounds after the robust one, at most
 AX_JUMPS = slice(3, 5)  # the shaft-speed jumps among fe.AX_COLS
+JAC_STEP = 1e-3         # the intervals' Jacobian steps, in x_scale units (1e-4 relative)
 SPAN = 100.0            # a fit searches start / SPAN .. start * SPAN, within the table's range
 
 
@@ -136,14 +137,14 @@ def free_params(names, p0):
         hi = spec.hi if spec.hi is not None else math.inf
         # a scale bounded away from 0 (k, J_s, ...) is fitted in log; a closed bound at 0
         # (d, d_t, mu: 0 is allowed) stays linear
-        log = spec.lo_open and lo == 0.0
+        log = lo > 0.0 or (spec.lo_open and lo == 0.0)
         v = getattr(p0, n)
         if log:
             lo, hi = math.log(v / SPAN), min(math.log(v * SPAN), math.log(hi))
-            out.append(Free(n, True, lo, hi, 1.0))
+            out.append(Free(n, True, lo, hi, 0.1))
         else:
             top = abs(v) * SPAN if v else 1.0
-            out.append(Free(n, False, max(lo, -top), min(hi, top), abs(v) if v else 1.0))
+            out.append(Free(n, False, max(lo, -top), min(hi, top), 0.1 * abs(v) if v else 0.1))
     return out
 
 
@@ -216,6 +217,23 @@ def xi0_start(prob, u, i, grid):
     return best
 
 
+def _solve(prob, u, lo, hi, xs, opts):
+    """
+    ``least_squares`` from ``u`` in offsets from it in units of ``xs`` (about 10 % of each).
+
+    trf's first trust region is as large as the start: in absolute coordinates that is
+    log k = 22 or dw0 = 52 rad/s, and its first step threw J_s down by a factor of 13
+    (case 3). From offsets it is one unit of ``xs``, and a relative ``diff_step`` of the
+    offsets is that fraction of each unit.  The result's ``x`` and ``jac`` are in u.
+    """
+    res = least_squares(lambda z: prob(u + xs * z), np.zeros_like(u),
+                        bounds=((lo - u) / xs, (hi - u) / xs), **opts)
+    res.x = u + xs * res.x
+    J = res.jac.toarray() if hasattr(res.jac, 'toarray') else np.asarray(res.jac)
+    res.jac = J / xs
+    return res
+
+
 def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     """Run the fit; return the result dict (what fit.json holds)."""
     t_start = time.monotonic()
@@ -228,44 +246,74 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     lo = np.array([f.lo for f in free] + [-math.inf] * 2 * len(bags))
     hi = np.array([f.hi for f in free] + [math.inf] * 2 * len(bags))
     # each least_squares round is at most max_nfev iterations of (nf + 3) model runs
-    budget = len(bags) * (xi0_grid + (1 + POLISH_ROUNDS) * max_nfev * (nf + 3) + 4)
+    budget = len(bags) * (xi0_grid + (1 + POLISH_ROUNDS) * max_nfev * (nf + 3) +
+                          2 * (nf + 2) + 5)
     if progress:
         prob.progress = _progress_bar(budget, time.monotonic())
     for i in range(len(bags)):
         if xi0_grid:
             u[nf + 2 * i] = xi0_start(prob, u, i, xi0_grid)
-    xs = np.array([f.scale for f in free] + [DEG, 1e-2] * len(bags))
-    opts = {'bounds': (lo, hi), 'loss': 'soft_l1', 'f_scale': 3.0, 'x_scale': xs,
-            'jac_sparsity': prob.sparsity(), 'diff_step': 1e-6, 'max_nfev': max_nfev,
+    xs = np.array([f.scale for f in free] + [0.1 * DEG, 1e-2] * len(bags))
+    opts = {'loss': 'soft_l1', 'f_scale': 3.0,
+            'jac_sparsity': prob.sparsity(), 'diff_step': 1e-5, 'max_nfev': max_nfev,
             'method': 'trf', 'ftol': 1e-5, 'xtol': 1e-5}
     # robust first (a start far off mismatches episodes: penalties the soft loss caps) ...
-    res = least_squares(prob, u, **opts)
+    res = _solve(prob, u, lo, hi, xs, opts)
     # ... then plain least squares to the minimum: the robust round stops on xtol where its
     # trust region collapses, often well before it (d_t 0.4 % off in case 2, 3 sigma), and
     # an interval is only worth something around the minimum itself
     polish = dict(opts, loss='linear', ftol=1e-10, xtol=1e-10, gtol=1e-10)
     for _ in range(POLISH_ROUNDS):
         before = 0.5 * float(np.sum(res.fun ** 2))
-        nxt = least_squares(prob, res.x, **polish)
+        nxt = _solve(prob, res.x, lo, hi, xs, polish)
         if nxt.cost > before:
             break
         res = nxt
         if nxt.status > 0 or nxt.cost > before * (1.0 - 1e-6):    # converged
             break
+    res.fun = prob(res.x)
+    res.jac = jacobian(prob, res.x, xs * JAC_STEP)
     if progress:
         prob.progress(budget)
     return report(prob, res, time.monotonic() - t_start)
 
 
+def jacobian(prob, u, h):
+    """
+    Central-difference Jacobian of the residuals at ``u`` with steps ``h``, bag by bag.
+
+    least_squares returns the Jacobian of its last accepted iterate, which is not its
+    final x when it stops on xtol (case 3: a column 30 times too large), and under a robust
+    loss a modified one; the intervals need the plain Jacobian at the reported point.
+    """
+    nf = len(prob.free)
+    J = np.zeros((sum(prob.sizes), len(u)))
+    row = 0
+    for i, m in enumerate(prob.sizes):
+        for j in list(range(nf)) + [nf + 2 * i, nf + 2 * i + 1]:
+            up, dn = u.copy(), u.copy()
+            up[j] += h[j]
+            dn[j] -= h[j]
+            J[row:row + m, j] = (prob.bag_residuals(up, i) - prob.bag_residuals(dn, i)) / \
+                (2.0 * h[j])
+        row += m
+    return J
+
+
 def report(prob, res, wall):
     """Return the result dict: values, 95 % intervals, identifiability, residuals."""
     free, nf = prob.free, len(prob.free)
-    J, r = res.jac.toarray() if hasattr(res.jac, 'toarray') else res.jac, res.fun
+    J, r = res.jac, res.fun
     m, n = J.shape
     # residual variance over the rows that carry something (not the zeros of episodes
     # both sides lack, nor the jumps counted as flank features)
     m_eff = int(np.count_nonzero(np.any(J != 0, axis=1) | (r != 0)))
     s2 = float(np.sum(r ** 2)) / max(1, m_eff - n)
+    # the sigmas come from the bag's own noise, so (J^T J)^-1 is the covariance itself; a
+    # residual variance above 1 (misfit, sigmas too small) widens it, one below 1 does not
+    # narrow it: with a few residuals per bag it is below 1 by chance (case 3: 0.3 on 6
+    # degrees of freedom made k's interval half as wide as its scatter)
+    inflate = max(1.0, s2)
     norms = np.linalg.norm(J, axis=0)
     ok = norms > 0
     Jn = J[:, ok] / norms[ok]
@@ -273,7 +321,7 @@ def report(prob, res, wall):
     keep = S > SINGULAR * S[0] if len(S) else S > 0
     cov = np.full((n, n), np.inf)
     Vk = Vt[keep].T / S[keep]
-    cov_ok = (Vk @ Vk.T) * s2 / np.outer(norms[ok], norms[ok])
+    cov_ok = (Vk @ Vk.T) * inflate / np.outer(norms[ok], norms[ok])
     cov[np.ix_(ok, ok)] = cov_ok
     null = np.zeros(n)
     null[ok] = np.max(np.abs(Vt[~keep]), axis=0) if (~keep).any() else 0.0
