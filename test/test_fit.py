@@ -7,14 +7,13 @@ k, d, mu, d_t and J_s together, starts 10 % off the truth, and has one short bag
 (fitcases.T_END) with its own xi0 and dw0 as nuisances.
 """
 import json
-import math
 import os
 import subprocess
 import sys
 
 from conftest import ROOT
 from dogclutch_ros.bag import BagWriter, qos_profile
-from dogclutch_ros.core.params import load_file
+from dogclutch_ros.core.params import load_file, SPEC
 from dogclutch_ros.rig import Noise, write_synthetic
 from fitcases import covered, FREE, synth_fit
 import pytest
@@ -34,9 +33,7 @@ def fits(tmp_path_factory):
     return get
 
 
-@pytest.mark.parametrize('case', ['case1', 'case2', pytest.param('case3', marks=pytest.mark.xfail(
-    strict=True, reason='known: with case 3 light damping (zeta 3e-4) the fits land 5-25 % '
-    'off in d (and d_t) with intervals too narrow to hold the truth; see README'))])
+@pytest.mark.parametrize('case', ['case1', 'case2', 'case3'])
 def test_truth_inside_the_intervals_in_9_of_10_seeds(fits, case):
     runs = fits(case)
     for name in FREE:
@@ -48,7 +45,8 @@ def test_a_parameter_without_influence_is_reported_not_identifiable(fits):
     for p, r in fits('case2'):                 # case 2 never touches the face
         mu = r['free']['mu']
         assert not mu['identifiable'] and mu['reason'] == 'no influence on the features'
-        assert mu['ci95'] == [0.0, math.inf] and mu['value'] == pytest.approx(0.11)
+        # its interval is its whole range in the parameter table
+        assert mu['ci95'] == [SPEC['mu'].lo, SPEC['mu'].hi] and mu['value'] == pytest.approx(0.11)
     hits = sum(r['free']['mu']['identifiable'] for p, r in fits('case1'))
     assert hits >= 9, f'case 1 (a long rest on the face): mu identified in {hits} of 10'
 
