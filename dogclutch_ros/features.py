@@ -50,7 +50,11 @@ class Noise:
 
 @dataclass
 class Samples:
-    """Sampled signals (SI): t, x, v, w_s, w_g, xi = theta_g - theta_s; F over each tick."""
+    """
+    Sampled signals (SI): t, x, v, w_s, w_g, xi = theta_g - theta_s; F over each tick.
+
+    ``T_s``, ``T_g`` [N m]: the shaft torques over each tick (None: the parameters').
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -59,6 +63,8 @@ class Samples:
     w_g: np.ndarray
     xi: np.ndarray
     F: np.ndarray
+    T_s: np.ndarray = None
+    T_g: np.ndarray = None
 
     @property
     def dw(self):
@@ -86,7 +92,44 @@ KIND = {'t_arrive': 'time', 't_release': 'time', 't_flank': 'time', 't_engage': 
 
 def _free_accel(s, p):
     """Free-flight accelerations per tick: axial [m/s^2], sleeve, gear [rad/s^2]."""
-    return s.F / p.m, p.T_s / p.J_s, p.T_g / p.J_g
+    n = len(s.t)
+    T_s = np.broadcast_to(p.T_s if s.T_s is None else s.T_s, (n,))
+    T_g = np.broadcast_to(p.T_g if s.T_g is None else s.T_g, (n,))
+    return s.F / p.m, T_s / p.J_s, T_g / p.J_g
+
+
+@dataclass(frozen=True)
+class _Free:
+    """Free flight of the shafts under the per-tick torques, integrated from t = 0."""
+
+    t: np.ndarray
+    a_s: np.ndarray       # per tick [rad/s^2]
+    a_g: np.ndarray
+    B_s: np.ndarray       # speed a free shaft gains from 0 to each sample [rad/s]
+    B_g: np.ndarray
+    R: np.ndarray         # B_g - B_s
+    Q: np.ndarray         # integral of R from 0 to each sample [rad]
+
+    @classmethod
+    def of(cls, s, p):
+        h = _steps(s)
+        _, a_s, a_g = _free_accel(s, p)
+        B_s, B_g = np.cumsum(a_s * h), np.cumsum(a_g * h)
+        R = B_g - B_s
+        Q = np.cumsum(0.5 * h * (np.concatenate(([0.0], R[:-1])) + R))   # R is linear per tick
+        return cls(s.t, a_s, a_g, B_s, B_g, R, Q)
+
+    def gain(self, t_ref):
+        """``(B_s, B_g)`` at any time ``t_ref`` [s] (linear within its tick)."""
+        k = min(int(np.searchsorted(self.t, t_ref)), len(self.t) - 1)
+        dt = self.t[k] - t_ref
+        return self.B_s[k] - self.a_s[k] * dt, self.B_g[k] - self.a_g[k] * dt
+
+    def line(self, s, idx, k):
+        """Return the relative-angle line at sample ``k`` from samples ``idx``: value, slope."""
+        dt = s.t[k] - s.t[idx]
+        q = s.xi[idx] + s.dw[idx] * dt + (self.Q[k] - self.Q[idx]) - self.R[idx] * dt
+        return float(np.mean(q)), float(np.mean(s.dw[idx] + self.R[k] - self.R[idx]))
 
 
 def _steps(s):
@@ -97,9 +140,10 @@ def estimate_noise(s, p):
     """Robust noise levels of a bag from its free-flight ticks (floors keep them > 0)."""
     h = _steps(s)[1:]
     a, a_s, a_g = _free_accel(s, p)
+    a, a_s, a_g = a[1:], a_s[1:], a_g[1:]
     # second differences of the speeds: noise alone in free flight and at rest alike (a
     # long rest on a face would bias first differences), var = 6 sigma^2
-    d2v = np.diff(np.diff(s.v) - a[1:] * h)
+    d2v = np.diff(np.diff(s.v) - a * h)
     sig_v = MAD * np.median(np.abs(d2v)) / np.sqrt(6.0)
     d2w = np.concatenate((np.diff(np.diff(s.w_s) - a_s * h), np.diff(np.diff(s.w_g) - a_g * h)))
     sig_w = MAD * np.median(np.abs(d2w)) / np.sqrt(6.0)
@@ -158,15 +202,16 @@ def extract(s, p, noise):
     """Return the :class:`Features` of sampled signals ``s`` (params ``p``: geometry, m, J)."""
     n = len(s.t)
     h = _steps(s)
-    a, a_s, a_g = _free_accel(s, p)
-    dw = s.dw
+    a = s.F / p.m
+    fr = _Free.of(s, p)
     ax_hit, rot_hit = contact_ticks(s, p, noise)
     calm = ~(ax_hit | rot_hit)
 
     def shafts(idx, t_ref):
         """Mean shaft speeds of window samples extrapolated to t_ref, and the count."""
-        dt = t_ref - s.t[idx]
-        return (np.mean(s.w_s[idx] + a_s * dt), np.mean(s.w_g[idx] + a_g * dt), len(idx))
+        b_s, b_g = fr.gain(t_ref)
+        return (np.mean(s.w_s[idx] + b_s - fr.B_s[idx]), np.mean(s.w_g[idx] + b_g - fr.B_g[idx]),
+                len(idx))
 
     def jumps(before, after, t0, t1):
         ws0, wg0, k0 = shafts(_window(calm, before, -1, n), t0)
@@ -209,10 +254,7 @@ def extract(s, p, noise):
         lines = []
         for k, step in ((j, -1), (i1, +1)):
             idx = _window(calm, k, step, n)
-            dt = s.t[k] - s.t[idx]
-            slope = np.mean(dw[idx] + (a_g - a_s) * dt)
-            lines.append((s.t[k], np.mean(s.xi[idx] + dw[idx] * dt + 0.5 * (a_g - a_s) * dt ** 2),
-                          slope, len(idx)))
+            lines.append((s.t[k], *fr.line(s, idx, k), len(idx)))
         (t0, q0, d0, k0), (t1, q1, d1, k1) = lines
         t_f = (q1 - q0 + d0 * t0 - d1 * t1) / (d0 - d1)
         span = K_WINDOW * float(np.median(h))
@@ -241,7 +283,7 @@ def contact_ticks(s, p, noise):
     ax = np.zeros(len(s.t), bool)
     rot = np.zeros(len(s.t), bool)
     ax[1:] = np.abs(np.diff(s.v) - a[1:] * h) > noise.tol_v
-    rot[1:] = np.abs(np.diff(s.dw) - (a_g - a_s) * h) > noise.tol_dw
+    rot[1:] = np.abs(np.diff(s.dw) - (a_g - a_s)[1:] * h) > noise.tol_dw
     return ax, rot
 
 
@@ -251,7 +293,7 @@ def initial_speeds(s, p, noise):
     hit = np.flatnonzero(ax | rot)
     first = int(hit[0]) if len(hit) else len(s.t)
     idx = np.arange(0, max(1, min(first, K_WINDOW)))
-    _, a_s, a_g = _free_accel(s, p)
-    w_s = np.mean(s.w_s[idx] - a_s * s.t[idx])
-    w_g = np.mean(s.w_g[idx] - a_g * s.t[idx])
+    fr = _Free.of(s, p)
+    w_s = np.mean(s.w_s[idx] - fr.B_s[idx])
+    w_g = np.mean(s.w_g[idx] - fr.B_g[idx])
     return w_s, w_g - w_s

@@ -51,26 +51,39 @@ class Bag:
     dw0: float
 
 
-def prepare(path, p):
+def torques(rec, p):
+    """Shaft torques ``(T_s, T_g)`` [N m] per tick of a record: recorded, else ``p``'s."""
+    n = len(rec.t)
+    out = []
+    for rec_T, T in ((rec.T_s, p.T_s), (rec.T_g, p.T_g)):
+        T = np.full(n, T) if rec_T is None else np.where(np.isnan(rec_T), T, rec_T)
+        out.append(T)
+    return tuple(out)
+
+
+def prepare(path, p, torque_source='auto'):
     """Load a bag and extract its features (BagError for bags a fit cannot use)."""
-    rec = rig.load(path)
-    s = fe.Samples(rec.t, rec.x, rec.v, rec.w_s, rec.w_g, rec.th_g - rec.th_s, rec.F)
+    rec = rig.load(path, torque_source)
+    T_s, T_g = torques(rec, p)
+    s = fe.Samples(rec.t, rec.x, rec.v, rec.w_s, rec.w_g, rec.th_g - rec.th_s, rec.F, T_s, T_g)
     noise = fe.estimate_noise(s, p)
     w_s0, dw0 = fe.initial_speeds(s, p, noise)
     return Bag(rec, s, noise, fe.extract(s, p, noise), w_s0, dw0)
 
 
 def simulate(p, bag):
-    """Sample the model at the bag's times under its recorded force: :class:`Samples`."""
+    """Sample the model at the bag's times under its recorded inputs: :class:`Samples`."""
     sim = Simulator(p)
+    s_in = bag.samples
     n = len(bag.rec.t)
     out = np.empty((6, n))
-    for i, (t, F) in enumerate(zip(bag.rec.t, bag.rec.F)):
-        sim.advance(max(0.0, t - sim.state.t), F, T_s=p.T_s, T_g=p.T_g)
+    for i, (t, F, T_s, T_g) in enumerate(zip(bag.rec.t, bag.rec.F, s_in.T_s, s_in.T_g)):
+        sim.advance(max(0.0, t - sim.state.t), F, T_s=T_s, T_g=T_g)
         s = sim.state
         th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
         out[:, i] = (s.x, s.v, w_s, w_g, th_g - th_s, 0.0)
-    return fe.Samples(bag.rec.t, out[0], out[1], out[2], out[3], out[4], bag.rec.F)
+    return fe.Samples(bag.rec.t, out[0], out[1], out[2], out[3], out[4], bag.rec.F,
+                      s_in.T_s, s_in.T_g)
 
 
 def _pairs(data, model, sig):
@@ -234,11 +247,11 @@ def _solve(prob, u, lo, hi, xs, opts):
     return res
 
 
-def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
+def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True, torque_source='auto'):
     """Run the fit; return the result dict (what fit.json holds)."""
     t_start = time.monotonic()
     free = free_params(free_names, p0)
-    bags = [prepare(path, p0) for path in paths]
+    bags = [prepare(path, p0, torque_source) for path in paths]
     prob = Problem(p0, free, bags)
     nf = len(free)
     u = np.array([f.to_u(getattr(p0, f.name)) for f in free] +
@@ -359,6 +372,7 @@ def report(prob, res, wall):
                      'dw0_rpm': float(res.x[j + 1]) / RPM,
                      'dw0_std_rpm': float(sd[1]) / RPM if np.isfinite(sd[1]) else None,
                      'dw0_measured_rpm': b.dw0 / RPM, 'omega_s0_rpm': b.omega_s0 / RPM,
+                     'torques': b.rec.torques,
                      'axial_episodes': len(b.feat.ax),
                      'flank_episodes': len(b.feat.rot),
                      'noise': {'x_m': b.noise.x, 'v_m_s': b.noise.v, 'xi_rad': b.noise.xi,
@@ -443,7 +457,8 @@ def main(args):
         raise ParameterError('--free names no parameter')
     if args.xi0_grid < 0:
         raise ParameterError(f'--xi0-grid {args.xi0_grid} must be >= 0')
-    result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet)
+    result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet,
+                 torque_source=getattr(args, 'torques', 'auto'))
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'fit.json'), 'w', encoding='utf-8') as f:
         json.dump(result, f, indent=1)

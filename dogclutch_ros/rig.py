@@ -1,10 +1,17 @@
 """
 What a test rig measures, as sim_node records it, and synthetic rigs made from known values.
 
-A rig has encoders and a force command, nothing else: ``joint_states`` (joints
+A rig has encoders and its commands, nothing else: ``joint_states`` (joints
 ``sleeve_axial``, ``sleeve``, ``gear``; position [m, rad, rad], velocity [m/s, rad/s,
-rad/s], effort [N, N m, N m]) and ``actuator_force`` (std_msgs/Float64 [N]).  Location,
-guard and contact peaks are simulation outputs; a rig has none of them.
+rad/s], effort [N, N m, N m]), ``actuator_force`` (std_msgs/Float64 [N]) and, where the
+shaft torques are commanded, ``joint_commands`` (efforts by name: F_act, T_s, T_g).
+Location, guard and contact peaks are simulation outputs; a rig has none of them.
+
+The shaft torques T_s, T_g are inputs like the force.  Where they come from
+(:data:`TORQUE_SOURCES`): ``joint_commands`` (each held from its arrival, as sim_node holds
+it), the ``sleeve``/``gear`` efforts of ``joint_states`` (a rig that reports its motor and
+load torques there; sim_node reports the contact torques there, so not by default), or the
+parameter file.
 
 :func:`joint_values` is the ``joint_states`` layout written once (ROS-free).
 :func:`load` reads a bag into :class:`Record` arrays; :func:`write_synthetic` writes a bag
@@ -24,13 +31,16 @@ from .core.simulator import Simulator
 JOINTS = ('sleeve_axial', 'sleeve', 'gear')
 JOINT_STATES = ('/joint_states', 'sensor_msgs/msg/JointState')
 ACTUATOR_FORCE = ('/actuator_force', 'std_msgs/msg/Float64')
+JOINT_COMMANDS = ('/joint_commands', 'sensor_msgs/msg/JointState')
+# auto: joint_commands where the bag has torques in it, else the parameter file
+TORQUE_SOURCES = ('auto', 'commands', 'efforts', 'params')
 
 
-def joint_values(sim, F):
-    """``(position, velocity, effort)`` of ``joint_states`` for a Simulator, force F [N]."""
+def joint_values(sim, F, T_s=0.0, T_g=0.0):
+    """``(position, velocity, effort)`` of ``joint_states`` for a Simulator under F, T_s, T_g."""
     s, p = sim.state, sim.p
     th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
-    _, _, T_s = sim.outputs(F)
+    _, _, T_s = sim.outputs(F, T_s, T_g)
     return [s.x, th_s, th_g], [s.v, w_s, w_g], [F, T_s, -T_s]
 
 
@@ -40,7 +50,9 @@ class Record:
     A bag's measured samples, one row per ``joint_states`` message (SI units).
 
     ``F[i]`` is the force [N] applied over ``(t[i-1], t[i]]`` (``t[-1] = 0``): the effort
-    of the sleeve_axial joint where recorded, else the last ``actuator_force`` command.
+    of the sleeve_axial joint where recorded, else the last ``actuator_force`` or
+    ``joint_commands`` force.  ``T_s[i]``, ``T_g[i]`` [N m] are the shaft torques over the
+    same tick, or None where they come from the parameter file (``torques`` says which).
     """
 
     name: str
@@ -53,15 +65,18 @@ class Record:
     w_g: np.ndarray
     F: np.ndarray
     extra: dict            # topics a rig has not, when present (report only): name -> count
+    T_s: np.ndarray = None
+    T_g: np.ndarray = None
+    torques: str = 'params'
 
 
 def _topic(name):
     return '/' + name.rsplit('/', 1)[-1]
 
 
-def load(path):
+def load(path, torques='auto'):
     """Read a bag into a :class:`Record`; BagError (one line) when it cannot be fitted."""
-    rows, cmds, extra = [], [], {}
+    rows, cmds, jcmds, extra = [], [], [], {}
     bag = BagReader(path)
     for topic, typ, t_ns, msg in bag.messages():
         key = _topic(topic)
@@ -69,6 +84,8 @@ def load(path):
             rows.append((t_ns * 1e-9, msg))
         elif key == ACTUATOR_FORCE[0] and typ == ACTUATOR_FORCE[1]:
             cmds.append((t_ns * 1e-9, msg.data))
+        elif key == JOINT_COMMANDS[0] and typ == JOINT_COMMANDS[1]:
+            jcmds.append((t_ns * 1e-9, dict(zip(msg.name, msg.effort))))
         else:
             extra[key] = extra.get(key, 0) + 1
     if bag.damage:
@@ -92,25 +109,57 @@ def load(path):
                        f'{", ".join(JOINTS)}') from None
     if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
         raise BagError(f'{path}: {JOINT_STATES[0]} holds non-finite positions or velocities')
+    t_start = np.concatenate(([0.0], t[:-1]))
     eff = [list(r[1].effort) for r in rows]
+    jforce = [(tc, e[JOINTS[0]]) for tc, e in jcmds if JOINTS[0] in e]
     if all(len(e) > idx[0] for e in eff):
         F = np.array([e[idx[0]] for e in eff], dtype=float)
-    elif cmds:
-        F = _held(cmds, np.concatenate(([0.0], t[:-1])))
+    elif cmds or jforce:
+        F = _held(sorted(cmds + jforce, key=lambda c: c[0]), t_start)
     else:
-        raise BagError(f'{path} has no applied force: neither {ACTUATOR_FORCE[0]} nor a '
-                       f'sleeve_axial effort in {JOINT_STATES[0]}')
+        raise BagError(f'{path} has no applied force: neither {ACTUATOR_FORCE[0]}, a '
+                       f'{JOINTS[0]} effort in {JOINT_COMMANDS[0]} nor one in '
+                       f'{JOINT_STATES[0]}')
     if not np.all(np.isfinite(F)):
         raise BagError(f'{path}: the recorded force is not finite')
+    T_s, T_g, source = _torques(path, torques, jcmds, eff, idx, t_start)
     return Record(name, t, pos[:, 0], vel[:, 0], pos[:, 1], vel[:, 1], pos[:, 2], vel[:, 2],
-                  F, extra)
+                  F, extra, T_s, T_g, source)
 
 
-def _held(cmds, t_start):
-    """Return the last command [N] received at or before each tick start (0 before any)."""
-    cmds.sort(key=lambda c: c[0])
+def _torques(path, source, jcmds, eff, idx, t_start):
+    """Return ``(T_s, T_g, source)`` per tick (None, None where the parameters hold them)."""
+    if source not in TORQUE_SOURCES:
+        raise BagError(f"torques from '{source}': one of {', '.join(TORQUE_SOURCES)}")
+    named = [(tc, e) for tc, e in jcmds if JOINTS[1] in e or JOINTS[2] in e]
+    if source == 'auto':
+        source = 'commands' if named else 'params'
+    if source == 'params':
+        return None, None, source
+    if source == 'efforts':
+        if not all(len(e) > max(idx[1], idx[2]) for e in eff):
+            raise BagError(f'{path}: {JOINT_STATES[0]} lacks efforts of {JOINTS[1]} and '
+                           f'{JOINTS[2]} (--torques efforts)')
+        T = np.array([[e[idx[1]], e[idx[2]]] for e in eff], dtype=float)
+    else:
+        if not named:
+            raise BagError(f'{path} has no {JOINT_COMMANDS[0]} with {JOINTS[1]} or '
+                           f'{JOINTS[2]} efforts (--torques commands)')
+        T = np.full((len(t_start), 2), np.nan)
+        for k, joint in enumerate(JOINTS[1:]):
+            got = [(tc, e[joint]) for tc, e in named if joint in e]
+            if got:
+                T[:, k] = _held(got, t_start, before=np.nan)
+    if not np.all(np.isfinite(T[~np.isnan(T)])):
+        raise BagError(f'{path}: the recorded shaft torques are not finite')
+    return T[:, 0], T[:, 1], source
+
+
+def _held(cmds, t_start, before=0.0):
+    """Return the last command received at or before each tick start (``before`` if none)."""
+    cmds = sorted(cmds, key=lambda c: c[0])
     ct = np.array([c[0] for c in cmds])
-    cv = np.array([0.0] + [c[1] for c in cmds])
+    cv = np.array([before] + [c[1] for c in cmds], dtype=float)
     return cv[np.searchsorted(ct, t_start + 1e-12, side='right')]
 
 
@@ -132,12 +181,15 @@ def _measure(val, sigma, step, rng):
     return round(val / step) * step if step else val
 
 
-def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3):
+def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3, torque=None,
+                    commands=False):
     """
     Write a rig bag: params ``p`` stepped at ``1/dt`` like sim_node, noisy encoders.
 
-    Topics and layout are sim_node's (``joint_states`` at the end of each tick,
-    ``actuator_force`` at its start); ``synth.json`` beside the MCAP file keeps the truth.
+    Topics and layout are sim_node's (``joint_states`` at the end of each tick, the command
+    at its start): ``actuator_force``, or with ``commands`` ``joint_commands`` holding F_act,
+    T_s and T_g.  ``torque(t)`` gives ``(T_s, T_g)`` [N m] for the tick starting at t
+    (default: the parameters').  ``synth.json`` beside the MCAP file keeps the truth.
     """
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
@@ -146,16 +198,23 @@ def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3):
     bag = BagWriter(path)
     qos = qos_profile(depth=10)
     js_id = bag.add_topic(JOINT_STATES[0], JOINT_STATES[1], qos)
-    cmd_id = bag.add_topic(ACTUATOR_FORCE[0], ACTUATOR_FORCE[1], qos)
+    cmd_id = bag.add_topic(*(JOINT_COMMANDS if commands else ACTUATOR_FORCE), qos)
     sim = Simulator(p)
     sig = ((noise.x, noise.x_step), (noise.th, noise.th_step), (noise.th, noise.th_step))
     sig_v = ((noise.v, 0.0), (noise.w, noise.w_step), (noise.w, noise.w_step))
     msg = JointState(name=list(JOINTS))
     for i in range(1, int(round(t_end / dt)) + 1):
         F = p.F_act
-        bag.write(cmd_id, serialize_message(Float64(data=F)), int(round(sim.state.t * 1e9)))
-        sim.advance(i * dt - sim.state.t, F, T_s=p.T_s, T_g=p.T_g)
-        pos, vel, eff = joint_values(sim, F)
+        T_s, T_g = (p.T_s, p.T_g) if torque is None else torque(sim.state.t)
+        t_cmd = int(round(sim.state.t * 1e9))
+        if commands:
+            cmd = JointState(name=list(JOINTS), effort=[F, T_s, T_g])
+            cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(t_cmd, 1_000_000_000)
+            bag.write(cmd_id, serialize_message(cmd), t_cmd)
+        else:
+            bag.write(cmd_id, serialize_message(Float64(data=F)), t_cmd)
+        sim.advance(i * dt - sim.state.t, F, T_s=T_s, T_g=T_g)
+        pos, vel, eff = joint_values(sim, F, T_s, T_g)
         ns = int(round(sim.state.t * 1e9))
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
         msg.position = [_measure(q, s, st, rng) for q, (s, st) in zip(pos, sig)]
@@ -166,5 +225,6 @@ def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3):
     from .core.params import to_values
     with open(os.path.join(bag.path, 'synth.json'), 'w', encoding='utf-8') as f:
         json.dump({'truth': to_values(p), 'noise': asdict(noise), 'seed': seed,
+                   'commands': JOINT_COMMANDS[0] if commands else ACTUATOR_FORCE[0],
                    'outcome': sim.outcome()}, f, indent=1)
     return bag.path

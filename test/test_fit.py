@@ -7,6 +7,7 @@ k, d, mu, d_t and J_s together, starts 10 % off the truth, and has one short bag
 (fitcases.T_END) with its own xi0 and dw0 as nuisances.
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -121,3 +122,36 @@ def test_synthetic_rig_is_what_the_model_gives_without_noise(tmp_path):
     for a, b in ((bag.rec.x, m.x), (bag.rec.v, m.v), (bag.rec.w_g, m.w_g)):
         assert list(a) == pytest.approx(list(b), rel=1e-9, abs=1e-12)
     assert len(bag.rec.t) == 50 and bag.rec.t[0] == pytest.approx(1e-3)
+
+
+def test_shaft_torques_in_joint_commands_are_replayed_with_the_force(tmp_path):
+    """A bag of joint_states and joint_commands only (no actuator_force): T_s, T_g are inputs."""
+    from conftest import case_params
+    from dogclutch_ros import fit
+    p = case_params('case2')                 # its file has T_s = T_g = 0
+
+    def torque(t):                           # motor and drag, changed at 50 ms
+        return (10.0, -1.0) if t < 0.05 - 1e-9 else (-5.0, 0.5)
+    bag = write_synthetic(str(tmp_path / 'rig'), p, 0.12, seed=5, torque=torque,
+                          commands=True)
+    start = p.replace(d_t=p.d_t / 1.1, J_s=p.J_s * 1.1, xi0=p.xi0 + 0.1 * math.pi / 180)
+    r = fit.fit(start, ['d_t', 'J_s'], [bag], xi0_grid=0, progress=False)
+    assert r['bags'][0]['torques'] == 'commands'
+    assert r['residual_variance'] < 3.0
+    for name in ('d_t', 'J_s'):
+        assert covered(p, r, name), (name, r['free'][name])
+    # the same bag replayed with the parameter file's zero torques does not fit
+    r = fit.fit(start, ['d_t', 'J_s'], [bag], xi0_grid=0, progress=False,
+                torque_source='params')
+    assert r['bags'][0]['torques'] == 'params' and r['residual_variance'] > 3.0
+
+
+def test_torques_asked_from_a_bag_without_them_is_a_bag_error(tmp_path):
+    from conftest import case_params
+    from dogclutch_ros import rig
+    from dogclutch_ros.bag import BagError
+    bag = write_synthetic(str(tmp_path / 'rig'), case_params('case2'), 0.02)
+    assert rig.load(bag).torques == 'params'
+    with pytest.raises(BagError, match='no /joint_commands with sleeve or gear efforts'):
+        rig.load(bag, 'commands')
+    assert rig.load(bag, 'efforts').T_s is not None       # sim_node's contact torques
