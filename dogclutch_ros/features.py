@@ -125,11 +125,12 @@ class _Free:
         dt = self.t[k] - t_ref
         return self.B_s[k] - self.a_s[k] * dt, self.B_g[k] - self.a_g[k] * dt
 
-    def line(self, s, idx, k):
+    def line(self, s, idx, wt, k):
         """Return the relative-angle line at sample ``k`` from samples ``idx``: value, slope."""
         dt = s.t[k] - s.t[idx]
         q = s.xi[idx] + s.dw[idx] * dt + (self.Q[k] - self.Q[idx]) - self.R[idx] * dt
-        return float(np.mean(q)), float(np.mean(s.dw[idx] + self.R[k] - self.R[idx]))
+        return (float(np.average(q, weights=wt)),
+                float(np.average(s.dw[idx] + self.R[k] - self.R[idx], weights=wt)))
 
 
 def _steps(s):
@@ -169,16 +170,44 @@ def _runs(mask):
     return out
 
 
-def _window(calm, j, step, n):
-    """Free samples next to sample ``j`` going ``step`` (-1 back, +1 on), at most K_WINDOW."""
+def _window(calm, j, step, n, dev=None):
+    """
+    Free samples next to sample ``j`` going ``step`` (-1 back, +1 on), at most K_WINDOW.
+
+    With ``dev`` (per tick, the break of free flight over its threshold) also their
+    weights: ``(idx, weights)``.  A contact that reaches a tick next to its episode without
+    crossing the threshold leaves the sample between them off free flight: that sample is
+    weighted ``1 - dev^2`` of the tick beyond it, so it fades out as the contact reaches
+    in, and it is out (weight 0) just when the tick joins the episode.  Features are then
+    continuous in the parameters instead of jumping by up to the threshold (8 sigma) when a
+    contact's end crosses a sample; the same holds at the far end of a window that stops
+    at another episode.
+    """
     out = [j]
+    stopped = False
     while len(out) < K_WINDOW:
         nxt = out[-1] + step
         tick = out[-1] if step < 0 else nxt       # the tick between the two samples
         if nxt < 0 or nxt >= n or not calm[tick]:
+            stopped = 0 <= nxt < n
             break
         out.append(nxt)
-    return np.array(out)
+    idx = np.array(out)
+    if dev is None:
+        return idx
+    wt = np.ones(len(idx))
+    if len(idx) > 1:
+        ticks = np.maximum(idx[1:], idx[:-1])
+        wt[0] = 1.0 - min(dev[ticks[0]], 1.0) ** 2
+        if stopped:
+            wt[-1] *= 1.0 - min(dev[ticks[-1]], 1.0) ** 2
+        wt = np.maximum(wt, 1e-3)
+    return idx, wt
+
+
+def _n_eff(wt):
+    """Effective number of samples of weights ``wt`` (for the noise of a weighted mean)."""
+    return float(np.sum(wt)) ** 2 / float(np.sum(wt ** 2))
 
 
 def _cross(x, v, acc, L, lo, hi):
@@ -204,20 +233,38 @@ def extract(s, p, noise):
     h = _steps(s)
     a = s.F / p.m
     fr = _Free.of(s, p)
-    ax_hit, rot_hit = contact_ticks(s, p, noise)
+    dev_ax, dev_rot = deviations(s, p, noise)
+    ax_hit, rot_hit = dev_ax > 1.0, dev_rot > 1.0
     calm = ~(ax_hit | rot_hit)
 
-    def shafts(idx, t_ref):
+    def shafts(win, t_ref):
         """Mean shaft speeds of window samples extrapolated to t_ref, and the count."""
+        idx, wt = win
         b_s, b_g = fr.gain(t_ref)
-        return (np.mean(s.w_s[idx] + b_s - fr.B_s[idx]), np.mean(s.w_g[idx] + b_g - fr.B_g[idx]),
-                len(idx))
+        return (np.average(s.w_s[idx] + b_s - fr.B_s[idx], weights=wt),
+                np.average(s.w_g[idx] + b_g - fr.B_g[idx], weights=wt), _n_eff(wt))
 
     def jumps(before, after, t0, t1):
-        ws0, wg0, k0 = shafts(_window(calm, before, -1, n), t0)
-        ws1, wg1, k1 = shafts(_window(calm, after, +1, n), t1)
+        ws0, wg0, k0 = shafts(_window(calm, before, -1, n, dev_rot), t0)
+        ws1, wg1, k1 = shafts(_window(calm, after, +1, n, dev_rot), t1)
         sig = noise.w * np.sqrt(1.0 / k0 + 1.0 / k1)
         return ws1 - ws0, wg1 - wg0, sig
+
+    def side(k, k2, tick, L, lo, hi):
+        """Crossing offset from sample k, blended toward the next free sample k2 (weights)."""
+        tau = _cross(s.x[k], s.v[k], a[tick], L, lo, hi)
+        out = np.array((s.t[k] + tau, s.v[k] + a[tick] * tau, tau))
+        if k2 is None:
+            return out
+        # sample k2 carried to t[k] by free flight over the tick between them
+        dt = s.t[k] - s.t[k2]
+        a2 = a[max(k, k2)]
+        x2 = s.x[k2] + s.v[k2] * dt + 0.5 * a2 * dt * dt
+        v2 = s.v[k2] + a2 * dt
+        tau2 = _cross(x2, v2, a[tick], L, lo, hi)
+        alt = np.array((s.t[k] + tau2, v2 + a[tick] * tau2, tau2 + abs(dt)))
+        w = 1.0 - min(dev_ax[max(k, k2)], 1.0) ** 2
+        return w * out + (1.0 - w) * alt
 
     levels = np.array([p.x_s_i, p.x0, p.x_f])
     ax, ax_sig, shared = [], [], []
@@ -226,18 +273,14 @@ def extract(s, p, noise):
             continue
         j = i0 - 1
         L = levels[np.argmin(np.abs(levels - 0.5 * (s.x[j] + s.x[i1])))]
-        tau = _cross(s.x[j], s.v[j], a[i0], L, 0.0, h[i0])
-        t_a = s.t[j] + tau
-        v_a = s.v[j] + a[i0] * tau
+        t_a, v_a, tau = side(j, j - 1 if j >= 1 and calm[j] else None, i0, L, 0.0, h[i0])
         sig_ta = np.hypot(noise.x, noise.v * tau) / max(abs(v_a), noise.tol_v)
         if i1 == n - 1:                                 # still in contact when the bag ends
             ax.append((t_a, np.nan, np.nan, np.nan, np.nan))
             ax_sig.append((sig_ta, 1.0, 1.0, 1.0, 1.0))
             shared.append(False)
             continue
-        tau = _cross(s.x[i1], s.v[i1], a[i1], L, -h[i1], 0.0)
-        t_r = s.t[i1] + tau
-        v_r = s.v[i1] + a[i1] * tau
+        t_r, v_r, tau = side(i1, i1 + 1 if calm[i1 + 1] else None, i1, L, -h[i1], 0.0)
         sig_tr = np.hypot(noise.x, noise.v * tau) / max(abs(v_r), noise.tol_v)
         d_s, d_g, sig_w = jumps(j, i1, t_a, t_r)
         # a flank contact inside the same span (an end-stop bounce during a side impact)
@@ -253,8 +296,8 @@ def extract(s, p, noise):
         j = i0 - 1
         lines = []
         for k, step in ((j, -1), (i1, +1)):
-            idx = _window(calm, k, step, n)
-            lines.append((s.t[k], *fr.line(s, idx, k), len(idx)))
+            idx, wt = _window(calm, k, step, n, dev_rot)
+            lines.append((s.t[k], *fr.line(s, idx, wt, k), _n_eff(wt)))
         (t0, q0, d0, k0), (t1, q1, d1, k1) = lines
         t_f = (q1 - q0 + d0 * t0 - d1 * t1) / (d0 - d1)
         span = K_WINDOW * float(np.median(h))
@@ -276,15 +319,21 @@ def extract(s, p, noise):
                     t_eng, t_eng_sig, np.array(shared, bool))
 
 
-def contact_ticks(s, p, noise):
-    """``(axial, rotational)``: tick i (from sample i-1 to i) breaks the free-flight law."""
+def deviations(s, p, noise):
+    """``(axial, rotational)`` per tick i (sample i-1 to i): its break of free flight / TOL."""
     h = _steps(s)[1:]
     a, a_s, a_g = _free_accel(s, p)
-    ax = np.zeros(len(s.t), bool)
-    rot = np.zeros(len(s.t), bool)
-    ax[1:] = np.abs(np.diff(s.v) - a[1:] * h) > noise.tol_v
-    rot[1:] = np.abs(np.diff(s.dw) - (a_g - a_s)[1:] * h) > noise.tol_dw
+    ax = np.zeros(len(s.t))
+    rot = np.zeros(len(s.t))
+    ax[1:] = np.abs(np.diff(s.v) - a[1:] * h) / noise.tol_v
+    rot[1:] = np.abs(np.diff(s.dw) - (a_g - a_s)[1:] * h) / noise.tol_dw
     return ax, rot
+
+
+def contact_ticks(s, p, noise):
+    """``(axial, rotational)``: tick i (from sample i-1 to i) breaks the free-flight law."""
+    ax, rot = deviations(s, p, noise)
+    return ax > 1.0, rot > 1.0
 
 
 def initial_speeds(s, p, noise):
