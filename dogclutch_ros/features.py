@@ -82,6 +82,8 @@ class Features:
     t_engage: float
     t_engage_sig: float
     ax_shared: np.ndarray = None    # per axial episode: its shaft-speed jump holds a flank's
+    ax_at: np.ndarray = None        # time [s] of each episode's first contact tick
+    rot_at: np.ndarray = None
 
 
 AX_COLS = ('t_arrive', 't_release', 'v_rebound', 'dw_s', 'dw_g')
@@ -267,10 +269,11 @@ def extract(s, p, noise):
         return w * out + (1.0 - w) * alt
 
     levels = np.array([p.x_s_i, p.x0, p.x_f])
-    ax, ax_sig, shared = [], [], []
+    ax, ax_sig, shared, ax_at, rot_at = [], [], [], [], []
     for i0, i1 in _runs(ax_hit):
         if i0 == 0:
             continue
+        ax_at.append(s.t[i0])
         j = i0 - 1
         L = levels[np.argmin(np.abs(levels - 0.5 * (s.x[j] + s.x[i1])))]
         t_a, v_a, tau = side(j, j - 1 if j >= 1 and calm[j] else None, i0, L, 0.0, h[i0])
@@ -293,6 +296,7 @@ def extract(s, p, noise):
     for i0, i1 in _runs(rot_hit):
         if i0 == 0 or i1 == n - 1:
             continue
+        rot_at.append(s.t[i0])
         j = i0 - 1
         lines = []
         for k, step in ((j, -1), (i1, +1)):
@@ -316,7 +320,8 @@ def extract(s, p, noise):
             t_eng, t_eng_sig = t_f, sig_t
     shape = lambda rows, c: np.array(rows, float).reshape(-1, c)   # noqa: E731
     return Features(shape(ax, 5), shape(ax_sig, 5), shape(rot, 3), shape(rot_sig, 3),
-                    t_eng, t_eng_sig, np.array(shared, bool))
+                    t_eng, t_eng_sig, np.array(shared, bool), np.array(ax_at, float),
+                    np.array(rot_at, float))
 
 
 def deviations(s, p, noise):

@@ -1,16 +1,19 @@
 """
-``dogclutch fit``: identify model parameters from rig bags (joint_states + force only).
+``dogclutch fit``: identify model parameters from rig bags (joint_states + commands only).
 
-Each bag's recorded force is replayed through the exact model (:class:`Simulator`, tick by
-tick at the bag's sample times); the model is sampled at those times and both are reduced
-to the same contact features (:mod:`dogclutch_ros.features`).  ``least_squares`` fits the
-free parameters (bounded, soft-L1 loss) with two nuisances per bag: the initial relative
-angle ``xi0``, unknown on a rig, and the mismatch ``dw0``, measured from the speeds before
-the first contact but not well enough for the timing of a long face contact.  Residuals are feature
-differences over each feature's standard deviation, matched by order; an episode the model
-misses, or one it has too many, costs a fixed penalty.  Intervals come from the Jacobian:
-``s^2 (J^T J)^-1`` with ``s^2`` the residual variance; directions with (near-)zero singular
-values of the column-scaled Jacobian are reported as not identifiable.
+Each bag's recorded inputs (the force, and the shaft torques where ``joint_commands`` holds
+them) are replayed through the exact model (:class:`Simulator`, tick by tick at the bag's
+sample times); the model is sampled at those times and both are reduced to the same
+contact features (:mod:`dogclutch_ros.features`).  ``least_squares`` fits the free
+parameters with two nuisances per bag: the initial relative angle ``xi0``, unknown on a
+rig, and the mismatch ``dw0``, measured from the speeds before the first contact but not
+well enough for the timing of a long face contact.  A robust round (soft-L1) is followed by
+plain least squares to the minimum.  Residuals are feature differences over each
+feature's standard deviation (from the bag's own noise), matched by order; an episode the
+model misses, or one it has too many, costs a fixed penalty.  Intervals come from a
+central-difference Jacobian at the result: ``max(1, s^2) (J^T J)^-1`` with ``s^2`` the
+residual variance; directions with (near-)zero singular values of the column-scaled
+Jacobian are reported as not identifiable.
 """
 from dataclasses import dataclass
 import json
@@ -36,6 +39,8 @@ FITTABLE = ('k', 'd', 'mu', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
 POLISH_ROUNDS = 3       # plain least-squares rounds after the robust one, at most
 AX_JUMPS = slice(3, 5)  # the shaft-speed jumps among fe.AX_COLS
 JAC_STEP = 1e-3         # the intervals' Jacobian steps, in x_scale units (1e-4 relative)
+RETRY_S2 = 3.0          # residual variance above which the fit starts again, horizon growing
+CONTINUATION = (1 / 3, 2 / 3)
 SPAN = 100.0            # a fit searches start / SPAN .. start * SPAN, within the table's range
 
 
@@ -98,11 +103,11 @@ def _pairs(data, model, sig):
     return out
 
 
-def residuals(data, model, scale):
+def residuals(data, model):
     """Residual vector of one bag (fixed length: the data's features, then 2 counts)."""
-    ra = _pairs(data.ax, model.ax, data.ax_sig) / scale['ax']
+    ra = _pairs(data.ax, model.ax, data.ax_sig)
     ra[data.ax_shared, AX_JUMPS] = 0.0          # that jump is a flank episode's feature
-    rr = _pairs(data.rot, model.rot, data.rot_sig) / scale['rot']
+    rr = _pairs(data.rot, model.rot, data.rot_sig)
     if np.isnan(data.t_engage) and np.isnan(model.t_engage):
         re = 0.0
     elif np.isnan(data.t_engage) or np.isnan(model.t_engage):
@@ -166,9 +171,13 @@ class Problem:
 
     def __init__(self, p0, free, bags):
         self.p0, self.free, self.bags = p0, free, bags
-        self.scale = [{'ax': 1.0, 'rot': 1.0} for _ in bags]
         self.kinds = [_kinds(b.feat) for b in bags]
         self.sizes = [len(k) for k in self.kinds]
+        # per residual row: the time of its data episode (t_engage and counts: never early)
+        self.row_t = [np.concatenate((np.repeat(b.feat.ax_at, len(fe.AX_COLS)),
+                                      np.repeat(b.feat.rot_at, len(fe.ROT_COLS)),
+                                      [math.inf] * 3)) for b in bags]
+        self.horizon = None          # per bag: rows after it are left out (continuation)
         self.nfev = 0
         self.progress = None
 
@@ -185,8 +194,21 @@ class Problem:
         try:
             model = fe.extract(simulate(self.params(u, i), b), self.p0, b.noise)
         except (ZenoError, ParameterError, ValueError, FloatingPointError):
-            return np.full(self.sizes[i], PENALTY)
-        return residuals(b.feat, model, self.scale[i])
+            r = np.full(self.sizes[i], PENALTY)
+        else:
+            r = residuals(b.feat, model)
+        if self.horizon is not None:
+            r = np.where(self.row_t[i] <= self.horizon[i], r, 0.0)
+        return r
+
+    def horizons(self, frac):
+        """Per bag: the time of its episode at ``frac`` of its episodes (at least two)."""
+        out = []
+        for t in self.row_t:
+            t = np.unique(t[np.isfinite(t)])
+            out.append(t[min(len(t) - 1, max(1, int(math.ceil(frac * len(t))) - 1))]
+                       if len(t) else math.inf)
+        return out
 
     def __call__(self, u):
         self.nfev += 1
@@ -247,6 +269,31 @@ def _solve(prob, u, lo, hi, xs, opts):
     return res
 
 
+def _minimise(prob, u, lo, hi, xs, opts):
+    """Run a robust round from ``u``, then plain least squares to the minimum."""
+    # robust first (a start far off mismatches episodes: penalties the soft loss caps) ...
+    res = _solve(prob, u, lo, hi, xs, opts)
+    # ... then plain least squares to the minimum: the robust round stops on xtol where its
+    # trust region collapses, often well before it (d_t 0.4 % off in case 2, 3 sigma), and
+    # an interval is only worth something around the minimum itself
+    polish = dict(opts, loss='linear', ftol=1e-10, xtol=1e-10, gtol=1e-10)
+    res.cost = 0.5 * float(np.sum(res.fun ** 2))
+    for _ in range(POLISH_ROUNDS):
+        before = res.cost
+        nxt = _solve(prob, res.x, lo, hi, xs, polish)
+        if nxt.cost > before:
+            break
+        res = nxt
+        if nxt.status > 0 or nxt.cost > before * (1.0 - 1e-6):    # converged
+            break
+    return res
+
+
+def _variance(r, n):
+    """Residual variance over the rows that carry something (see :func:`report`)."""
+    return float(np.sum(r ** 2)) / max(1, int(np.count_nonzero(r)) - n)
+
+
 def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True, torque_source='auto'):
     """Run the fit; return the result dict (what fit.json holds)."""
     t_start = time.monotonic()
@@ -270,20 +317,20 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True, torque_s
     opts = {'loss': 'soft_l1', 'f_scale': 3.0,
             'jac_sparsity': prob.sparsity(), 'diff_step': 1e-5, 'max_nfev': max_nfev,
             'method': 'trf', 'ftol': 1e-5, 'xtol': 1e-5}
-    # robust first (a start far off mismatches episodes: penalties the soft loss caps) ...
-    res = _solve(prob, u, lo, hi, xs, opts)
-    # ... then plain least squares to the minimum: the robust round stops on xtol where its
-    # trust region collapses, often well before it (d_t 0.4 % off in case 2, 3 sigma), and
-    # an interval is only worth something around the minimum itself
-    polish = dict(opts, loss='linear', ftol=1e-10, xtol=1e-10, gtol=1e-10)
-    for _ in range(POLISH_ROUNDS):
-        before = 0.5 * float(np.sum(res.fun ** 2))
-        nxt = _solve(prob, res.x, lo, hi, xs, polish)
-        if nxt.cost > before:
-            break
-        res = nxt
-        if nxt.status > 0 or nxt.cost > before * (1.0 - 1e-6):    # converged
-            break
+    res = _minimise(prob, u, lo, hi, xs, opts)
+    if _variance(res.fun, nf + 2 * len(bags)) > RETRY_S2:
+        # a misfit (the sigmas are the bag's own noise): a local minimum where later
+        # episodes, whose timing compounds every earlier error, were matched first. Again
+        # from the start, growing the horizon: the first third of each bag's episodes,
+        # two thirds, then all (case 2, seed 18: cost 203 -> 4.8)
+        v = u
+        for frac in CONTINUATION:
+            prob.horizon = prob.horizons(frac)
+            v = _solve(prob, v, lo, hi, xs, opts).x
+        prob.horizon = None
+        alt = _minimise(prob, v, lo, hi, xs, opts)
+        if alt.cost < res.cost:
+            res = alt
     res.fun = prob(res.x)
     res.jac = jacobian(prob, res.x, xs * JAC_STEP)
     if progress:
