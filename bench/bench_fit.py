@@ -29,16 +29,18 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         paths = [write_synthetic(os.path.join(d, f'b{i}'), p, T_END[args.case], seed=i)
                  for i in range(args.bags)]
-        t0 = time.perf_counter()
+        load0 = os.getloadavg()[0]
+        t0, c0 = time.perf_counter(), time.process_time()
         r = fit.fit(start_params(p), list(FREE), paths, xi0_grid=0, progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        load1 = os.getloadavg()[0]
     runs = r['model_runs']
     print(f'{args.case}, {args.bags} bags of {T_END[args.case]:g} s, free {",".join(FREE)}, '
-          f'{os.cpu_count()} cores')
-    print('| bags | residuals | unknowns | model runs | wall [s] | per bag-run [ms] |')
-    print('|---|---|---|---|---|---|')
+          f'{os.cpu_count()} cores, load average {load0:.1f} before, {load1:.1f} after')
+    print('| bags | residuals | unknowns | model runs | wall [s] | CPU [s] | per bag-run [ms] |')
+    print('|---|---|---|---|---|---|---|')
     print(f'| {args.bags} | {r["residuals"]} | {r["unknowns"]} | {runs} | {wall:.1f} | '
-          f'{1e3 * wall / (runs * args.bags):.1f} |')
+          f'{cpu:.1f} | {1e3 * cpu / (runs * args.bags):.1f} |')
     for n, v in r['free'].items():
         lo, hi = v['ci95']
         print(f'  {n}: {v["value"]:.5g} (truth {getattr(p, n):.5g}) [{lo:.4g}, {hi:.4g}]'
