@@ -3,9 +3,12 @@ Synthetic rig bags: the exact model at 1 kHz from known parameters, noisy encode
 
     python tools/synth_rig.py config/case1.yaml out/rig1 [--t-end 0.3] [--seed 0]
         [--noise-x 1e-6] [--step-x 1e-6] [--noise-v 1e-3] [--step-th 9.59e-5] [--noise-w 0.02]
+        [--joint-commands]
 
 Writes what sim_node records of a rig's signals (joint_states, actuator_force) without DDS,
-and synth.json with the truth.  `dogclutch fit` then fits it back.
+and synth.json with the truth.  With --joint-commands the commands are joint_commands
+(F_act and the file's T_s, T_g) instead of actuator_force.  `dogclutch fit` then fits it
+back.
 """
 import argparse
 import sys
@@ -28,6 +31,8 @@ def main(argv=None):
         flag = f'--step-{flag}' if name.endswith('_step') else f'--noise-{flag}'
         ap.add_argument(flag, dest=name, type=float, default=getattr(d, name),
                         help=f'[{unit}] (default {getattr(d, name):.3g})')
+    ap.add_argument('--joint-commands', action='store_true',
+                    help='record joint_commands (F_act, T_s, T_g) instead of actuator_force')
     a = ap.parse_args(argv)
     try:
         p = from_values(load_file(a.params))
@@ -38,7 +43,7 @@ def main(argv=None):
         t_end = p.t_end if a.t_end is None else a.t_end
         if not t_end > 0:
             raise ParameterError(f'--t-end {t_end:g} s must be > 0')
-        print(write_synthetic(a.out, p, t_end, noise, a.seed))
+        print(write_synthetic(a.out, p, t_end, noise, a.seed, commands=a.joint_commands))
     except (ParameterError, BagError, OSError) as e:
         print(f'synth_rig: error: {e}', file=sys.stderr)
         return 2
