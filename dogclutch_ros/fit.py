@@ -403,6 +403,9 @@ def report(prob, res, wall):
                           spec.hi if spec.hi is not None else math.inf)
         else:
             lo95, hi95 = f.from_u(u - Z95 * sd), f.from_u(u + Z95 * sd)
+            # within the table's range (a linear d's interval would reach below 0)
+            lo95 = max(lo95, spec.lo) if spec.lo is not None else lo95
+            hi95 = min(hi95, spec.hi) if spec.hi is not None else hi95
         params[f.name] = {'value': val, 'start': getattr(prob.p0, f.name), 'unit': spec.unit,
                           'std': sd * (val if f.log else 1.0), 'ci95': [lo95, hi95],
                           'identifiable': why is None, 'reason': why}
