@@ -35,7 +35,9 @@ from .core.simulator import Simulator, ZenoError
 PENALTY = 10.0          # residual of a feature the model does not produce (in sigmas)
 Z95 = 1.959964          # two-sided 95 % normal quantile
 SINGULAR = 1e-6         # singular value / largest below this: a direction the data lack
-FITTABLE = ('k', 'd', 'mu', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
+# mu_flank where the core has flank friction (docs/model.md, decision 8)
+FITTABLE = tuple(n for n in ('k', 'd', 'mu', 'mu_flank', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
+                 if n in SPEC)
 POLISH_ROUNDS = 3       # plain least-squares rounds after the robust one, at most
 AX_JUMPS = slice(3, 5)  # the shaft-speed jumps among fe.AX_COLS
 JAC_STEP = 1e-3         # the intervals' Jacobian steps, in x_scale units (1e-4 relative)

@@ -155,3 +155,18 @@ def test_torques_asked_from_a_bag_without_them_is_a_bag_error(tmp_path):
     with pytest.raises(BagError, match='no /joint_commands with sleeve or gear efforts'):
         rig.load(bag, 'commands')
     assert rig.load(bag, 'efforts').T_s is not None       # sim_node's contact torques
+
+
+@pytest.mark.skipif('mu_flank' not in SPEC, reason='a core without flank friction')
+def test_flank_friction_is_fitted_from_the_same_features(tmp_path):
+    """mu_flank slows the sliding sleeve in each side contact: it shows in the axial samples."""
+    from conftest import case_params
+    from dogclutch_ros import fit
+    p = case_params('case2', mu_flank=0.05)
+    for seed in range(3):
+        bag = write_synthetic(str(tmp_path / f'rig{seed}'), p, 0.12, seed=seed)
+        start = p.replace(d_t=p.d_t / 1.1, mu_flank=0.055, xi0=p.xi0 + 0.1 * math.pi / 180)
+        r = fit.fit(start, ['d_t', 'mu_flank'], [bag], xi0_grid=0, progress=False)
+        v = r['free']['mu_flank']
+        assert v['identifiable'] and covered(p, r, 'mu_flank'), (seed, v)
+        assert v['ci95'][1] - v['ci95'][0] < 0.3 * p.mu_flank
