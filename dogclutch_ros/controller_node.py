@@ -26,7 +26,7 @@ from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
 from .core.params import check_value, NODE_SPEC, pitch
 from .lockstep import AXIAL
-from .sim_node import EVENT_QOS, STATE_QOS
+from .sim_node import LATEST_QOS, STATE_QOS
 
 PARAMS = (
     ('mode', 'constant', f'force law: {", ".join(MODES)}'),
@@ -74,7 +74,7 @@ class ControllerNode(Node):
             self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
             self.create_timer(1.0 / g['rate_hz'], self._on_timer)    # ROS time (use_sim_time)
         self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
-                                 EVENT_QOS)
+                                 LATEST_QOS)
         self._start = g['start_sim']
         # A paused plant publishes no /clock, so the start handshake runs on the wall clock.
         self._start_timer = self.create_timer(

@@ -134,10 +134,9 @@ def publish(path, rate, delay=2.0):
 
     import rclpy
     from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
-    from .sim_node import _stamp
+    from .sim_node import _stamp, EVENT_QOS, LATEST_QOS
     msgs = sorted(read_messages(path, raw=True), key=lambda m: m[2])
     rclpy.init()
     node = rclpy.create_node('dogclutch_replay')
@@ -148,9 +147,8 @@ def publish(path, rate, delay=2.0):
         if topic not in pubs:
             pkg, _, name = typ.split('/')
             cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
-            event = _topic(topic) in ('/location', '/guard', '/stage')
-            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL) if event else 10
+            qos = {'/location': LATEST_QOS, '/stage': LATEST_QOS,
+                   '/guard': EVENT_QOS}.get(_topic(topic), 10)
             pubs[topic] = node.create_publisher(cls, topic, qos)
     everyone = list(pubs.items()) + [('/clock', clock)]
     end = time.monotonic() + delay

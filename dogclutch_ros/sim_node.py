@@ -43,8 +43,11 @@ from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command, JOINTS
 from .report import StreamSummary
 
-EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# location and stage are current state: a late subscriber gets exactly the latest value.
+# guard is the stream of transitions: each one delivered, none replayed to a late joiner.
+LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 STATE_QOS = QoSProfile(depth=10)
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
@@ -108,9 +111,9 @@ class SimNode(Node):
                                 ('contact_torque', Float64, STATE_QOS),
                                 ('contact_force_peak', Float64, STATE_QOS),
                                 ('contact_torque_peak', Float64, STATE_QOS),
-                                ('location', UInt8, EVENT_QOS),
+                                ('location', UInt8, LATEST_QOS),
                                 ('guard', UInt8, EVENT_QOS),
-                                ('stage', UInt8, EVENT_QOS),
+                                ('stage', UInt8, LATEST_QOS),
                                 ('/diagnostics', DiagnosticArray, STATE_QOS)):
             self._pubs[topic] = (self.create_publisher(typ, topic, qos),
                                  self._bag_topic(topic, typ, qos))

@@ -98,20 +98,19 @@ class Probe:
     def __init__(self, name='probe'):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64, UInt8
         self.node = rclpy.create_node(name)
-        ev = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        from dogclutch_ros.sim_node import EVENT_QOS, LATEST_QOS
         self.msgs = {k: [] for k in ('joint_states', 'location', 'guard', 'stage', 'clock',
                                      'diagnostics', 'dw')}
         sub = self.node.create_subscription
         sub(JointState, 'joint_states', lambda m: self.msgs['joint_states'].append(m), 1000)
         sub(Float64, 'dw', lambda m: self.msgs['dw'].append(m.data), 1000)
-        for k in ('location', 'guard', 'stage'):
-            sub(UInt8, k, lambda m, k=k: self.msgs[k].append(m.data), ev)
+        self.subs = {k: sub(UInt8, k, lambda m, k=k: self.msgs[k].append(m.data), q)
+                     for k, q in (('location', LATEST_QOS), ('guard', EVENT_QOS),
+                                  ('stage', LATEST_QOS))}
         sub(Clock, '/clock', lambda m: self.msgs['clock'].append(m.clock), 1000)
         sub(DiagnosticArray, '/diagnostics', lambda m: self.msgs['diagnostics'].append(m), 10)
         self.force = self.node.create_publisher(Float64, 'actuator_force', 10)

@@ -34,8 +34,9 @@ def start_when_connected(probe, proc):
     n = probe.node
     spin_until(n, lambda: all(n.count_publishers(t) for t in (
         '/guard', '/location', '/joint_states', '/clock')), proc=proc)
-    spin_until(n, lambda: n.count_subscribers('/guard') >= 1 and
-               probe.msgs['guard'][:1] == [0], proc=proc)
+    # the latched location is in, and the (volatile) guard stream is matched
+    spin_until(n, lambda: probe.msgs['location'][:1] == [1] and
+               probe.subs['guard'].get_publisher_count() >= 1, proc=proc)
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
 
 
@@ -68,7 +69,7 @@ def test_case2_engages_as_offline(probe, procs, tmp_path):
     # topics have no order between them: wait for the last message of each
     spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
                probe.msgs['location'][-1:] == [4], proc=None)
-    assert probe.msgs['guard'][1:] == [t.guard for t in offline]
+    assert probe.msgs['guard'] == [t.guard for t in offline]    # every transition, live
     live = [(t, m.data) for topic, _, t, m in read_messages(bag) if topic == '/guard']
     assert [g for _, g in live[1:]] == [t.guard for t in offline]
     for (t_ns, _), tr in zip(live[1:], offline):
@@ -134,6 +135,27 @@ def test_stage_latched_at_start_and_again_after_reset(ros, procs):
     spin_until(late.node, lambda: late.msgs['stage'][-1:] == [1], proc=proc)
     assert late.msgs['location'][-1] in (1, 2)
     late.destroy()
+
+
+def test_a_late_subscriber_gets_exactly_the_current_location_and_stage(ros, procs):
+    """location and stage are latest values (depth 1): no history, however many changed."""
+    proc = procs(idle_force=150.0, real_time_factor=0.0, start_paused=True)
+    early = Probe('early')
+    start_when_connected(early, proc)                    # engages, then steps on
+    spin_until(early.node, lambda: early.msgs['location'][-1:] == [4] and
+               early.msgs['stage'][-1:] == [4], proc=proc, timeout=60)
+    assert len(early.msgs['location']) > 1                   # it went through other values
+    early.destroy()
+    late = Probe('late')
+    try:
+        spin_until(late.node, lambda: late.msgs['location'] and late.msgs['stage'], proc=proc)
+        n = len(late.msgs['joint_states'])
+        # a history would arrive with the match, before these later states
+        spin_until(late.node, lambda: len(late.msgs['joint_states']) > n + 50, proc=proc)
+        assert late.msgs['location'] == [4] and late.msgs['stage'] == [4]
+        assert late.msgs['guard'] == []                      # the transitions are not replayed
+    finally:
+        late.destroy()
 
 
 def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path):
