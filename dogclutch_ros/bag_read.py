@@ -425,7 +425,9 @@ class _Scan:
             self.damaged(f'messages on {topic} do not decode ({why})', (t0, t1))
         if self.r.corrupt:
             return
-        if self.stats is not None and self.stats != self.counts:
+        # the writer counts every channel, also those without a message (no commands)
+        if self.stats is not None and \
+                {c: n for c, n in self.stats.items() if n} != self.counts:
             self.damaged('the summary counts other messages than the chunks hold', lost=False)
         if self.chunk_index is not None and self.chunk_index != self.chunks:
             self.damaged('the chunk index lists other chunks than the file holds', lost=False)
