@@ -24,7 +24,9 @@ rosutil.isolate()
 import rclpy  # noqa: E402, I100
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
+from std_msgs.msg import Float64  # noqa: E402, I100
+
+from dogclutch_ros.interface import I_AXIAL, JOINT_STATES  # noqa: E402, I100
 
 
 def cpu_seconds(pid):
@@ -48,10 +50,10 @@ def run(rate, seconds, log_dir, prefix=()):
     def on_state(m):
         now = time.perf_counter()
         arrivals.append(now)
-        t = sent.pop(round(m.effort[0], 6), None)
+        t = sent.pop(round(m.effort[I_AXIAL], 6), None)
         if t is not None:
             lat.append(now - t)
-    node.create_subscription(JointState, 'joint_states', on_state, 100)
+    node.create_subscription(JointState, JOINT_STATES.name, on_state, 100)
     i = [0]
 
     def command():

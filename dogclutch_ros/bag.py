@@ -30,7 +30,6 @@ import zstandard
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
                'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
 _SEP = '=' * 80
-_FOREVER = {'sec': 9223372036, 'nsec': 854775807}
 
 
 class BagError(Exception):
@@ -75,16 +74,6 @@ def definition(type_name):
             parts = typ.split('/')
             todo.append((parts[0], parts[-1]) if len(parts) > 1 else (pkg, parts[0]))
     return '\n'.join(out) + '\n'
-
-
-def qos_profile(reliable=True, transient_local=False, depth=10):
-    """Return a rosbag2 (format 9) offered QoS profile as a dict."""
-    return {'history': 'keep_last', 'depth': depth,
-            'reliability': 'reliable' if reliable else 'best_effort',
-            'durability': 'transient_local' if transient_local else 'volatile',
-            'deadline': dict(_FOREVER), 'lifespan': dict(_FOREVER),
-            'liveliness': 'automatic', 'liveliness_lease_duration': dict(_FOREVER),
-            'avoid_ros_namespace_conventions': False}
 
 
 _MAGIC = b'\x89MCAP0\r\n'

@@ -18,15 +18,14 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, UInt8
+from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
-from . import ros_args
+from . import interface as ifc, ros_args
 from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
 from .core.params import check_value, NODE_SPEC, pitch
-from .lockstep import AXIAL
-from .sim_node import LATEST_QOS, STATE_QOS
+from .interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE
 
 PARAMS = (
     ('mode', 'constant', f'force law: {", ".join(MODES)}'),
@@ -66,15 +65,13 @@ class ControllerNode(Node):
         self.loc = 1
         self.phi = plant['phi']
         self.lockstep = g['lockstep']
-        if self.lockstep:
-            self.pub = self.create_publisher(JointState, 'joint_commands', STATE_QOS)
-            self.create_subscription(JointState, 'joint_states', self._answer, STATE_QOS)
-        else:
-            self.pub = self.create_publisher(Float64, 'actuator_force', STATE_QOS)
-            self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+        cmd, on_state = (ifc.JOINT_COMMANDS, self._answer) if self.lockstep else \
+            (ifc.ACTUATOR_FORCE, self._on_state)
+        self.pub = cmd.publisher(self)
+        ifc.JOINT_STATES.subscription(self, on_state)
+        if not self.lockstep:
             self.create_timer(1.0 / g['rate_hz'], self._on_timer)    # ROS time (use_sim_time)
-        self.create_subscription(UInt8, 'location', lambda m: setattr(self, 'loc', m.data),
-                                 LATEST_QOS)
+        ifc.LOCATION.subscription(self, lambda m: setattr(self, 'loc', m.data))
         self._start = g['start_sim']
         # A paused plant publishes no /clock, so the start handshake runs on the wall clock.
         self._start_timer = self.create_timer(
@@ -118,9 +115,10 @@ class ControllerNode(Node):
         """Force [N] the law gives for the joint_states message ``s``."""
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-        xi_w = wrap(s.position[2] - s.position[1], self.phi)
-        dw = s.velocity[2] - s.velocity[1]
-        return float(self.law.force(t, s.position[0], s.velocity[0], xi_w, dw, self.loc))
+        xi_w = wrap(s.position[I_GEAR] - s.position[I_SLEEVE], self.phi)
+        dw = s.velocity[I_GEAR] - s.velocity[I_SLEEVE]
+        return float(self.law.force(t, s.position[I_AXIAL], s.velocity[I_AXIAL], xi_w, dw,
+                                    self.loc))
 
     def _on_timer(self):
         if self.state is not None:
@@ -131,7 +129,8 @@ class ControllerNode(Node):
         self.pub.publish(JointState(header=s.header, name=[AXIAL], effort=[self._force(s)]))
 
     def _call_async_unpause(self):
-        cli = self.create_client(SetBool, f'/{self.get_parameter("sim_node").value}/pause')
+        cli = self.create_client(SetBool,
+                                 f'/{self.get_parameter("sim_node").value}/{ifc.PAUSE.name}')
         cli.call_async(SetBool.Request(data=False))
 
 

@@ -9,8 +9,7 @@ joint_states message the controller computed it from.
 from dataclasses import dataclass
 import math
 
-AXIAL, SLEEVE, GEAR = 'sleeve_axial', 'sleeve', 'gear'
-JOINTS = [AXIAL, SLEEVE, GEAR]             # the joint_states names, in this order
+from .interface import AXIAL, GEAR, JOINTS, SLEEVE
 
 
 @dataclass(frozen=True)

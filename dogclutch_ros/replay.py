@@ -4,22 +4,13 @@ import os
 import sys
 import time
 
-from . import report
+from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
+from .interface import I_AXIAL, I_GEAR, I_SLEEVE
 
-EXPECTED = {'/joint_states': 'sensor_msgs/msg/JointState', '/location': 'std_msgs/msg/UInt8',
-            '/guard': 'std_msgs/msg/UInt8', '/xi_wrapped': 'std_msgs/msg/Float64',
-            '/dw': 'std_msgs/msg/Float64', '/contact_force': 'std_msgs/msg/Float64',
-            '/contact_torque': 'std_msgs/msg/Float64', '/stage': 'std_msgs/msg/UInt8',
-            '/contact_force_peak': 'std_msgs/msg/Float64',
-            '/contact_torque_peak': 'std_msgs/msg/Float64'}
-REQUIRED = ('/joint_states', '/location', '/guard')
-
-
-def _topic(name):
-    """Match topics recorded in a namespace (``/ns/joint_states``) by their last part."""
-    return '/' + name.rsplit('/', 1)[-1]
+READ = ifc.STATE + ifc.CHANGES                      # what a summary is made of
+REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
 
 
 def load(path):
@@ -31,37 +22,35 @@ def load(path):
     bag = BagReader(path)
     summ = report.StreamSummary()
     rows, seen, wrong = [], {}, None
-    state = {'location': 1, 'guard': 0, 'stage': 1}
     pending = None
 
     def flush(p):
         js = p['js']
         th = list(js.position) + [0.0] * 3
         w = list(js.velocity) + [0.0] * 3
-        rows.append((p['t'], th[0], w[0], th[1], w[1], th[2], w[2], p.get('/xi_wrapped', 0.0),
-                     p.get('/dw', 0.0), list(js.effort)[0] if js.effort else 0.0,
-                     p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
-                     state['location'], state['guard'], state['stage'],
-                     p.get('/contact_force_peak', 0.0), p.get('/contact_torque_peak', 0.0)))
+        rows.append((p['t'], th[I_AXIAL], w[I_AXIAL], th[I_SLEEVE], w[I_SLEEVE], th[I_GEAR],
+                     w[I_GEAR], p.get(ifc.XI_WRAPPED, 0.0), p.get(ifc.DW, 0.0),
+                     list(js.effort)[I_AXIAL] if js.effort else 0.0,
+                     p.get(ifc.CONTACT_FORCE, 0.0), p.get(ifc.CONTACT_TORQUE, 0.0),
+                     state[ifc.LOCATION], state[ifc.GUARD], state[ifc.STAGE],
+                     p.get(ifc.CONTACT_FORCE_PEAK, 0.0), p.get(ifc.CONTACT_TORQUE_PEAK, 0.0)))
+    state = {ifc.LOCATION: 1, ifc.GUARD: 0, ifc.STAGE: 1}
     for topic, typ, t_ns, msg in bag.messages():
-        key = _topic(topic)
-        want = EXPECTED.get(key)
-        if want is None:
+        key = ifc.recorded(topic)          # recorded in a namespace: by its last part
+        if key not in READ:
             continue
-        if typ != want:
-            wrong = wrong or f'topic {topic} has type {typ}, expected {want}'
+        if typ != key.type_name:
+            wrong = wrong or f'topic {topic} has type {typ}, expected {key.type_name}'
             continue
         seen[key] = True
         t = t_ns * 1e-9
-        if key == '/location':
-            summ.location(t, msg.data)
-            state['location'] = msg.data
-        elif key == '/guard':
-            summ.guard(t, msg.data)
-            state['guard'] = msg.data
-        elif key == '/stage':
-            state['stage'] = msg.data
-        elif key == '/joint_states':
+        if key in state:
+            state[key] = msg.data
+            if key == ifc.LOCATION:
+                summ.location(t, msg.data)
+            elif key == ifc.GUARD:
+                summ.guard(t, msg.data)
+        elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
             pending = {'t': t, 'js': msg}
@@ -69,12 +58,12 @@ def load(path):
         else:
             if pending is not None and abs(pending['t'] - t) < 1e-12:
                 pending[key] = msg.data
-            summ.sample(t, F_c=msg.data if key == '/contact_force_peak' else None,
-                        T_c=msg.data if key == '/contact_torque_peak' else None,
-                        dw=msg.data if key == '/dw' else None)
+            summ.sample(t, F_c=msg.data if key == ifc.CONTACT_FORCE_PEAK else None,
+                        T_c=msg.data if key == ifc.CONTACT_TORQUE_PEAK else None,
+                        dw=msg.data if key == ifc.DW else None)
     if pending is not None:
         flush(pending)
-    missing = [t for t in REQUIRED if t not in seen]
+    missing = ['/' + t.name for t in REQUIRED if t not in seen]
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
         raise BagError(wrong + damage)
@@ -112,8 +101,8 @@ def force_history(path):
     for topic, _, t_ns, msg in bag.messages():
         t = t_ns * 1e-9
         # a lockstep recording starts with the state at t = 0, the end of no tick
-        if _topic(topic) == '/joint_states' and msg.effort and t > t_prev:
-            out.append((t_prev, t, msg.effort[0]))
+        if ifc.recorded(topic) == ifc.JOINT_STATES and msg.effort and t > t_prev:
+            out.append((t_prev, t, msg.effort[I_AXIAL]))
             t_prev = t
     if bag.damage:
         raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
@@ -130,27 +119,23 @@ def publish(path, rate, delay=2.0):
     first subscriber and until all subscribers seen on the graph are matched, so listeners
     started first get everything; with nobody listening it starts after ``delay``.
     """
-    import importlib
-
     import rclpy
     from rclpy.duration import Duration
     from rosgraph_msgs.msg import Clock
 
-    from .sim_node import _stamp, EVENT_QOS, LATEST_QOS
+    from .sim_node import _stamp
     msgs = sorted(read_messages(path, raw=True), key=lambda m: m[2])
     rclpy.init()
     node = rclpy.create_node('dogclutch_replay')
     pubs = {}
-    clock = node.create_publisher(Clock, '/clock', 100)
+    clock = ifc.CLOCK.publisher(node)
     t_clock = None
     for topic, typ, _, _ in msgs:
         if topic not in pubs:
-            pkg, _, name = typ.split('/')
-            cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
-            qos = {'/location': LATEST_QOS, '/stage': LATEST_QOS,
-                   '/guard': EVENT_QOS}.get(_topic(topic), 10)
-            pubs[topic] = node.create_publisher(cls, topic, qos)
-    everyone = list(pubs.items()) + [('/clock', clock)]
+            known = ifc.recorded(topic)
+            qos = known.qos if known else ifc.SAMPLES            # as sim_node offered it
+            pubs[topic] = ifc.Topic(topic, typ, qos).publisher(node)
+    everyone = list(pubs.items()) + [(ifc.CLOCK.name, clock)]
     end = time.monotonic() + delay
 
     def matched():
@@ -170,7 +155,7 @@ def publish(path, rate, delay=2.0):
                 t_clock = t_ns
             pubs[topic].publish(data)
         for topic, pub in everyone:                  # let the last messages arrive
-            if _topic(topic) in ('/location', '/guard', '/stage', '/clock'):
+            if ifc.recorded(topic) in ifc.CHANGES + (ifc.CLOCK,):
                 pub.wait_for_all_acked(Duration(seconds=1.0))
     finally:
         node.destroy_node()

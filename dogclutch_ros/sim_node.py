@@ -26,7 +26,6 @@ from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -35,20 +34,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
-from . import ros_args
-from .bag import BagError, BagWriter, qos_profile
+from . import interface as ifc, ros_args
+from .bag import BagError, BagWriter
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
-from .lockstep import Command, CommandError, force_command, Gate, joint_command, JOINTS
+from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .report import StreamSummary
 
-# location and stage are current state: a late subscriber gets exactly the latest value.
-# guard is the stream of transitions: each one delivered, none replayed to a late joiner.
-LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-STATE_QOS = QoSProfile(depth=10)
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
 TICK_SAMPLES = 100_000       # witness samples one tick may take (Simulator.MAX_SAMPLES)
@@ -104,31 +97,19 @@ class SimNode(Node):
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         self._pubs = {}
-        for topic, typ, qos in (('joint_states', JointState, STATE_QOS),
-                                ('xi_wrapped', Float64, STATE_QOS),
-                                ('dw', Float64, STATE_QOS),
-                                ('contact_force', Float64, STATE_QOS),
-                                ('contact_torque', Float64, STATE_QOS),
-                                ('contact_force_peak', Float64, STATE_QOS),
-                                ('contact_torque_peak', Float64, STATE_QOS),
-                                ('location', UInt8, LATEST_QOS),
-                                ('guard', UInt8, EVENT_QOS),
-                                ('stage', UInt8, LATEST_QOS),
-                                ('/diagnostics', DiagnosticArray, STATE_QOS)):
-            self._pubs[topic] = (self.create_publisher(typ, topic, qos),
-                                 self._bag_topic(topic, typ, qos))
-        self._clock_pub = self.create_publisher(ClockMsg, '/clock', STATE_QOS) \
-            if self.cfg['publish_clock'] else None
-        self._cmd_cid = self._bag_topic('actuator_force', Float64, STATE_QOS)
-        self._jcmd_cid = self._bag_topic('joint_commands', JointState, STATE_QOS)
-        self.create_subscription(Float64, 'actuator_force', self._on_command, STATE_QOS)
-        self.create_subscription(JointState, 'joint_commands', self._on_joint_command,
-                                 STATE_QOS)
-        self.create_service(Trigger, '~/reset', self._on_reset)
-        self.create_service(SetBool, '~/pause', self._on_pause)
+        for t in ifc.STATE + ifc.CHANGES + (ifc.DIAGNOSTICS,):
+            self._pubs[t] = (t.publisher(self), self._bag_topic(t))
+        self._clock_pub = ifc.CLOCK.publisher(self) if self.cfg['publish_clock'] else None
+        self._cmd_cid = self._bag_topic(ifc.ACTUATOR_FORCE)
+        self._jcmd_cid = self._bag_topic(ifc.JOINT_COMMANDS)
+        for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
+                      (ifc.JOINT_COMMANDS, self._on_joint_command)):
+            t.subscription(self, cb)
+        self.create_service(Trigger, '~/' + ifc.RESET.name, self._on_reset)
+        self.create_service(SetBool, '~/' + ifc.PAUSE.name, self._on_pause)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.paused = self.cfg['start_paused']
-        self._js = JointState(name=JOINTS)
+        self._js = JointState(name=list(ifc.JOINTS))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self._period(), self._on_timer, clock=steady,
                                         autostart=not self.paused)
@@ -142,14 +123,11 @@ class SimNode(Node):
             (f', recording to {self.bag.path}' if self.bag else ''))
 
     # --- parameters and services ---------------------------------------------------------
-    def _bag_topic(self, topic, typ, qos):
+    def _bag_topic(self, topic):
         if self.bag is None:
             return None
-        name = topic if topic.startswith('/') else self.resolve_topic_name(topic)
-        t = typ.__module__.split('.')[0] + '/msg/' + typ.__name__
-        return self.bag.add_topic(name, t, qos_profile(
-            qos.reliability == ReliabilityPolicy.RELIABLE,
-            qos.durability == DurabilityPolicy.TRANSIENT_LOCAL, qos.depth))
+        return self.bag.add_topic(self.resolve_topic_name(topic.name), topic.type_name,
+                                  topic.qos.rosbag2())
 
     def _on_set_parameters(self, params):
         model = {s.name: self.get_parameter(s.name).value for s in MODEL}
@@ -319,7 +297,7 @@ class SimNode(Node):
         now = time.monotonic()
         gate = self._gate
         if gate.awaiting is None:         # the state of tick k goes out before it is answered
-            if self._pubs['joint_states'][0].get_subscription_count() == 0:
+            if self._pubs[ifc.JOINT_STATES][0].get_subscription_count() == 0:
                 return                    # no controller yet: it would miss tick k
             self._publish_state(self.sim.state, self._inputs())
             gate.published(self._js_ns, now)
@@ -349,7 +327,7 @@ class SimNode(Node):
             return
         for ev in self.sim.step_events:                  # in the order they happened
             if isinstance(ev, StageChange):
-                self._pub('stage', UInt8(data=ev.stage), ev.t)
+                self._pub(ifc.STAGE, UInt8(data=ev.stage), ev.t)
             else:
                 self._guard = ev.guard
                 self._publish_events(ev.dst, ev.t)
@@ -385,12 +363,12 @@ class SimNode(Node):
         """Location, guard and stage of a (re)started engagement (latched topics)."""
         self._publish_events(ha.L1)
         s = self.sim.state
-        self._pub('stage', UInt8(data=ha.stage(s, self.p)), s.t)
+        self._pub(ifc.STAGE, UInt8(data=ha.stage(s, self.p)), s.t)
 
     def _publish_events(self, loc, t=None):
         t = self.sim.state.t if t is None else t
-        self._pub('location', UInt8(data=loc), t)
-        self._pub('guard', UInt8(data=self._guard), t)
+        self._pub(ifc.LOCATION, UInt8(data=loc), t)
+        self._pub(ifc.GUARD, UInt8(data=self._guard), t)
         self.summary.location(t, loc)
         self.summary.guard(t, self._guard)
 
@@ -403,17 +381,17 @@ class SimNode(Node):
         js = self._js
         js.header.stamp = _stamp(t)
         self._js_ns = int(round(t * 1e9))
-        js.position = [s.x, th_s, th_g]
+        js.position = [s.x, th_s, th_g]                  # in the order of ifc.JOINTS
         js.velocity = [s.v, w_s, w_g]
         js.effort = [u.F, T_s, -T_s]
-        self._pub('joint_states', js, t)
-        self._pub('xi_wrapped', Float64(data=ha.wrap(s.xi, p.phi)), t)
-        self._pub('dw', Float64(data=s.dw), t)
-        self._pub('contact_force', Float64(data=F_c), t)
-        self._pub('contact_torque', Float64(data=T_c), t)
+        self._pub(ifc.JOINT_STATES, js, t)
+        self._pub(ifc.XI_WRAPPED, Float64(data=ha.wrap(s.xi, p.phi)), t)
+        self._pub(ifc.DW, Float64(data=s.dw), t)
+        self._pub(ifc.CONTACT_FORCE, Float64(data=F_c), t)
+        self._pub(ifc.CONTACT_TORQUE, Float64(data=T_c), t)
         sim = self.sim
-        self._pub('contact_force_peak', Float64(data=sim.step_peak_F), t)
-        self._pub('contact_torque_peak', Float64(data=sim.step_peak_T), t)
+        self._pub(ifc.CONTACT_FORCE_PEAK, Float64(data=sim.step_peak_F), t)
+        self._pub(ifc.CONTACT_TORQUE_PEAK, Float64(data=sim.step_peak_T), t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
         if self._clock_pub is not None:
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
@@ -460,7 +438,7 @@ class SimNode(Node):
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = _stamp(self.sim.state.t)
-        self._pub('/diagnostics', arr, self.sim.state.t)
+        self._pub(ifc.DIAGNOSTICS, arr, self.sim.state.t)
         st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
 
     def close(self):
@@ -474,8 +452,8 @@ class SimNode(Node):
             except OSError as e:                         # the disk that filled up, say
                 raise BagError(f'cannot write {path}: {e.strerror}') from None
         if self.context.ok() and not self._stop_requested:   # a signal wants out now
-            for topic in ('location', 'guard', 'stage'):
-                self._pubs[topic][0].wait_for_all_acked(Duration(seconds=1.0))
+            for t in ifc.CHANGES:
+                self._pubs[t][0].wait_for_all_acked(Duration(seconds=1.0))
 
 
 def spin(node):

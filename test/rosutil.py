@@ -96,28 +96,27 @@ class Probe:
     """A test node that listens to everything sim_node publishes and can command it."""
 
     def __init__(self, name='probe'):
-        from diagnostic_msgs.msg import DiagnosticArray
+        import dataclasses
+
+        from dogclutch_ros import interface as ifc
         import rclpy
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64, UInt8
         self.node = rclpy.create_node(name)
-        from dogclutch_ros.sim_node import EVENT_QOS, LATEST_QOS
         self.msgs = {k: [] for k in ('joint_states', 'location', 'guard', 'stage', 'clock',
                                      'diagnostics', 'dw')}
-        sub = self.node.create_subscription
-        sub(JointState, 'joint_states', lambda m: self.msgs['joint_states'].append(m), 1000)
-        sub(Float64, 'dw', lambda m: self.msgs['dw'].append(m.data), 1000)
-        self.subs = {k: sub(UInt8, k, lambda m, k=k: self.msgs[k].append(m.data), q)
-                     for k, q in (('location', LATEST_QOS), ('guard', EVENT_QOS),
-                                  ('stage', LATEST_QOS))}
-        sub(Clock, '/clock', lambda m: self.msgs['clock'].append(m.clock), 1000)
-        sub(DiagnosticArray, '/diagnostics', lambda m: self.msgs['diagnostics'].append(m), 10)
-        self.force = self.node.create_publisher(Float64, 'actuator_force', 10)
+
+        def sub(topic, cb, depth=None):       # sim_node's QoS; deeper where it floods
+            return topic.subscription(self.node, cb, depth and dataclasses.replace(
+                topic.qos, depth=depth))
+        sub(ifc.JOINT_STATES, self.msgs['joint_states'].append, 1000)
+        sub(ifc.DW, lambda m: self.msgs['dw'].append(m.data), 1000)
+        self.subs = {t.name: sub(t, lambda m, k=t.name: self.msgs[k].append(m.data))
+                     for t in ifc.CHANGES}
+        sub(ifc.CLOCK, lambda m: self.msgs['clock'].append(m.clock), 1000)
+        sub(ifc.DIAGNOSTICS, self.msgs['diagnostics'].append)
+        self.force = ifc.ACTUATOR_FORCE.publisher(self.node)
 
     def send(self, F):
-        from std_msgs.msg import Float64
-        self.force.publish(Float64(data=F))
+        self.force.publish(self.force.msg_type(data=F))
 
     def diag(self, key):
         """Value of ``key`` in the newest diagnostics message (None before any)."""

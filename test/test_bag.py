@@ -1,8 +1,9 @@
 """The bag writer and reader without ROS: format, crash tolerance, errors."""
 import errno
 
-from dogclutch_ros.bag import BagError, BagWriter, definition, qos_profile
+from dogclutch_ros.bag import BagError, BagWriter, definition
 from dogclutch_ros.bag_read import read_messages
+from dogclutch_ros.interface import QoS
 import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
@@ -10,7 +11,7 @@ from std_msgs.msg import Float64
 
 def _bag(tmp_path, n=2500):
     w = BagWriter(str(tmp_path / 'b'))
-    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
     for i in range(n):
         assert w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
     return w
@@ -31,7 +32,7 @@ def test_round_trip_and_metadata(tmp_path):
 
 def test_truncated_file_gives_what_was_flushed(tmp_path):
     w = BagWriter(str(tmp_path / 'b'))
-    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
     for i in range(50):
         w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
         w.sync()                                            # a chunk per message
@@ -102,7 +103,7 @@ def test_disk_work_runs_on_the_writer_thread(tmp_path, monkeypatch):
     monkeypatch.setattr(bag.os, 'fsync', spy(bag.os.fsync))
     monkeypatch.setattr(zstandard, 'compress', spy(zstandard.compress))
     w = BagWriter(str(tmp_path / 'b'))
-    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
     for i in range(100):
         assert w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
         w.sync()                                            # a chunk at every message
@@ -115,8 +116,8 @@ def _crashed(tmp_path, chunks=4, per_chunk=100):
     """Write a bag of ``chunks`` whole chunks, not closed (as after SIGKILL); return its writer."""
     from sensor_msgs.msg import JointState
     w = BagWriter(str(tmp_path / 'b'))
-    cx = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
-    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos_profile(depth=7))
+    cx = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
+    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', QoS(depth=7).rosbag2())
     ends = []
     for c in range(chunks):
         for i in range(c * per_chunk, (c + 1) * per_chunk):
@@ -198,8 +199,8 @@ def test_repair_drops_a_corrupt_chunk_and_what_follows(tmp_path):
 
 def test_closed_bag_reads_everywhere(tmp_path):
     w = BagWriter(str(tmp_path / 'b'))
-    cx = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
-    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', qos_profile())
+    cx = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
+    cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', QoS().rosbag2())
     from sensor_msgs.msg import JointState
     for i in range(300):
         w.write(cx, serialize_message(Float64(data=float(i))), i * 1_000_000)
@@ -233,7 +234,7 @@ def test_a_stalled_disk_delays_the_writer_but_never_the_caller(tmp_path, monkeyp
     real = bag.os.fsync
     monkeypatch.setattr(bag.os, 'fsync', lambda fd: stall.wait() and real(fd))
     w = BagWriter(str(tmp_path / 'b'))
-    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
     for i in range(30):                                     # 30 chunks while fsync hangs
         assert w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000)
         w._hand_over(0.0)
@@ -252,7 +253,7 @@ def test_too_far_behind_stops_recording_once(tmp_path, monkeypatch):
     monkeypatch.setattr(bag.os, 'fsync', lambda fd: stall.wait() and real(fd))
     monkeypatch.setattr(BagWriter, 'BEHIND', 1000)
     w = BagWriter(str(tmp_path / 'b'))
-    cid = w.add_topic('/x', 'std_msgs/msg/Float64', qos_profile())
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
     ok = []
     for i in range(100):
         ok.append(w.write(cid, serialize_message(Float64(data=float(i))), i * 1_000_000))

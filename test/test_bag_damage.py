@@ -15,8 +15,9 @@ import subprocess
 import sys
 
 from dogclutch_ros import cli
-from dogclutch_ros.bag import BagWriter, qos_profile
+from dogclutch_ros.bag import BagWriter
 from dogclutch_ros.bag_read import BagReader
+from dogclutch_ros.interface import QoS
 from mcap.data_stream import ReadDataStream
 from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
@@ -45,7 +46,7 @@ def bags(tmp_path_factory):
         cids = {}
         for i, (topic, typ, t, data) in enumerate(msgs):
             if topic not in cids:
-                cids[topic] = w.add_topic(topic, typ, qos_profile())
+                cids[topic] = w.add_topic(topic, typ, QoS().rosbag2())
             # a chunk closes when a write finds FLUSH_PERIOD passed: every len/n messages
             w.FLUSH_PERIOD = 0.0 if n > 1 and (i + 1) % (len(msgs) // n + 1) == 0 else 1e9
             assert w.write(cids[topic], data, t)

@@ -109,12 +109,13 @@ def test_bad_outputs_refused_before_any_work(tmp_path, capsys, cmd):
 
 def _recording(path):
     """Write a minimal sim_node-like bag: two ticks and one transition."""
-    from dogclutch_ros.bag import BagWriter, qos_profile
+    from dogclutch_ros.bag import BagWriter
+    from dogclutch_ros.interface import QoS
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import UInt8
     w = BagWriter(str(path))
-    cid = {t: w.add_topic(t, ty, qos_profile()) for t, ty in (
+    cid = {t: w.add_topic(t, ty, QoS().rosbag2()) for t, ty in (
         ('/joint_states', 'sensor_msgs/msg/JointState'), ('/location', 'std_msgs/msg/UInt8'),
         ('/guard', 'std_msgs/msg/UInt8'))}
     for i in (1, 2):

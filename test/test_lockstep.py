@@ -6,9 +6,11 @@ import subprocess
 import sys
 
 from conftest import case_params
+from dogclutch_ros import interface as ifc
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
 from dogclutch_ros.core.control import closed_loop, ForceLaw
+from dogclutch_ros.interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE
 from dogclutch_ros.lockstep import Command, CommandError, joint_command
 import pytest
 import rosutil
@@ -16,9 +18,7 @@ from rosutil import Probe, spin_until
 
 rosutil.isolate()
 EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
-DETERMINED = ('/joint_states', '/joint_commands', '/location', '/guard', '/stage',
-              '/xi_wrapped', '/dw', '/contact_force', '/contact_torque',
-              '/contact_force_peak', '/contact_torque_peak')
+DETERMINED = tuple('/' + t.name for t in ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,))
 
 
 @pytest.fixture(scope='module')
@@ -85,8 +85,8 @@ def test_lockstep_recording_is_the_same_on_a_busy_machine(tmp_path):
 def answer(probe, F=150.0, **torques):
     """Answer every joint_states message once with joint_commands of its stamp."""
     from sensor_msgs.msg import JointState
-    pub = probe.node.create_publisher(JointState, 'joint_commands', 10)
-    names = ['sleeve_axial', *torques]
+    pub = probe.node.create_publisher(JointState, ifc.JOINT_COMMANDS.name, 10)
+    names = [AXIAL, *torques]
     seen = set()
 
     def on_state(m):
@@ -95,7 +95,7 @@ def answer(probe, F=150.0, **torques):
             seen.add(key)
             pub.publish(JointState(header=m.header, name=names,
                                    effort=[F, *torques.values()]))
-    probe.node.create_subscription(JointState, 'joint_states', on_state, 10)
+    probe.node.create_subscription(JointState, ifc.JOINT_STATES.name, on_state, 10)
     return pub
 
 
@@ -119,10 +119,10 @@ def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs
     js = probe.msgs['joint_states']
     assert [rosutil.stamp_s(m.header.stamp) for m in js] == \
         pytest.approx([k * 1e-3 for k in range(51)], abs=1e-12)
-    assert all(m.effort[0] == -10.0 for m in js[1:])
+    assert all(m.effort[I_AXIAL] == -10.0 for m in js[1:])
     assert proc.output().count('rejected') == 0 and probe.diag('lockstep_misses') in (None, '0')
     # the torques act from the first tick: omega_s = T_s / J_s t, omega_g = dw0 + T_g / J_g t
-    w_s, w_g = js[-1].velocity[1], js[-1].velocity[2]
+    w_s, w_g = js[-1].velocity[I_SLEEVE], js[-1].velocity[I_GEAR]
     assert w_s == pytest.approx(100.0 / 2.0 * 0.05, rel=1e-9)
     assert w_g == pytest.approx(500 * math.pi / 30 - 4.0 / 0.2 * 0.05, rel=1e-9)
 
@@ -137,7 +137,7 @@ def test_an_unanswered_tick_times_out_and_counts_a_miss(ros, procs):
         probe.destroy()
     from diagnostic_msgs.msg import DiagnosticStatus
     assert probe.msgs['diagnostics'][-1].status[0].level == DiagnosticStatus.WARN
-    assert probe.msgs['joint_states'][-1].effort[0] == 150.0          # idle_force holds
+    assert probe.msgs['joint_states'][-1].effort[I_AXIAL] == 150.0          # idle_force holds
 
 
 @pytest.mark.parametrize('efforts', [[150.0, math.nan], [150.0, 2e4], [math.inf, 0.0]])
@@ -146,7 +146,7 @@ def test_bad_joint_commands_rejected(ros, procs, efforts):
     proc = procs(max_torque=1e4)
     probe = Probe()
     try:
-        pub = probe.node.create_publisher(JointState, 'joint_commands', 10)
+        pub = probe.node.create_publisher(JointState, ifc.JOINT_COMMANDS.name, 10)
         spin_until(probe.node, lambda: pub.get_subscription_count() > 0, proc=proc)
 
         def rejected():

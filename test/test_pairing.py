@@ -5,7 +5,8 @@ import signal
 import subprocess
 import sys
 
-from dogclutch_ros.bag import BagWriter, qos_profile
+from dogclutch_ros.bag import BagWriter
+from dogclutch_ros.interface import QoS
 import pytest
 import rosutil
 
@@ -83,7 +84,7 @@ def _bag(path, topics):
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Float64
     for topic, typ in topics:
-        cid = w.add_topic(topic, typ, qos_profile())
+        cid = w.add_topic(topic, typ, QoS().rosbag2())
         if typ == 'std_msgs/msg/Float64':
             w.write(cid, serialize_message(Float64(data=1.0)), 1000)
     w.close()

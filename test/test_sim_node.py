@@ -6,6 +6,7 @@ import signal
 from conftest import case_params
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
+from dogclutch_ros.interface import I_AXIAL, JOINTS
 import pytest
 import rosutil
 from rosutil import Probe, spin_until, stamp_s
@@ -43,18 +44,18 @@ def start_when_connected(probe, proc):
 def test_state_answers_a_force_step(probe, procs):
     proc = procs()                                # idle_force 0: the sleeve rests
     spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 20, proc=proc)
-    assert probe.msgs['joint_states'][-1].position[0] == 0.0
+    assert probe.msgs['joint_states'][-1].position[I_AXIAL] == 0.0
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
     n0 = len(probe.msgs['joint_states'])
 
     def moving():
         probe.send(150.0)
         js = probe.msgs['joint_states'][n0:]
-        return js and js[-1].velocity[0] > 0.05
+        return js and js[-1].velocity[I_AXIAL] > 0.05
     spin_until(probe.node, moving, proc=proc)
     js = probe.msgs['joint_states'][-1]
-    assert js.name == ['sleeve_axial', 'sleeve', 'gear']
-    assert js.position[0] > 0.0 and js.effort[0] == 150.0
+    assert tuple(js.name) == JOINTS
+    assert js.position[I_AXIAL] > 0.0 and js.effort[I_AXIAL] == 150.0
 
 
 def test_case2_engages_as_offline(probe, procs, tmp_path):
@@ -105,12 +106,12 @@ def test_pause_and_reset(probe, procs):
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
     spin_until(probe.node, lambda: stamp_s(probe.msgs['joint_states'][-1].header.stamp) >
                t_paused + 0.01, proc=proc)
-    x_before = probe.msgs['joint_states'][-1].position[0]
+    x_before = probe.msgs['joint_states'][-1].position[I_AXIAL]
     r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
     assert r.success and 'restarted at t = ' in r.message
     n = len(probe.msgs['joint_states'])
     # the sleeve comes back to its start, and simulated time runs on (never back)
-    spin_until(probe.node, lambda: any(m.position[0] < x_before
+    spin_until(probe.node, lambda: any(m.position[I_AXIAL] < x_before
                                        for m in probe.msgs['joint_states'][n:]), proc=proc)
     stamps = [stamp_s(m.header.stamp) for m in probe.msgs['joint_states']]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
@@ -138,7 +139,7 @@ def test_stage_latched_at_start_and_again_after_reset(ros, procs):
 
 
 def test_a_late_subscriber_gets_exactly_the_current_location_and_stage(ros, procs):
-    """location and stage are latest values (depth 1): no history, however many changed."""
+    """Location and stage are latest values (depth 1): no history, however many changed."""
     proc = procs(idle_force=150.0, real_time_factor=0.0, start_paused=True)
     early = Probe('early')
     start_when_connected(early, proc)                    # engages, then steps on
@@ -176,7 +177,9 @@ def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path)
     exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
     rep = subprocess.run([exe, 'replay', str(bag), '--json'], capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
-    assert json.loads(rep.stdout) == json.loads((bag / 'summary.json').read_text())
+    out = json.loads(rep.stdout)
+    assert (out.pop('integrity'), out.pop('lost'), out.pop('damage')) == ('ok', [], [])
+    assert out == json.loads((bag / 'summary.json').read_text())
 
 
 @pytest.mark.parametrize('rate', [10000.0, 20000.0])
@@ -208,7 +211,7 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
     spin_until(probe.node, valid_then_bad, proc=proc)
     assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
     # the bad value never became the force: the last valid one holds
-    assert {js.effort[0] for js in probe.msgs['joint_states'][n + 20:]} == {150.0}
+    assert {js.effort[I_AXIAL] for js in probe.msgs['joint_states'][n + 20:]} == {150.0}
     assert 'rejected actuator_force' in proc.output()
 
 
@@ -265,7 +268,7 @@ def test_recording_stopped_by_signal_opens_in_rosbags_and_mcap(probe, procs, tmp
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
     spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 100, proc=proc)
     probe.send(120.0)
-    spin_until(probe.node, lambda: probe.msgs['joint_states'][-1].effort[0] == 120.0,
+    spin_until(probe.node, lambda: probe.msgs['joint_states'][-1].effort[I_AXIAL] == 120.0,
                proc=proc)
     assert proc.stop(sig) == 0, proc.output()
     assert (bag / 'metadata.yaml').exists()

@@ -1,0 +1,118 @@
+"""
+The ROS interface of sim_node as plain data: topics, message types, QoS, joint names.
+
+One table for the nodes, replay, the bag writer, lockstep and the tests.  No ROS import at
+module level (the bag and the offline tools need none): ``Topic.publisher`` and
+``Topic.subscription`` make the rclpy endpoints.
+
+Relative names follow the node's namespace (``-r __ns:=/r1``); ``/clock`` and
+``/diagnostics`` are absolute by ROS convention.
+"""
+from dataclasses import dataclass
+import importlib
+
+_FOREVER = {'sec': 9223372036, 'nsec': 854775807}      # rosbag2's "no limit" duration
+
+
+def load(type_name):
+    """Import the Python class of ``pkg/msg/Name`` or ``pkg/srv/Name``."""
+    pkg, kind, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+@dataclass(frozen=True)
+class QoS:
+    """The QoS of a topic: keep-last ``depth``, reliable or best effort, latched or not."""
+
+    depth: int = 10
+    reliable: bool = True
+    transient_local: bool = False
+
+    def profile(self):
+        """Return the rclpy QoSProfile."""
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        return QoSProfile(
+            depth=self.depth,
+            reliability=ReliabilityPolicy.RELIABLE if self.reliable else
+            ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if self.transient_local else
+            DurabilityPolicy.VOLATILE)
+
+    def rosbag2(self):
+        """Return this QoS as an offered profile of rosbag2 metadata, format 9: a dict."""
+        return {'history': 'keep_last', 'depth': self.depth,
+                'reliability': 'reliable' if self.reliable else 'best_effort',
+                'durability': 'transient_local' if self.transient_local else 'volatile',
+                'deadline': dict(_FOREVER), 'lifespan': dict(_FOREVER),
+                'liveliness': 'automatic', 'liveliness_lease_duration': dict(_FOREVER),
+                'avoid_ros_namespace_conventions': False}
+
+
+SAMPLES = QoS(depth=10)          # a value per tick: the newest matter
+LATEST = QoS(depth=1, transient_local=True)   # current state: a late joiner gets exactly it
+EVENTS = QoS(depth=100)          # transitions: each delivered in order, none replayed
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic: its name, message type ``type_name`` (``pkg/msg/Name``) and QoS."""
+
+    name: str
+    type_name: str
+    qos: QoS = SAMPLES
+
+    def publisher(self, node):
+        """Create the publisher of ``node`` (an rclpy Node) on this topic."""
+        return node.create_publisher(load(self.type_name), self.name, self.qos.profile())
+
+    def subscription(self, node, callback, qos=None):
+        """Create a subscription of ``node``, with this topic's QoS unless ``qos`` is given."""
+        return node.create_subscription(load(self.type_name), self.name, callback,
+                                        (qos or self.qos).profile())
+
+
+JOINT_STATES = Topic('joint_states', 'sensor_msgs/msg/JointState')
+XI_WRAPPED = Topic('xi_wrapped', 'std_msgs/msg/Float64')
+DW = Topic('dw', 'std_msgs/msg/Float64')
+CONTACT_FORCE = Topic('contact_force', 'std_msgs/msg/Float64')
+CONTACT_TORQUE = Topic('contact_torque', 'std_msgs/msg/Float64')
+CONTACT_FORCE_PEAK = Topic('contact_force_peak', 'std_msgs/msg/Float64')
+CONTACT_TORQUE_PEAK = Topic('contact_torque_peak', 'std_msgs/msg/Float64')
+LOCATION = Topic('location', 'std_msgs/msg/UInt8', LATEST)
+STAGE = Topic('stage', 'std_msgs/msg/UInt8', LATEST)
+GUARD = Topic('guard', 'std_msgs/msg/UInt8', EVENTS)
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
+DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray')
+ACTUATOR_FORCE = Topic('actuator_force', 'std_msgs/msg/Float64')
+JOINT_COMMANDS = Topic('joint_commands', 'sensor_msgs/msg/JointState')
+
+STATE = (JOINT_STATES, XI_WRAPPED, DW, CONTACT_FORCE, CONTACT_TORQUE, CONTACT_FORCE_PEAK,
+         CONTACT_TORQUE_PEAK)                       # published every tick
+CHANGES = (LOCATION, GUARD, STAGE)                  # published when they change
+COMMANDS = (ACTUATOR_FORCE, JOINT_COMMANDS)         # sim_node's inputs
+TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + (CLOCK, DIAGNOSTICS)}
+
+
+def recorded(name):
+    """Return the entry of a recorded topic (``/ns/joint_states`` by its last part), or None."""
+    last = name.rsplit('/', 1)[-1]
+    return TOPICS.get(last) or TOPICS.get('/' + last)
+
+
+@dataclass(frozen=True)
+class Service:
+    """A private service of sim_node (``~/name``); a peer calls it as ``<plant>/name``."""
+
+    name: str
+    type_name: str
+
+
+RESET = Service('reset', 'std_srvs/srv/Trigger')
+PAUSE = Service('pause', 'std_srvs/srv/SetBool')
+
+# joint_states names its joints in this order; joint_commands names the ones it sets.
+# position [m, rad, rad], velocity [m/s, rad/s, rad/s]; effort: F_act [N] on the axial
+# joint, the side contact torque on sleeve and gear [N m].
+AXIAL, SLEEVE, GEAR = 'sleeve_axial', 'sleeve', 'gear'
+JOINTS = (AXIAL, SLEEVE, GEAR)
+I_AXIAL, I_SLEEVE, I_GEAR = range(len(JOINTS))
