@@ -6,17 +6,23 @@ message stamped like it, instead of commanding on a timer.
 
 Modes: constant, ramp, profile (table of time and force), synchronized (impact-free push
 timed from xi'+ and dw, Eq. 7-13 with the real arrival speed).  The plant geometry is read
-from sim_node's own parameters, so there is one source for it.
+from sim_node's own parameters, so there is one source for it.  The plant is ``sim_node``
+(a name relative to this node's namespace, or fully qualified); only its own ``location``
+switches the law to the hold force.
 """
+import math
 import sys
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.expand_topic_name import expand_topic_name
 from rclpy.node import Node
+from rclpy.parameter import parameter_value_to_python
+from rclpy.validate_namespace import validate_namespace
+from rclpy.validate_node_name import validate_node_name
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
@@ -24,38 +30,84 @@ from std_srvs.srv import SetBool
 from . import interface as ifc, ros_args
 from .core.automaton import wrap
 from .core.control import ForceLaw, MODES
-from .core.params import check_value, NODE_SPEC, pitch
+from .core.params import check_value, NODE_SPEC, ParameterError, pitch, ROS_NAMES, Spec
 from .interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE
 
-PARAMS = (
-    ('mode', 'constant', f'force law: {", ".join(MODES)}'),
-    ('rate_hz', 1000.0, 'command rate [Hz]'),
-    ('F', 150.0, 'push force of constant and synchronized [N]'),
-    ('ramp_rate', 5000.0, 'ramp slope [N/s]'),
-    ('ramp_limit', 150.0, 'ramp end value [N]'),
-    ('profile_t', [0.0], 'profile times from the first state [s]'),
-    ('profile_F', [150.0], 'profile forces [N], linear in between'),
-    ('hold_force', 20.0, 'force once engaged [N] (0 releases)'),
-    ('latency', 1e-3, 'command-to-plant delay the synchronized push starts early by [s]; '
-     'unused in lockstep, where a command acts from the state it answers'),
-    ('sim_node', 'sim_node', 'name of the plant node (its parameters give the geometry)'),
-    ('start_sim', True, 'unpause the plant (~/pause false) once connected'),
-    ('lockstep', False, 'answer each joint_states with joint_commands of its stamp '
-     '(sim_node lockstep); rate_hz is then unused'),
+F_MAX = 1e5               # [N], as sim_node's F_act range
+
+
+def _spec(name, default, unit, lo, hi, text, lo_open=False, choices=()):
+    return Spec(name, default, unit, 1, lo, hi, lo_open, text, choices)
+
+
+SPECS = (
+    _spec('mode', 'constant', '-', None, None, 'force law', choices=MODES),
+    _spec('rate_hz', 1000.0, 'Hz', 0.0, 1e5, 'command rate; unused in lockstep', lo_open=True),
+    _spec('F', 150.0, 'N', -F_MAX, F_MAX, 'push force of constant and synchronized'),
+    _spec('ramp_rate', 5000.0, 'N/s', -1e8, 1e8, 'ramp slope'),
+    _spec('ramp_limit', 150.0, 'N', -F_MAX, F_MAX, 'ramp end value'),
+    _spec('profile_t', [0.0], 's', 0.0, 1e3, 'profile times from the first state, rising'),
+    _spec('profile_F', [150.0], 'N', -F_MAX, F_MAX,
+          'profile forces, one per time, linear in between'),
+    _spec('hold_force', 20.0, 'N', -F_MAX, F_MAX, 'force once engaged (0 releases)'),
+    _spec('latency', 1e-3, 's', 0.0, 1.0, 'command-to-plant delay the synchronized push '
+          'starts early by; unused in lockstep, where a command acts from the state it answers'),
+    _spec('sim_node', 'sim_node', '-', None, None,
+          'the plant node: relative to this namespace or fully qualified'),
+    _spec('start_sim', True, '-', None, None,
+          'unpause the plant (<plant>/pause false) once connected'),
+    _spec('lockstep', False, '-', None, None, 'answer each joint_states with joint_commands of '
+          'its stamp (sim_node lockstep)'),
 )
+SPEC = {s.name: s for s in SPECS}
+PLANT = ('x0', 'x_fed', 'Phi_b_deg', 'z', 'm', 'rate_hz')     # what the laws need of sim_node
+
+
+def check_one(name, value):
+    """Check one value of this node's table; raise ParameterError."""
+    s = SPEC[name]
+    if isinstance(s.default, list):
+        if not isinstance(value, (list, tuple)) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                and s.lo <= v <= s.hi for v in value):
+            raise ParameterError(f"parameter '{name}' = {value!r}: each value must be a finite "
+                                 f'number >= {s.lo:g} and <= {s.hi:g} {s.unit}')
+    else:
+        check_value(name, value, SPEC)
+
+
+def check(g):
+    """Check this node's parameter values ``g``; raise ParameterError naming the first bad."""
+    for name, value in g.items():
+        check_one(name, list(value) if name.startswith('profile_') else value)
+    if len(g['profile_t']) != len(g['profile_F']):
+        raise ParameterError(f"profile_t has {len(g['profile_t'])} times and profile_F "
+                             f"{len(g['profile_F'])} forces: one force per time")
+    if list(g['profile_t']) != sorted(set(g['profile_t'])):
+        raise ParameterError(f"profile_t = {list(g['profile_t'])} must rise strictly")
 
 
 class ControllerNode(Node):
     """A gearshift controller for sim_node."""
 
-    def __init__(self):
+    def __init__(self, inputs=ros_args.Inputs((), ())):
         super().__init__('controller_node')
-        for name, default, text in PARAMS:
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-        g = {n: self.get_parameter(n).value for n, _, _ in PARAMS}
-        if g['lockstep']:
+        for name, value in inputs.overrides:      # the table's message before rcl's
+            if name in SPEC:
+                check_one(name, value)
+            elif name not in ROS_NAMES and not name.startswith('qos_overrides.'):
+                self.get_logger().warning(f'-p {name}: {self.get_fully_qualified_name()} has '
+                                          'no such parameter (ignored)')
+        for s in SPECS:
+            self.declare_parameter(s.name, s.default, ros_args.descriptor(
+                s, 'a node name' if s.name == 'sim_node' else None))
+        g = {s.name: self.get_parameter(s.name).value for s in SPECS}
+        check(g)                               # all of it before the wait for the plant
+        self.plant = self._plant_name(g['sim_node'])
+        self.lockstep = g['lockstep']
+        if self.lockstep:
             g['latency'] = 0.0
-        plant = self._plant(g['sim_node'])
+        plant = self._plant()
         self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
                             ramp_limit=g['ramp_limit'],
                             profile=list(zip(g['profile_t'], g['profile_F'])),
@@ -64,40 +116,89 @@ class ControllerNode(Node):
         self.state = None
         self.loc = 1
         self.phi = plant['phi']
-        self.lockstep = g['lockstep']
         cmd, on_state = (ifc.JOINT_COMMANDS, self._answer) if self.lockstep else \
             (ifc.ACTUATOR_FORCE, self._on_state)
         self.pub = cmd.publisher(self)
         ifc.JOINT_STATES.subscription(self, on_state)
         if not self.lockstep:
             self.create_timer(1.0 / g['rate_hz'], self._on_timer)    # ROS time (use_sim_time)
-        ifc.LOCATION.subscription(self, lambda m: setattr(self, 'loc', m.data))
+        self._location = ifc.LOCATION.subscription(self, self._on_location)
+        self._refused = False
         self._start = g['start_sim']
         # A paused plant publishes no /clock, so the start handshake runs on the wall clock.
-        self._start_timer = self.create_timer(
-            0.05, self._start_plant, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'mode {g["mode"]}, ' + (
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._start_timer = self.create_timer(0.05, self._start_plant, clock=steady)
+        self.create_timer(0.2, self._resubscribe, clock=steady)
+        self.get_logger().info(f'mode {g["mode"]}, plant {self.plant}, ' + (
             'in lockstep' if self.lockstep else f'commanding at {g["rate_hz"]:g} Hz'))
 
-    def _call(self, srv, name, req):
+    def _plant_name(self, name):
+        """Fully qualified name of the plant ``name`` (resolved like a topic name)."""
+        try:
+            fqn = expand_topic_name(name, self.get_name(), self.get_namespace())
+            ns, _, base = fqn.rpartition('/')
+            validate_namespace(ns or '/')
+            validate_node_name(base)
+        except (NameValidationException, ValueError) as e:    # rcl raises the latter
+            raise ParameterError(f"parameter 'sim_node' = {name!r} is not a node name: "
+                                 f"{' '.join(str(e).split())}") from None
+        return fqn
+
+    def _call(self, srv, service, req):
+        name = f'{self.plant}/{service}'
         cli = self.create_client(srv, name)
         if not cli.wait_for_service(timeout_sec=30.0):
-            raise RuntimeError(f'{name} is not available: is {name.split("/")[1]} running?')
+            raise RuntimeError(f'{name} is not available: is {self.plant} running?')
         fut = cli.call_async(req)
         rclpy.spin_until_future_complete(self, fut, timeout_sec=30.0)
         if fut.result() is None:
             raise RuntimeError(f'{name} did not answer')
         return fut.result()
 
-    def _plant(self, sim):
-        names = ['x0', 'x_fed', 'Phi_b_deg', 'z', 'm', 'rate_hz']
-        res = self._call(GetParameters, f'/{sim}/get_parameters', GetParameters.Request(
-            names=names)).values
-        si = {n: check_value(n, pv.integer_value if n == 'z' else pv.double_value,
-                             NODE_SPEC if n == 'rate_hz' else None)    # file units to SI
-              for n, pv in zip(names, res)}
+    def _plant(self):
+        res = self._call(GetParameters, 'get_parameters', GetParameters.Request(
+            names=list(PLANT))).values
+        si = {}
+        for n, pv in zip(PLANT, res):
+            # by the value's own type: sim_node takes -p m:=6 (an integer) for a double
+            v = parameter_value_to_python(pv)
+            if v is None:
+                raise RuntimeError(f'{self.plant} has no parameter {n!r}: is it a sim_node?')
+            si[n] = check_value(n, v, NODE_SPEC if n == 'rate_hz' else None)  # file units to SI
         return {'x0': si['x0'], 'x_fed': si['x_fed'], 'Phi_b': si['Phi_b_deg'],
                 'phi': pitch(si['z']), 'm': si['m'], 'tick': 1.0 / si['rate_hz']}
+
+    def _from_plant_only(self):
+        """
+        Whether every publisher matched on ``location`` is the plant's.
+
+        A message does not say who sent it (rclpy's MessageInfo has no publisher gid), so
+        while another node publishes there no location can be trusted.
+        """
+        ends = self.get_publishers_info_by_topic(self._location.topic_name)
+        others = [n for n in (f'{e.node_namespace.rstrip("/")}/{e.node_name}' for e in ends)
+                  if n != self.plant]
+        known = [n for n in others if '_NODE_NAME_UNKNOWN_' not in n]   # not yet discovered
+        if known:
+            self.get_logger().warning(
+                f'location is also published by {", ".join(known)}, not only by '
+                f'{self.plant}: ignored until only {self.plant} publishes it',
+                throttle_duration_sec=5.0)
+        # the matched count also covers a publisher the graph does not show yet
+        return not others and len(ends) == self._location.get_publisher_count() == 1
+
+    def _on_location(self, msg):
+        if self._from_plant_only():
+            self.loc = msg.data
+        else:
+            self._refused = True
+
+    def _resubscribe(self):
+        """After a refused location: once only the plant publishes, take its latched value."""
+        if self._refused and self._from_plant_only():
+            self._refused = False
+            self.destroy_subscription(self._location)
+            self._location = ifc.LOCATION.subscription(self, self._on_location)
 
     def _on_state(self, msg):
         self.state = msg
@@ -107,9 +208,10 @@ class ControllerNode(Node):
         if not self._start:
             self._start_timer.cancel()
         elif self.pub.get_subscription_count() > 0 and (
-                not self.lockstep or self.count_publishers('joint_states') > 0):
+                not self.lockstep or self.count_publishers(ifc.JOINT_STATES.name) > 0):
             self._start = False
-            self._call_async_unpause()
+            cli = self.create_client(SetBool, f'{self.plant}/{ifc.PAUSE.name}')
+            cli.call_async(SetBool.Request(data=False))
 
     def _force(self, s):
         """Force [N] the law gives for the joint_states message ``s``."""
@@ -128,22 +230,17 @@ class ControllerNode(Node):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
         self.pub.publish(JointState(header=s.header, name=[AXIAL], effort=[self._force(s)]))
 
-    def _call_async_unpause(self):
-        cli = self.create_client(SetBool,
-                                 f'/{self.get_parameter("sim_node").value}/{ifc.PAUSE.name}')
-        cli.call_async(SetBool.Request(data=False))
-
 
 def main(args=None):
     try:
-        ros_args.inputs(sys.argv if args is None else args)    # files rcl would choke on
+        inputs = ros_args.inputs(sys.argv if args is None else args)   # files rcl chokes on
         rclpy.init(args=args)
     except (ValueError, ros_args.RCLError) as e:
         return ros_args.fail('controller_node', e)
     node = None
     code = 0
     try:
-        node = ControllerNode()
+        node = ControllerNode(inputs)
         rclpy.spin(node)
     except (ValueError, RuntimeError, ParameterException, ros_args.RCLError) as e:
         code = ros_args.fail('controller_node', e)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import re
 import sys
 
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 
 from .core.param_file import read_sections, rule_value
@@ -74,6 +75,22 @@ def check(inp, fqn, specs, warn):
             check_value(name, value, specs)
         elif not name.startswith('qos_overrides.') and name not in ROS_NAMES:
             warn(f'-p {name}: {fqn} has no such parameter (ignored)')
+
+
+def descriptor(s, constraints=None):
+    """ROS descriptor of a table entry: its range also as a range rcl enforces on set."""
+    number = isinstance(s.default, (int, float)) and not isinstance(s.default, bool)
+    d = ParameterDescriptor(description=f'{s.description} [{s.unit}]',
+                            additional_constraints=constraints or s.range_text,
+                            read_only=s.read_only,
+                            dynamic_typing=number)         # -p m:=6 (an integer) is a double
+    if number and s.lo is not None and s.hi is not None:
+        if isinstance(s.default, int):
+            d.integer_range = [IntegerRange(from_value=s.lo, to_value=s.hi, step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(s.lo),
+                                                         to_value=float(s.hi))]
+    return d
 
 
 def fail(prog, e):

@@ -18,7 +18,6 @@ import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -52,21 +51,6 @@ def _stamp(t):
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def _descriptor(s):
-    """ROS descriptor of a table entry: its range also as a range rcl enforces on set."""
-    number = not isinstance(s.default, (bool, str))
-    d = ParameterDescriptor(description=f'{s.description} [{s.unit}]',
-                            additional_constraints=s.range_text, read_only=s.read_only,
-                            dynamic_typing=number)         # -p m:=6 (an integer) is a double
-    if number and s.lo is not None and s.hi is not None:
-        if isinstance(s.default, int):
-            d.integer_range = [IntegerRange(from_value=s.lo, to_value=s.hi, step=1)]
-        else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(s.lo),
-                                                         to_value=float(s.hi))]
-    return d
-
-
 class SimNode(Node):
     """The plant: dog clutch engagement in real time (or faster)."""
 
@@ -76,7 +60,7 @@ class SimNode(Node):
         ros_args.check(inputs, self.get_fully_qualified_name(), DECLARED,
                        self.get_logger().warning)
         for s in DECLARED.values():
-            self.declare_parameter(s.name, s.default, _descriptor(s))
+            self.declare_parameter(s.name, s.default, ros_args.descriptor(s))
         vals = {s.name: self.get_parameter(s.name).value for s in MODEL}
         self.p = from_values(vals)                       # ParameterError ends start-up
         self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
@@ -432,8 +416,9 @@ class SimNode(Node):
                   'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
                   'recording': self.bag.path if self.bag else '',
                   'recording_error': (self.bag.error or '') if self.bag else ''}
-        status = DiagnosticStatus(level=level, name='dogclutch_ros: sim_node',
-                                  hardware_id='dogclutch_sim',
+        # two plants in one domain: told apart by their full names (-r __ns:=/r1)
+        fqn = self.get_fully_qualified_name()
+        status = DiagnosticStatus(level=level, name=fqn, hardware_id=f'dogclutch_sim:{fqn}',
                                   message='; '.join(msgs) or 'running',
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         arr = DiagnosticArray(status=[status])

@@ -57,9 +57,9 @@ class Proc:
         return self.p.returncode
 
 
-def sim_node(log_dir, params='config/case2.yaml', prefix=(), **over):
-    """Start sim_node with a parameter file and ``-p name:=value`` overrides."""
-    args = ['--ros-args', '--params-file', os.path.join(ROOT, params)]
+def sim_node(log_dir, params='config/case2.yaml', prefix=(), args=(), **over):
+    """Start sim_node with a parameter file, ``-p name:=value`` overrides, then ``args``."""
+    args = ['--ros-args', '--params-file', os.path.join(ROOT, params), *args]
     over.setdefault('t_end', 0.0)                 # the case files stop at 0.5 s
     for k, v in over.items():
         v = str(v).lower() if isinstance(v, bool) else v

@@ -1,11 +1,10 @@
 """The interface table (dogclutch_ros.interface) is what sim_node offers, on DDS and in a bag."""
-import yaml
-
 from dogclutch_ros import interface as ifc
 from dogclutch_ros.bag_read import read_messages
 import pytest
 import rosutil
 from rosutil import Probe, spin_until
+import yaml
 
 rosutil.isolate()
 

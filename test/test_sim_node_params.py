@@ -69,7 +69,7 @@ def test_bad_p_value_is_one_line_and_exit_2(tmp_path, rule, words):
     (('--params-file', 'alias'), ['alias']),
     (('--params-file', 'directory'), ['a directory']),
     (('-p', 'F:='), ["'F:='", 'no value']),
-    (('-p', 'rate_hz:=-5'), ["'rate_hz'", 'INTEGER']),      # its own table: typed statically
+    (('-p', 'rate_hz:=-5'), ["'rate_hz'", '-5', '> 0']),
 ])
 def test_controller_node_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
     if args[0] == '--params-file':
