@@ -70,7 +70,8 @@ def test_case2_engages_as_offline(probe, procs, tmp_path):
     # topics have no order between them: wait for the last message of each
     spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
                probe.msgs['location'][-1:] == [4], proc=None)
-    assert probe.msgs['guard'] == [t.guard for t in offline]    # every transition, live
+    # every transition, live (and the start's 0 if the probe matched before it went out)
+    assert [g for g in probe.msgs['guard'] if g] == [t.guard for t in offline]
     live = [(t, m.data) for topic, _, t, m in read_messages(bag) if topic == '/guard']
     assert [g for _, g in live[1:]] == [t.guard for t in offline]
     for (t_ns, _), tr in zip(live[1:], offline):
