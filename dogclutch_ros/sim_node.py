@@ -9,9 +9,7 @@ Topics, QoS and units are listed in the README.  All model parameters (core.para
 and the node's own settings (NODE_SPECS) are declared ROS parameters.
 """
 import gc
-import json
 import math
-import os
 import signal
 import sys
 import time
@@ -21,11 +19,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -34,11 +30,13 @@ from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
 from . import interface as ifc, ros_args
-from .bag import BagError, BagWriter
+from .bag import BagError
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
+from .pacer import Pacer
+from .recorder import Recorder
 from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
@@ -69,8 +67,8 @@ class SimNode(Node):
         self.sim.MAX_SAMPLES = TICK_SAMPLES       # a stuck tick ends in 0.1 to 1 s
         self._fault = None
         self.dt = 1.0 / self.cfg['rate_hz']
-        self.bag = BagWriter(self.cfg['record']) if self.cfg['record'] else None
-        self._bag_err_logged = False
+        self.pacer = Pacer(self.dt, self.cfg['real_time_factor'],
+                           self.cfg['lockstep_timeout'] if self.cfg['lockstep'] else None)
         self.done = Future()
         self._stop_requested = False
         self._cmd = None                                 # the last valid Command
@@ -80,12 +78,10 @@ class SimNode(Node):
                        't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
-        self._pubs = {}
-        for t in ifc.STATE + ifc.CHANGES + (ifc.DIAGNOSTICS,):
-            self._pubs[t] = (t.publisher(self), self._bag_topic(t))
+        self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
+                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS)
+        # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
         self._clock_pub = ifc.CLOCK.publisher(self) if self.cfg['publish_clock'] else None
-        self._cmd_cid = self._bag_topic(ifc.ACTUATOR_FORCE)
-        self._jcmd_cid = self._bag_topic(ifc.JOINT_COMMANDS)
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
                       (ifc.JOINT_COMMANDS, self._on_joint_command)):
             t.subscription(self, cb)
@@ -95,24 +91,17 @@ class SimNode(Node):
         self.paused = self.cfg['start_paused']
         self._js = JointState(name=list(ifc.JOINTS))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(self._period(), self._on_timer, clock=steady,
+        self._timer = self.create_timer(self.pacer.period, self._on_timer, clock=steady,
                                         autostart=not self.paused)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self._wall0 = None                  # anchored at the first tick, not during start-up
         self._publish_start()
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
             (', in lockstep with joint_commands' if self._gate else '') +
-            (f', recording to {self.bag.path}' if self.bag else ''))
+            (f', recording to {self.out.bag.path}' if self.out.bag else ''))
 
     # --- parameters and services ---------------------------------------------------------
-    def _bag_topic(self, topic):
-        if self.bag is None:
-            return None
-        return self.bag.add_topic(self.resolve_topic_name(topic.name), topic.type_name,
-                                  topic.qos.rosbag2())
-
     def _on_set_parameters(self, params):
         model = {s.name: self.get_parameter(s.name).value for s in MODEL}
         node = {}
@@ -127,19 +116,20 @@ class SimNode(Node):
             return SetParametersResult(successful=False, reason=str(e))
         self.cfg.update(node)
         if self._gate is not None:
-            self._gate.timeout = self.cfg['lockstep_timeout']
+            self._gate.timeout = self.pacer.lockstep_timeout = self.cfg['lockstep_timeout']
         if 'real_time_factor' in node or 'lockstep_timeout' in node:
-            self._timer.timer_period_ns = int(self._period() * 1e9)
+            self.pacer.rtf = self.cfg['real_time_factor']
+            self._timer.timer_period_ns = int(self.pacer.period * 1e9)
             self._anchor()
         if len(node) < len(params):
             self.get_logger().info('model parameters changed: they apply at the next ~/reset')
         return SetParametersResult(successful=True)
 
     def _on_reset(self, request, response):
-        if self.bag is not None:
+        if self.out.bag is not None:
             # a recording (and its summary.json) holds one engagement, so replay agrees
             response.success = False
-            response.message = (f'refused while recording to {self.bag.path}: a recording '
+            response.message = (f'refused while recording to {self.out.bag.path}: a recording '
                                 'holds one engagement; start sim_node again to record another')
             return response
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
@@ -174,7 +164,7 @@ class SimNode(Node):
 
     def _on_command(self, msg):
         """actuator_force: not stamped, so it never answers a lockstep tick."""
-        self._record(self._cmd_cid, msg, self.sim.state.t)
+        self.out.record(ifc.ACTUATOR_FORCE, msg, self.sim.state.t)
         self._accept(lambda held, t: force_command(msg.data, held, t, self.cfg['max_force']))
 
     def _on_joint_command(self, msg):
@@ -183,7 +173,7 @@ class SimNode(Node):
         answers = self._gate is None or self._gate.answers(st.sec * 1_000_000_000 + st.nanosec)
         if not answers:                  # a late or repeated answer: not this tick's input
             return
-        self._record(self._jcmd_cid, msg, self.sim.state.t)
+        self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
@@ -199,18 +189,8 @@ class SimNode(Node):
                                    throttle_duration_sec=1.0)
 
     # --- stepping --------------------------------------------------------------------------
-    def _period(self):
-        """Timer period [s]; sets the tick's work budget (none when as fast as possible)."""
-        rtf = self.cfg['real_time_factor']
-        self._budget = self.dt / rtf if rtf > 0 else math.inf
-        if rtf > 0:
-            return self.dt / rtf
-        # lockstep as fast as possible advances on a command's arrival: the timer only
-        # notices a timeout (to within a tenth of it)
-        return min(0.1, self.cfg['lockstep_timeout'] / 10) if self._gate else 1e-3
-
     def _anchor(self):
-        self._wall0, self._tick0 = time.monotonic(), self._stats['ticks']
+        self.pacer.anchor(time.monotonic(), self._stats['ticks'])
 
     def _command_fresh(self):
         return self._cmd is not None and \
@@ -239,28 +219,20 @@ class SimNode(Node):
             self.done.set_result(True)
         return self.done.done()
 
-    def _due(self, now):
-        """Ticks the wall clock asks for now (real_time_factor > 0)."""
-        return self._tick0 + int((now - self._wall0) * self.cfg['real_time_factor'] / self.dt) \
-            - self._stats['ticks']
-
     def _on_timer(self):
         if self._stopping() or self.paused:
             return
         rtf = self.cfg['real_time_factor']
         start = time.monotonic()
-        if self._wall0 is None:
+        if not self.pacer.anchored:          # at the first tick, not during start-up
             self._anchor()
         if self._gate is not None:
             self._lockstep()
         elif rtf > 0:
-            due = self._due(start)
-            if due > 1:                                  # started a period late: catch up
-                self._stats['late'] += due - 1
+            due, late = self.pacer.due(start, self._stats['ticks'])
+            if late:                                     # started a period late: catch up
+                self._stats['late'] += late
                 self._stats['last_late'] = self.sim.state.t
-            if due > 50:                                 # far behind: do not race to catch up
-                self._anchor()
-                due = 1
             for _ in range(max(0, due)):
                 if self.done.done():                     # t_end reached: not one tick more
                     break
@@ -281,18 +253,14 @@ class SimNode(Node):
         now = time.monotonic()
         gate = self._gate
         if gate.awaiting is None:         # the state of tick k goes out before it is answered
-            if self._pubs[ifc.JOINT_STATES][0].get_subscription_count() == 0:
+            if self.out.publisher(ifc.JOINT_STATES).get_subscription_count() == 0:
                 return                    # no controller yet: it would miss tick k
             self._publish_state(self.sim.state, self._inputs())
             gate.published(self._js_ns, now)
             return
-        if self.cfg['real_time_factor'] > 0:
-            due = self._due(now)
-            if due > 50:                  # far behind (a long wait): do not race to catch up
-                self._anchor()
-                due = 1
-            if due < 1:
-                return
+        rtf = self.cfg['real_time_factor']
+        if rtf > 0 and self.pacer.due(now, self._stats['ticks'])[0] < 1:
+            return                        # in real time: never before the wall clock
         if gate.may_advance(now):
             self._tick()
             if not self.done.done() and not self._fault:
@@ -311,7 +279,7 @@ class SimNode(Node):
             return
         for ev in self.sim.step_events:                  # in the order they happened
             if isinstance(ev, StageChange):
-                self._pub(ifc.STAGE, UInt8(data=ev.stage), ev.t)
+                self.out.publish(ifc.STAGE, UInt8(data=ev.stage), ev.t)
             else:
                 self._guard = ev.guard
                 self._publish_events(ev.dst, ev.t)
@@ -322,7 +290,7 @@ class SimNode(Node):
         st['window_ticks'] += 1
         work = time.perf_counter() - t0
         st['worst'] = max(st['worst'], work)
-        if work > self._budget:
+        if work > self.pacer.budget:
             st['overruns'] += 1                          # the tick's work exceeded its period
         t_end = self.cfg['t_end']
         if (t_end > 0 and s.t >= t_end - 1e-12) or \
@@ -330,29 +298,16 @@ class SimNode(Node):
             self.done.set_result(True)
 
     # --- output ----------------------------------------------------------------------------
-    def _record(self, cid, msg, t):
-        if self.bag is None:
-            return
-        if not self.bag.write(cid, serialize_message(msg), int(round(t * 1e9))) and \
-                not self._bag_err_logged:
-            self._bag_err_logged = True
-            self.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
-
-    def _pub(self, topic, msg, t):
-        pub, cid = self._pubs[topic]
-        pub.publish(msg)
-        self._record(cid, msg, t)
-
     def _publish_start(self):
         """Location, guard and stage of a (re)started engagement (latched topics)."""
         self._publish_events(ha.L1)
         s = self.sim.state
-        self._pub(ifc.STAGE, UInt8(data=ha.stage(s, self.p)), s.t)
+        self.out.publish(ifc.STAGE, UInt8(data=ha.stage(s, self.p)), s.t)
 
     def _publish_events(self, loc, t=None):
         t = self.sim.state.t if t is None else t
-        self._pub(ifc.LOCATION, UInt8(data=loc), t)
-        self._pub(ifc.GUARD, UInt8(data=self._guard), t)
+        self.out.publish(ifc.LOCATION, UInt8(data=loc), t)
+        self.out.publish(ifc.GUARD, UInt8(data=self._guard), t)
         self.summary.location(t, loc)
         self.summary.guard(t, self._guard)
 
@@ -368,14 +323,14 @@ class SimNode(Node):
         js.position = [s.x, th_s, th_g]                  # in the order of ifc.JOINTS
         js.velocity = [s.v, w_s, w_g]
         js.effort = [u.F, T_s, -T_s]
-        self._pub(ifc.JOINT_STATES, js, t)
-        self._pub(ifc.XI_WRAPPED, Float64(data=ha.wrap(s.xi, p.phi)), t)
-        self._pub(ifc.DW, Float64(data=s.dw), t)
-        self._pub(ifc.CONTACT_FORCE, Float64(data=F_c), t)
-        self._pub(ifc.CONTACT_TORQUE, Float64(data=T_c), t)
+        self.out.publish(ifc.JOINT_STATES, js, t)
+        self.out.publish(ifc.XI_WRAPPED, Float64(data=ha.wrap(s.xi, p.phi)), t)
+        self.out.publish(ifc.DW, Float64(data=s.dw), t)
+        self.out.publish(ifc.CONTACT_FORCE, Float64(data=F_c), t)
+        self.out.publish(ifc.CONTACT_TORQUE, Float64(data=T_c), t)
         sim = self.sim
-        self._pub(ifc.CONTACT_FORCE_PEAK, Float64(data=sim.step_peak_F), t)
-        self._pub(ifc.CONTACT_TORQUE_PEAK, Float64(data=sim.step_peak_T), t)
+        self.out.publish(ifc.CONTACT_FORCE_PEAK, Float64(data=sim.step_peak_F), t)
+        self.out.publish(ifc.CONTACT_TORQUE_PEAK, Float64(data=sim.step_peak_T), t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
         if self._clock_pub is not None:
             self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
@@ -395,8 +350,8 @@ class SimNode(Node):
         msgs = []
         if self._fault:
             level, msgs = DiagnosticStatus.ERROR, [f'paused: {self._fault}']
-        elif self.bag is not None and self.bag.error:
-            level, msgs = DiagnosticStatus.ERROR, [self.bag.error]
+        elif self.out.bag is not None and self.out.bag.error:
+            level, msgs = DiagnosticStatus.ERROR, [self.out.bag.error]
         elif st['overruns'] or st['rejected'] or (self._gate and self._gate.misses):
             level = DiagnosticStatus.WARN
             msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands' +
@@ -414,8 +369,8 @@ class SimNode(Node):
                   'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
                   'paused': str(self.paused), 'gc_ms': f'{t_gc * 1e3:.3f}',
                   'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
-                  'recording': self.bag.path if self.bag else '',
-                  'recording_error': (self.bag.error or '') if self.bag else ''}
+                  'recording': self.out.bag.path if self.out.bag else '',
+                  'recording_error': (self.out.bag.error or '') if self.out.bag else ''}
         # two plants in one domain: told apart by their full names (-r __ns:=/r1)
         fqn = self.get_fully_qualified_name()
         status = DiagnosticStatus(level=level, name=fqn, hardware_id=f'dogclutch_sim:{fqn}',
@@ -423,22 +378,14 @@ class SimNode(Node):
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = _stamp(self.sim.state.t)
-        self._pub(ifc.DIAGNOSTICS, arr, self.sim.state.t)
+        self.out.publish(ifc.DIAGNOSTICS, arr, self.sim.state.t)
         st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
 
     def close(self):
         """Finish the recording, then let reliable subscribers get the last events."""
-        if self.bag is not None:
-            self.bag.close()
-            path = os.path.join(self.bag.path, 'summary.json')
-            try:
-                with open(path, 'w') as f:
-                    json.dump(self.summary.result(), f)
-            except OSError as e:                         # the disk that filled up, say
-                raise BagError(f'cannot write {path}: {e.strerror}') from None
-        if self.context.ok() and not self._stop_requested:   # a signal wants out now
-            for t in ifc.CHANGES:
-                self._pubs[t][0].wait_for_all_acked(Duration(seconds=1.0))
+        # a signal wants out now: no waiting for acknowledgements
+        flush = ifc.CHANGES if self.context.ok() and not self._stop_requested else ()
+        self.out.close(self.summary.result(), flush)
 
 
 def spin(node):

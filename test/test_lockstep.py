@@ -127,6 +127,32 @@ def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs
     assert w_g == pytest.approx(500 * math.pi / 30 - 4.0 / 0.2 * 0.05, rel=1e-9)
 
 
+def test_each_message_goes_to_the_subscriber_and_the_bag_alike(ros, procs, tmp_path):
+    """The recorder sends each message to its publisher and the bag: the same ticks."""
+    bag = tmp_path / 'tee'
+    proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=30.0, t_end=0.05,
+                 start_paused=True, record=str(bag), idle_force=150.0)
+    probe = Probe()
+    try:
+        pub = answer(probe, 150.0)          # the plant waits for each answer: nothing dropped
+        n = probe.node
+        spin_until(n, lambda: pub.get_subscription_count() and n.count_publishers('/guard'),
+                   proc=proc)
+        from std_srvs.srv import SetBool
+        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+        spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
+                   len(probe.msgs['dw']) == 51 and proc.p.poll() is not None, timeout=60)
+        assert proc.wait() == 0, proc.output()
+    finally:
+        probe.destroy()
+    rec = streams(str(bag))
+    live = [(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, list(m.position))
+            for m in probe.msgs['joint_states']]
+    assert live == [(t, m[3]) for t, m in rec['/joint_states']]
+    assert probe.msgs['dw'] == [m for _, m in rec['/dw']]
+    assert len(rec['/joint_commands']) == 50
+
+
 def test_an_unanswered_tick_times_out_and_counts_a_miss(ros, procs):
     proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=0.05, idle_force=150.0)
     probe = Probe()                                # listens, never answers
