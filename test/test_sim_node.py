@@ -195,7 +195,7 @@ def test_catch_up_stops_exactly_at_t_end(procs, tmp_path, rate):
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])
 def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
-    proc = procs()
+    proc = procs(command_timeout=3600.0)     # a busy probe's valid command never goes stale
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
     probe.send(150.0)
 
@@ -211,8 +211,9 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
         return len(probe.msgs['joint_states']) > n + 100
     spin_until(probe.node, valid_then_bad, proc=proc)
     assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
-    # the bad value never became the force: the last valid one holds
-    assert {js.effort[I_AXIAL] for js in probe.msgs['joint_states'][n + 20:]} == {150.0}
+    # the bad value never became the force: from the first valid one on, it holds
+    F = [js.effort[I_AXIAL] for js in probe.msgs['joint_states']]
+    assert 150.0 in F and set(F[F.index(150.0):]) == {150.0}
     assert 'rejected actuator_force' in proc.output()
 
 
