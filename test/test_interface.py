@@ -30,7 +30,9 @@ def test_the_graph_and_the_bag_hold_the_table(ros, procs, tmp_path):
     def plant(t, info):
         return [e for e in info(n.resolve_topic_name(t.name)) if e.node_name == 'sim_node']
     try:
-        spin_until(n, lambda: all(plant(t, info) for t, info in ends), proc=proc)
+        # and a diagnostics message: the node spins (its signal handler is in place)
+        spin_until(n, lambda: all(plant(t, info) for t, info in ends) and
+                   probe.msgs['diagnostics'], proc=proc)
         for t, info in ends:
             mine = plant(t, info)
             assert len(mine) == 1, t.name
