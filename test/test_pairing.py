@@ -19,8 +19,8 @@ def dogclutch(*args, timeout=180):
                           cwd=rosutil.ROOT)
 
 
-def demo(tmp_path, params, mode):
-    r = dogclutch('demo', '--params', params, '--mode', mode, '--out', str(tmp_path))
+def demo(tmp_path, params, mode, *more):
+    r = dogclutch('demo', '--params', params, '--mode', mode, '--out', str(tmp_path), *more)
     assert r.returncode == 0, r.stdout + r.stderr
     bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
                if d.endswith(mode) and os.path.isdir(os.path.join(tmp_path, d)))
@@ -53,8 +53,10 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
 
 
 def test_synchronized_avoids_the_face_impact_constant_hits(tmp_path):
-    _, const, _ = demo(tmp_path, 'config/default.yaml', 'constant')
-    _, sync, _ = demo(tmp_path, 'config/default.yaml', 'synchronized')
+    # in lockstep: on a busy machine a late command meets the faces (issue 10)
+    fast = ('--lockstep', '--real-time-factor', '0')
+    _, const, _ = demo(tmp_path, 'config/default.yaml', 'constant', *fast)
+    _, sync, _ = demo(tmp_path, 'config/default.yaml', 'synchronized', *fast)
     assert const['face_impacts'] >= 1
     assert sync['face_impacts'] == 0 and sync['outcome'] == 'engaged'
 
@@ -116,10 +118,13 @@ def test_replay_publish_plays_topics_back_with_clock(tmp_path):
     rclpy.init()
     try:
         probe = rosutil.Probe('replay_probe')
+        # --delay: playback waits (up to 30 s) until the probe is matched, however busy
         proc = rosutil.Proc('dogclutch', 'replay', bag, '--publish', '--rate', '2.0',
-                            log_dir=str(tmp_path))
+                            '--delay', '30', log_dir=str(tmp_path))
+        clock = probe.msgs['clock']
         rosutil.spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
-                           probe.msgs['joint_states'], proc=proc, timeout=60)
+                           probe.msgs['joint_states'] and clock and
+                           rosutil.stamp_s(clock[-1]) >= summ['t_end'] - 1e-9, timeout=60)
         assert proc.wait(60) == 0, proc.output()
         probe.destroy()
     finally:

@@ -208,7 +208,8 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
     def valid_then_bad():
         probe.send(150.0)
         probe.send(bad)
-        return len(probe.msgs['joint_states']) > n + 100
+        F = [js.effort[I_AXIAL] for js in probe.msgs['joint_states'][n:]]
+        return 150.0 in F and len(F) - F.index(150.0) > 100     # 100 states since
     spin_until(probe.node, valid_then_bad, proc=proc)
     assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
     # the bad value never became the force: from the first valid one on, it holds
