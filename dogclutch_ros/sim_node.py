@@ -414,10 +414,16 @@ def main(args=None):
         return ros_args.fail('sim_node', e)
     node = None
     code = 0
+    # a signal during start-up stops the node once it exists, so its recording is closed
+    early = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: early.append(True))
     try:
         node = SimNode(inputs)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, node.request_stop)
+        if early:
+            node.request_stop()
         # Automatic collections land mid-tick and cost milliseconds (overruns at 1 kHz);
         # start-up objects are frozen and the young generations are collected once a
         # second from the diagnostics timer instead.
