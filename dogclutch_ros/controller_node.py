@@ -103,7 +103,7 @@ class ControllerNode(Node):
                 s, 'a node name' if s.name == 'sim_node' else None))
         g = {s.name: self.get_parameter(s.name).value for s in SPECS}
         check(g)                               # all of it before the wait for the plant
-        self.plant = self._plant_name(g['sim_node'])
+        self.plant_name = self._resolve_plant(g['sim_node'])
         self.lockstep = g['lockstep']
         if self.lockstep:
             g['latency'] = 0.0
@@ -129,10 +129,10 @@ class ControllerNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._start_timer = self.create_timer(0.05, self._start_plant, clock=steady)
         self.create_timer(0.2, self._resubscribe, clock=steady)
-        self.get_logger().info(f'mode {g["mode"]}, plant {self.plant}, ' + (
+        self.get_logger().info(f'mode {g["mode"]}, plant {self.plant_name}, ' + (
             'in lockstep' if self.lockstep else f'commanding at {g["rate_hz"]:g} Hz'))
 
-    def _plant_name(self, name):
+    def _resolve_plant(self, name):
         """Fully qualified name of the plant ``name`` (resolved like a topic name)."""
         try:
             fqn = expand_topic_name(name, self.get_name(), self.get_namespace())
@@ -145,10 +145,10 @@ class ControllerNode(Node):
         return fqn
 
     def _call(self, srv, service, req):
-        name = f'{self.plant}/{service}'
+        name = f'{self.plant_name}/{service}'
         cli = self.create_client(srv, name)
         if not cli.wait_for_service(timeout_sec=30.0):
-            raise RuntimeError(f'{name} is not available: is {self.plant} running?')
+            raise RuntimeError(f'{name} is not available: is {self.plant_name} running?')
         fut = cli.call_async(req)
         rclpy.spin_until_future_complete(self, fut, timeout_sec=30.0)
         if fut.result() is None:
@@ -163,7 +163,7 @@ class ControllerNode(Node):
             # by the value's own type: sim_node takes -p m:=6 (an integer) for a double
             v = parameter_value_to_python(pv)
             if v is None:
-                raise RuntimeError(f'{self.plant} has no parameter {n!r}: is it a sim_node?')
+                raise RuntimeError(f'{self.plant_name} has no parameter {n!r}: not a sim_node?')
             si[n] = check_value(n, v, NODE_SPEC if n == 'rate_hz' else None)  # file units to SI
         return {'x0': si['x0'], 'x_fed': si['x_fed'], 'Phi_b': si['Phi_b_deg'],
                 'phi': pitch(si['z']), 'm': si['m'], 'tick': 1.0 / si['rate_hz']}
@@ -177,12 +177,12 @@ class ControllerNode(Node):
         """
         ends = self.get_publishers_info_by_topic(self._location.topic_name)
         others = [n for n in (f'{e.node_namespace.rstrip("/")}/{e.node_name}' for e in ends)
-                  if n != self.plant]
+                  if n != self.plant_name]
         known = [n for n in others if '_NODE_NAME_UNKNOWN_' not in n]   # not yet discovered
         if known:
             self.get_logger().warning(
                 f'location is also published by {", ".join(known)}, not only by '
-                f'{self.plant}: ignored until only {self.plant} publishes it',
+                f'{self.plant_name}: ignored until only {self.plant_name} publishes it',
                 throttle_duration_sec=5.0)
         # the matched count also covers a publisher the graph does not show yet
         return not others and len(ends) == self._location.get_publisher_count() == 1
@@ -210,7 +210,7 @@ class ControllerNode(Node):
         elif self.pub.get_subscription_count() > 0 and (
                 not self.lockstep or self.count_publishers(ifc.JOINT_STATES.name) > 0):
             self._start = False
-            cli = self.create_client(SetBool, f'{self.plant}/{ifc.PAUSE.name}')
+            cli = self.create_client(SetBool, f'{self.plant_name}/{ifc.PAUSE.name}')
             cli.call_async(SetBool.Request(data=False))
 
     def _force(self, s):
