@@ -13,14 +13,22 @@ READ = ifc.STATE + ifc.CHANGES                      # what a summary is made of
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
 
 
-def load(path):
+def load(path, params=None):
     """
     Read a bag: return (summary, rows, reader); the reader says what damage it found.
 
-    Raise BagError on bad input, and when damage leaves nothing to summarise.
+    The summary holds the shift-quality figures (``figures``, :mod:`.quality`); those that
+    need masses and inertias are None without ``params`` (the Params the bag was recorded
+    with), and ``spans`` (the phases, for the plot) is set on the reader.  Raise BagError on
+    bad input, and when damage leaves nothing to summarise.
     """
+    from . import quality
+    from .core import automaton as ha
     bag = BagReader(path)
     summ = report.StreamSummary()
+    start = None if params is None else quality.sample_of(ha.initial_state(params), params)
+    figures = quality.ShiftQuality(params, start)
+    events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     pending = None
 
@@ -28,12 +36,26 @@ def load(path):
         js = p['js']
         th = list(js.position) + [0.0] * 3
         w = list(js.velocity) + [0.0] * 3
-        rows.append((p['t'], th[I_AXIAL], w[I_AXIAL], th[I_SLEEVE], w[I_SLEEVE], th[I_GEAR],
-                     w[I_GEAR], p.get(ifc.XI_WRAPPED, 0.0), p.get(ifc.DW, 0.0),
-                     list(js.effort)[I_AXIAL] if js.effort else 0.0,
+        F = list(js.effort)[I_AXIAL] if js.effort else 0.0
+        x, v = th[I_AXIAL], w[I_AXIAL]
+        th_s, w_s, th_g, w_g = th[I_SLEEVE], w[I_SLEEVE], th[I_GEAR], w[I_GEAR]
+        rows.append((p['t'], x, v, th_s, w_s, th_g, w_g, p.get(ifc.XI_WRAPPED, 0.0),
+                     p.get(ifc.DW, 0.0), F,
                      p.get(ifc.CONTACT_FORCE, 0.0), p.get(ifc.CONTACT_TORQUE, 0.0),
                      state[ifc.LOCATION], state[ifc.GUARD], state[ifc.STAGE],
                      p.get(ifc.CONTACT_FORCE_PEAK, 0.0), p.get(ifc.CONTACT_TORQUE_PEAK, 0.0)))
+        # the jumps up to this tick first: the location read so far may be a later one's
+        while events and events[0][0] <= p['t']:
+            t, kind, args = events.pop(0)
+            getattr(figures, kind)(t, *args)
+        E = None if params is None else quality.kinetic(params, x, v, th_s, w_s, th_g, w_g)
+        t_prev = figures.last_t
+        figures.step(quality.Sample(p['t'], x, v, th_s, w_s, th_g, w_g,
+                                    p.get(ifc.DW, 0.0), figures.loc, E), F,
+                     *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))
+        if p['t'] > t_prev:
+            figures.peak(t_prev, p['t'], p.get(ifc.CONTACT_FORCE_PEAK, 0.0),
+                         p.get(ifc.CONTACT_TORQUE_PEAK, 0.0))
     state = {ifc.LOCATION: 1, ifc.GUARD: 0, ifc.STAGE: 1}
     for topic, typ, t_ns, msg in bag.messages():
         key = ifc.recorded(topic)          # recorded in a namespace: by its last part
@@ -46,10 +68,16 @@ def load(path):
         t = t_ns * 1e-9
         if key in state:
             state[key] = msg.data
-            if key == ifc.LOCATION:
-                summ.location(t, msg.data)
-            elif key == ifc.GUARD:
-                summ.guard(t, msg.data)
+        if key == ifc.LOCATION:
+            summ.location(t, msg.data)
+        elif key == ifc.GUARD:
+            n = len(summ.trans)
+            summ.guard(t, msg.data)
+            if len(summ.trans) > n:            # a jump: the figures take it at its time
+                tr = summ.trans[-1]
+                events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
+        elif key == ifc.STAGE:
+            events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
@@ -63,6 +91,8 @@ def load(path):
                         dw=msg.data if key == ifc.DW else None)
     if pending is not None:
         flush(pending)
+    for t, kind, args in events:                  # after the last tick (a cut-short bag)
+        getattr(figures, kind)(t, *args)
     missing = ['/' + t.name for t in REQUIRED if t not in seen]
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
@@ -72,7 +102,8 @@ def load(path):
             raise BagError(f'{bag.describe()}: no {", ".join(missing)} messages could be read')
         raise BagError(f'{path} has no {", ".join(missing)} messages: not a sim_node '
                        f'recording ({bag.count} messages read)')
-    return summ.result(), rows, bag
+    bag.spans = figures.spans
+    return {**summ.result(), 'figures': figures.result()}, rows, bag
 
 
 def integrity(bag):
@@ -164,12 +195,16 @@ def publish(path, rate, delay=2.0):
 
 def main(args):
     """Run ``dogclutch replay``; return the exit code (1: the bag is damaged, see README)."""
-    summ, rows, bag = load(args.bag)
+    from .core.params import from_values, load_file
+    p = from_values(load_file(args.params)) if args.params else None
+    summ, rows, bag = load(args.bag, p)
     if args.csv:
         report.write_csv(args.csv, rows)
+    if args.figures_csv:
+        report.write_figures_csv(args.figures_csv, summ['figures'])
     if args.plot:
-        from .core.params import from_values
-        report.write_plot(args.plot, rows, from_values({}), title=os.path.basename(args.bag))
+        report.write_plot(args.plot, rows, p or from_values({}), title=os.path.basename(args.bag),
+                          spans=bag.spans)
     if args.json:
         print(json.dumps({**summ, **integrity(bag)}))
     else:

@@ -7,9 +7,10 @@ import csv
 import math
 import os
 
+from . import quality
 from .core import automaton as ha
 from .core.params import ParameterError, RPM
-from .core.simulator import outcome_of, Simulator
+from .core.simulator import outcome_of
 
 COLUMNS = ('t', 'x_s', 'v_s', 'theta_s', 'omega_s', 'theta_g', 'omega_g', 'xi_wrapped',
            'dw', 'F_act', 'F_c', 'T_c', 'location', 'guard', 'stage')
@@ -29,36 +30,56 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     Run the engagement; return (simulator, transitions, rows or None).
 
     The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F)`` held in turn
-    (a recorded history).  Without ``dt_out`` the run jumps from event to event; with it, a
-    row is kept every ``dt_out`` seconds and at every transition.
+    (a recorded history, one entry per tick).  The run goes tick by tick (sim_node's
+    :data:`~dogclutch_ros.quality.TICK`, or the recorded ticks) and stops at the outcome;
+    with ``dt_out`` a row is kept every ``dt_out`` seconds and at every transition.  The
+    shift-quality figures (:mod:`.quality`) are in ``simulator.figures``, with the phase
+    spans in ``simulator.spans``; like a recording they cover the run to the end of the tick
+    in which it stopped.
     """
     t_end = p.t_end if t_end is None else t_end
-    sim = Simulator(p)
+    sim = quality.SegmentSimulator(p)
+    figures = quality.ShiftQuality(p, quality.sample_of(sim.state, p))
     if forces is not None:
-        trans = []
-        for t0, t1, F in forces:
-            if sim.state.loc == ha.L4 or t0 >= t_end:
-                break
-            trans += sim.advance(min(t1, t_end) - sim.state.t, F, stop_when_done=True,
-                                 T_s=p.T_s, T_g=p.T_g)
-        return sim, trans, None
-    if dt_out is None:
-        return sim, sim.run(t_end), None
-    F = p.F_act
+        steps = [(min(t1, t_end), F, True, False) for t0, t1, F in forces if t0 < t_end]
+    else:
+        steps = [(t, p.F_act, tick, row) for t, tick, row in _grid(t_end, dt_out)]
     guard = 0
-    rows = [row(sim.state, p, F, guard)]
+    rows = None if dt_out is None else [row(sim.state, p, p.F_act, guard)]
     trans = []
-    n = int(math.ceil(t_end / dt_out - 1e-9))
-    for i in range(1, n + 1):
-        for tr in sim.advance(min(i * dt_out, t_end) - sim.state.t, F, stop_when_done=True,
-                              T_s=p.T_s, T_g=p.T_g):
+    for t_stop, F, tick, keep in steps:
+        for tr in quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick):
             guard = tr.guard
             trans.append(tr)
-            rows.append(row(tr.state, p, F, guard))
-        rows.append(row(sim.state, p, F, guard))
-        if sim.state.loc == ha.L4 or sim.blocked:
+            if rows is not None:
+                rows.append(row(tr.state, p, F, guard))
+        if keep:
+            rows.append(row(sim.state, p, F, guard))
+        if sim.state.loc == ha.L4 or (forces is None and sim.blocked):
+            if sim.state.t < t_stop:
+                # the rest of the tick, on a copy: the figures end with the tick, as a
+                # recording does, and the summary at the outcome
+                rest = quality.SegmentSimulator(p, sim.state)
+                quality.advance(rest, figures, t_stop - rest.state.t, F, p.T_s, p.T_g, tick,
+                                stop_when_done=False)
             break
+    sim.figures = figures.result()
+    sim.spans = figures.spans
     return sim, trans, rows
+
+
+def _grid(t_end, dt_out):
+    """Step ends ``(t, on a tick, a row)`` up to t_end [s]: the ticks and every dt_out."""
+    ends = {}                            # by time in ps: a row on a tick is one step
+
+    def mark(period, what):
+        for i in range(1, int(math.ceil(t_end / period - 1e-9)) + 1):
+            t = min(i * period, t_end)
+            ends.setdefault(round(t * 1e12), [t, False, False])[what] = True
+    mark(quality.TICK, 1)
+    if dt_out is not None:
+        mark(dt_out, 2)
+    return [tuple(v) for _, v in sorted(ends.items())]
 
 
 def summary(sim, transitions):
@@ -76,6 +97,7 @@ def summary(sim, transitions):
         'peak_face_force_N': t.peak_face_force,
         'peak_side_torque_Nm': t.peak_side_torque,
         'time_in_location_s': {f'l{k}': v for k, v in t.time_in.items()},
+        'figures': sim.figures,
     }
 
 
@@ -93,7 +115,39 @@ def human(summ, name=''):
         f'peak side torque {summ["peak_side_torque_Nm"] / 1e3:.2f} kN m',
         '  time in ' + ', '.join(f'{k} {v:.4f} s' for k, v in tl.items()),
         f'  transitions ({len(summ["transitions"])}): {guards or "none"}',
-    ])
+    ] + figures_text(summ.get('figures')))
+
+
+def _num(v, fmt):
+    return 'n/a' if v is None else format(v, fmt)
+
+
+def figures_text(fig):
+    """Lines for people of the shift-quality figures (:mod:`.quality`); none without."""
+    if not fig:
+        return []
+    ph = ', '.join(f'{ph} {fig[f"t_{ph}_s"]:.4f} s' for ph in quality.PHASES)
+    return [
+        f'  phases: {ph}',
+        f'  impulses: face {_num(fig["face_impulse_sum_Ns"], ".4g")} N s ('
+        + ' '.join(_num(j, '.3g') for j in fig['face_impulses_Ns']) + '), side '
+        f'{_num(fig["side_impulse_sum_Nms"], ".4g")} N m s ('
+        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')',
+        f'  later impacts: peak face force {fig["peak_face_force_later_N"] / 1e3:.1f} kN, '
+        f'peak side torque {fig["peak_side_torque_later_Nm"] / 1e3:.2f} kN m',
+        f'  dissipated {_num(fig["energy_dissipated_J"], ".4g")} J, peak gear jerk '
+        f'{fig["jerk_peak_rad_s3"]:.4g} rad/s^3',
+    ]
+
+
+def write_figures_csv(path, fig):
+    """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces)."""
+    with open(path, 'w', newline='', encoding='utf-8') as f:
+        w = csv.writer(f)
+        w.writerow(quality.FIELDS + quality.LISTS)
+        w.writerow([fig[k] for k in quality.FIELDS]
+                   + [' '.join('' if j is None else repr(j) for j in fig[k])
+                      for k in quality.LISTS])
 
 
 def write_csv(path, rows):
@@ -122,8 +176,16 @@ def image_format(path):
     return ext or 'png'
 
 
-def write_plot(path, rows, p, title=''):
-    """Image (:func:`image_format`) in the layout of the paper's Fig. 13-15 at exactly ``path``."""
+PHASE_COLOURS = {'travel': '#ffffff', 'face': '#f4a582', 'overlap': '#92c5de',
+                 'rattle': '#fddbc7', 'engaged': '#a6dba0'}
+
+
+def write_plot(path, rows, p, title='', spans=()):
+    """
+    Image (:func:`image_format`) in the layout of the paper's Fig. 13-15 at exactly ``path``.
+
+    ``spans``: the phases ``(t_start, t_end, phase)`` of :mod:`.quality`, shaded.
+    """
     fmt = image_format(path)
     import matplotlib.pyplot as plt
     import numpy as np
@@ -146,6 +208,16 @@ def write_plot(path, rows, p, title=''):
         ax[i].set_ylabel(lab)
     ax[5].set_yticks(range(0, 11, 2))
     ax[-1].set_xlabel('t [s]')
+    seen = set()
+    for t0, t1, ph in spans:
+        if ph == 'travel':
+            continue                     # the unshaded background
+        for a_ in ax:
+            a_.axvspan(t0, t1, color=PHASE_COLOURS[ph], alpha=0.6, lw=0,
+                       label=None if ph in seen or a_ is not ax[0] else ph)
+        seen.add(ph)
+    if seen:
+        ax[0].legend(loc='lower right', fontsize=7, title='phase', title_fontsize=7)
     if title:
         ax[0].set_title(title)
     fig.tight_layout()

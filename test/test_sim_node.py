@@ -178,9 +178,10 @@ def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path)
     exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
     rep = subprocess.run([exe, 'replay', str(bag), '--json'], capture_output=True, text=True)
     assert rep.returncode == 0, rep.stderr
-    out = json.loads(rep.stdout)
-    assert (out.pop('integrity'), out.pop('lost'), out.pop('damage')) == ('ok', [], [])
-    assert out == json.loads((bag / 'summary.json').read_text())
+    got = json.loads(rep.stdout)
+    assert (got.pop('integrity'), got.pop('lost'), got.pop('damage')) == ('ok', [], [])
+    got.pop('figures')                                     # replay's own (test_quality.py)
+    assert got == json.loads((bag / 'summary.json').read_text())
 
 
 @pytest.mark.parametrize('rate', [10000.0, 20000.0])
@@ -195,9 +196,14 @@ def test_catch_up_stops_exactly_at_t_end(procs, tmp_path, rate):
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])
 def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
-    proc = procs(command_timeout=3600.0)     # a busy probe's valid command never goes stale
+    proc = procs(command_timeout=3600.0)     # freshness is a wall-clock race; not tested here
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
-    probe.send(150.0)
+
+    def applied():              # matched on our side is not yet matched on the node's
+        probe.send(150.0)
+        js = probe.msgs['joint_states']
+        return js and js[-1].effort[I_AXIAL] == 150
+    spin_until(probe.node, applied, proc=proc)
 
     def rejected():
         probe.send(bad)
