@@ -129,8 +129,9 @@ class ControllerNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._start_timer = self.create_timer(0.05, self._start_plant, clock=steady)
         self.create_timer(0.2, self._resubscribe, clock=steady)
-        self.get_logger().info(f'mode {g["mode"]}, plant {self.plant_name}, ' + (
-            'in lockstep' if self.lockstep else f'commanding at {g["rate_hz"]:g} Hz'))
+        self.get_logger().info(f'mode {g["mode"]}, ' + (
+            'in lockstep' if self.lockstep else f'commanding at {g["rate_hz"]:g} Hz') +
+            f', plant {self.plant_name}')
 
     def _resolve_plant(self, name):
         """Fully qualified name of the plant ``name`` (resolved like a topic name)."""
