@@ -4,22 +4,13 @@ import os
 import sys
 import time
 
-from . import report
+from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
+from .interface import I_AXIAL, I_GEAR, I_SLEEVE
 
-EXPECTED = {'/joint_states': 'sensor_msgs/msg/JointState', '/location': 'std_msgs/msg/UInt8',
-            '/guard': 'std_msgs/msg/UInt8', '/xi_wrapped': 'std_msgs/msg/Float64',
-            '/dw': 'std_msgs/msg/Float64', '/contact_force': 'std_msgs/msg/Float64',
-            '/contact_torque': 'std_msgs/msg/Float64', '/stage': 'std_msgs/msg/UInt8',
-            '/contact_force_peak': 'std_msgs/msg/Float64',
-            '/contact_torque_peak': 'std_msgs/msg/Float64'}
-REQUIRED = ('/joint_states', '/location', '/guard')
-
-
-def _topic(name):
-    """Match topics recorded in a namespace (``/ns/joint_states``) by their last part."""
-    return '/' + name.rsplit('/', 1)[-1]
+READ = ifc.STATE + ifc.CHANGES                      # what a summary is made of
+REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
 
 
 def load(path, params=None):
@@ -39,56 +30,55 @@ def load(path, params=None):
     figures = quality.ShiftQuality(params, start)
     events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
-    state = {'location': 1, 'guard': 0, 'stage': 1}
     pending = None
 
     def flush(p):
         js = p['js']
         th = list(js.position) + [0.0] * 3
         w = list(js.velocity) + [0.0] * 3
-        F = list(js.effort)[0] if js.effort else 0.0
-        rows.append((p['t'], th[0], w[0], th[1], w[1], th[2], w[2], p.get('/xi_wrapped', 0.0),
-                     p.get('/dw', 0.0), F,
-                     p.get('/contact_force', 0.0), p.get('/contact_torque', 0.0),
-                     state['location'], state['guard'], state['stage'],
-                     p.get('/contact_force_peak', 0.0), p.get('/contact_torque_peak', 0.0)))
+        F = list(js.effort)[I_AXIAL] if js.effort else 0.0
+        x, v = th[I_AXIAL], w[I_AXIAL]
+        th_s, w_s, th_g, w_g = th[I_SLEEVE], w[I_SLEEVE], th[I_GEAR], w[I_GEAR]
+        rows.append((p['t'], x, v, th_s, w_s, th_g, w_g, p.get(ifc.XI_WRAPPED, 0.0),
+                     p.get(ifc.DW, 0.0), F,
+                     p.get(ifc.CONTACT_FORCE, 0.0), p.get(ifc.CONTACT_TORQUE, 0.0),
+                     state[ifc.LOCATION], state[ifc.GUARD], state[ifc.STAGE],
+                     p.get(ifc.CONTACT_FORCE_PEAK, 0.0), p.get(ifc.CONTACT_TORQUE_PEAK, 0.0)))
         # the jumps up to this tick first: the location read so far may be a later one's
         while events and events[0][0] <= p['t']:
             t, kind, args = events.pop(0)
             getattr(figures, kind)(t, *args)
-        E = None if params is None else quality.kinetic(params, th[0], w[0], th[1], w[1],
-                                                        th[2], w[2])
+        E = None if params is None else quality.kinetic(params, x, v, th_s, w_s, th_g, w_g)
         t_prev = figures.last_t
-        figures.step(quality.Sample(p['t'], th[0], w[0], th[1], w[1], th[2], w[2],
-                                    p.get('/dw', 0.0), figures.loc, E), F,
+        figures.step(quality.Sample(p['t'], x, v, th_s, w_s, th_g, w_g,
+                                    p.get(ifc.DW, 0.0), figures.loc, E), F,
                      *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))
         if p['t'] > t_prev:
-            figures.peak(t_prev, p['t'], p.get('/contact_force_peak', 0.0),
-                         p.get('/contact_torque_peak', 0.0))
+            figures.peak(t_prev, p['t'], p.get(ifc.CONTACT_FORCE_PEAK, 0.0),
+                         p.get(ifc.CONTACT_TORQUE_PEAK, 0.0))
+    state = {ifc.LOCATION: 1, ifc.GUARD: 0, ifc.STAGE: 1}
     for topic, typ, t_ns, msg in bag.messages():
-        key = _topic(topic)
-        want = EXPECTED.get(key)
-        if want is None:
+        key = ifc.recorded(topic)          # recorded in a namespace: by its last part
+        if key not in READ:
             continue
-        if typ != want:
-            wrong = wrong or f'topic {topic} has type {typ}, expected {want}'
+        if typ != key.type_name:
+            wrong = wrong or f'topic {topic} has type {typ}, expected {key.type_name}'
             continue
         seen[key] = True
         t = t_ns * 1e-9
-        if key == '/location':
+        if key in state:
+            state[key] = msg.data
+        if key == ifc.LOCATION:
             summ.location(t, msg.data)
-            state['location'] = msg.data
-        elif key == '/guard':
+        elif key == ifc.GUARD:
             n = len(summ.trans)
             summ.guard(t, msg.data)
-            state['guard'] = msg.data
             if len(summ.trans) > n:            # a jump: the figures take it at its time
                 tr = summ.trans[-1]
                 events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
-        elif key == '/stage':
-            state['stage'] = msg.data
+        elif key == ifc.STAGE:
             events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
-        elif key == '/joint_states':
+        elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
             pending = {'t': t, 'js': msg}
@@ -96,14 +86,14 @@ def load(path, params=None):
         else:
             if pending is not None and abs(pending['t'] - t) < 1e-12:
                 pending[key] = msg.data
-            summ.sample(t, F_c=msg.data if key == '/contact_force_peak' else None,
-                        T_c=msg.data if key == '/contact_torque_peak' else None,
-                        dw=msg.data if key == '/dw' else None)
+            summ.sample(t, F_c=msg.data if key == ifc.CONTACT_FORCE_PEAK else None,
+                        T_c=msg.data if key == ifc.CONTACT_TORQUE_PEAK else None,
+                        dw=msg.data if key == ifc.DW else None)
     if pending is not None:
         flush(pending)
     for t, kind, args in events:                  # after the last tick (a cut-short bag)
         getattr(figures, kind)(t, *args)
-    missing = [t for t in REQUIRED if t not in seen]
+    missing = ['/' + t.name for t in REQUIRED if t not in seen]
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
         raise BagError(wrong + damage)
@@ -142,8 +132,8 @@ def force_history(path):
     for topic, _, t_ns, msg in bag.messages():
         t = t_ns * 1e-9
         # a lockstep recording starts with the state at t = 0, the end of no tick
-        if _topic(topic) == '/joint_states' and msg.effort and t > t_prev:
-            out.append((t_prev, t, msg.effort[0]))
+        if ifc.recorded(topic) == ifc.JOINT_STATES and msg.effort and t > t_prev:
+            out.append((t_prev, t, msg.effort[I_AXIAL]))
             t_prev = t
     if bag.damage:
         raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
@@ -160,11 +150,8 @@ def publish(path, rate, delay=2.0):
     first subscriber and until all subscribers seen on the graph are matched, so listeners
     started first get everything; with nobody listening it starts after ``delay``.
     """
-    import importlib
-
     import rclpy
     from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
     from .sim_node import _stamp
@@ -172,17 +159,14 @@ def publish(path, rate, delay=2.0):
     rclpy.init()
     node = rclpy.create_node('dogclutch_replay')
     pubs = {}
-    clock = node.create_publisher(Clock, '/clock', 100)
+    clock = ifc.CLOCK.publisher(node)
     t_clock = None
     for topic, typ, _, _ in msgs:
         if topic not in pubs:
-            pkg, _, name = typ.split('/')
-            cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
-            event = _topic(topic) in ('/location', '/guard', '/stage')
-            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL) if event else 10
-            pubs[topic] = node.create_publisher(cls, topic, qos)
-    everyone = list(pubs.items()) + [('/clock', clock)]
+            known = ifc.recorded(topic)
+            qos = known.qos if known else ifc.SAMPLES            # as sim_node offered it
+            pubs[topic] = ifc.Topic(topic, typ, qos).publisher(node)
+    everyone = list(pubs.items()) + [(ifc.CLOCK.name, clock)]
     end = time.monotonic() + delay
 
     def matched():
@@ -202,7 +186,7 @@ def publish(path, rate, delay=2.0):
                 t_clock = t_ns
             pubs[topic].publish(data)
         for topic, pub in everyone:                  # let the last messages arrive
-            if _topic(topic) in ('/location', '/guard', '/stage', '/clock'):
+            if ifc.recorded(topic) in ifc.CHANGES + (ifc.CLOCK,):
                 pub.wait_for_all_acked(Duration(seconds=1.0))
     finally:
         node.destroy_node()

@@ -23,15 +23,17 @@ import os
 
 import numpy as np
 
-from .bag import BagError, BagWriter, qos_profile
+from . import interface as ifc
+from .bag import BagError, BagWriter
 from .bag_read import BagReader
 from .core import automaton as ha
 from .core.simulator import Simulator
+from .interface import JOINTS
 
-JOINTS = ('sleeve_axial', 'sleeve', 'gear')
-JOINT_STATES = ('/joint_states', 'sensor_msgs/msg/JointState')
-ACTUATOR_FORCE = ('/actuator_force', 'std_msgs/msg/Float64')
-JOINT_COMMANDS = ('/joint_commands', 'sensor_msgs/msg/JointState')
+# (recorded name, type) of sim_node's topics a rig has
+JOINT_STATES = ('/' + ifc.JOINT_STATES.name, ifc.JOINT_STATES.type_name)
+ACTUATOR_FORCE = ('/' + ifc.ACTUATOR_FORCE.name, ifc.ACTUATOR_FORCE.type_name)
+JOINT_COMMANDS = ('/' + ifc.JOINT_COMMANDS.name, ifc.JOINT_COMMANDS.type_name)
 # auto: joint_commands where the bag has torques in it, else the parameter file
 TORQUE_SOURCES = ('auto', 'commands', 'efforts', 'params')
 
@@ -70,23 +72,20 @@ class Record:
     torques: str = 'params'
 
 
-def _topic(name):
-    return '/' + name.rsplit('/', 1)[-1]
-
-
 def load(path, torques='auto'):
     """Read a bag into a :class:`Record`; BagError (one line) when it cannot be fitted."""
     rows, cmds, jcmds, extra = [], [], [], {}
     bag = BagReader(path)
     for topic, typ, t_ns, msg in bag.messages():
-        key = _topic(topic)
-        if key == JOINT_STATES[0] and typ == JOINT_STATES[1]:
+        entry = ifc.recorded(topic)                     # also recorded in a namespace
+        if entry is ifc.JOINT_STATES and typ == entry.type_name:
             rows.append((t_ns * 1e-9, msg))
-        elif key == ACTUATOR_FORCE[0] and typ == ACTUATOR_FORCE[1]:
+        elif entry is ifc.ACTUATOR_FORCE and typ == entry.type_name:
             cmds.append((t_ns * 1e-9, msg.data))
-        elif key == JOINT_COMMANDS[0] and typ == JOINT_COMMANDS[1]:
+        elif entry is ifc.JOINT_COMMANDS and typ == entry.type_name:
             jcmds.append((t_ns * 1e-9, dict(zip(msg.name, msg.effort))))
         else:
+            key = '/' + topic.rsplit('/', 1)[-1]
             extra[key] = extra.get(key, 0) + 1
     if bag.damage:
         raise BagError(f'{bag.describe()}; a fit needs whole recordings')
@@ -196,9 +195,9 @@ def write_synthetic(path, p, t_end, noise=Noise(), seed=0, dt=1e-3, torque=None,
     from std_msgs.msg import Float64
     rng = np.random.default_rng(seed)
     bag = BagWriter(path)
-    qos = qos_profile(depth=10)
-    js_id = bag.add_topic(JOINT_STATES[0], JOINT_STATES[1], qos)
-    cmd_id = bag.add_topic(*(JOINT_COMMANDS if commands else ACTUATOR_FORCE), qos)
+    js_id = bag.add_topic(*JOINT_STATES, ifc.JOINT_STATES.qos.rosbag2())
+    cmd = ifc.JOINT_COMMANDS if commands else ifc.ACTUATOR_FORCE
+    cmd_id = bag.add_topic('/' + cmd.name, cmd.type_name, cmd.qos.rosbag2())
     sim = Simulator(p)
     sig = ((noise.x, noise.x_step), (noise.th, noise.th_step), (noise.th, noise.th_step))
     sig_v = ((noise.v, 0.0), (noise.w, noise.w_step), (noise.w, noise.w_step))

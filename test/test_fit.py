@@ -13,8 +13,9 @@ import subprocess
 import sys
 
 from conftest import ROOT
-from dogclutch_ros.bag import BagWriter, qos_profile
+from dogclutch_ros.bag import BagWriter
 from dogclutch_ros.core.params import load_file, SPEC
+from dogclutch_ros.interface import QoS
 from dogclutch_ros.rig import Noise, write_synthetic
 from fitcases import covered, FREE, synth_fit
 import pytest
@@ -86,13 +87,13 @@ def _bag_with(path, topics):
     w = BagWriter(path)
     for topic in topics:
         if topic == '/joint_states':
-            cid = w.add_topic(topic, 'sensor_msgs/msg/JointState', qos_profile())
+            cid = w.add_topic(topic, 'sensor_msgs/msg/JointState', QoS().rosbag2())
             for i in range(20):
                 w.write(cid, serialize_message(JointState(name=['sleeve_axial', 'sleeve'],
                                                           position=[0.0, 0.0],
                                                           velocity=[0.0, 0.0])), i * 1000000)
         else:
-            cid = w.add_topic(topic, 'std_msgs/msg/Float64', qos_profile())
+            cid = w.add_topic(topic, 'std_msgs/msg/Float64', QoS().rosbag2())
             w.write(cid, serialize_message(Float64(data=150.0)), 0)
     w.close()
 
