@@ -62,8 +62,17 @@ class Topic:
     qos: QoS = SAMPLES
 
     def publisher(self, node):
-        """Create the publisher of ``node`` (an rclpy Node) on this topic."""
-        return node.create_publisher(load(self.type_name), self.name, self.qos.profile())
+        """
+        Create the publisher of ``node`` (an rclpy Node) on this topic.
+
+        Without rclpy's default QoS-event handlers: each is a waitable the executor rebuilds
+        its wait set with on every iteration (two per publisher, a third of a 1 kHz tick's
+        cost); an incompatible subscriber is still reported on the subscriber's side.
+        """
+        from rclpy.event_handler import PublisherEventCallbacks
+        return node.create_publisher(
+            load(self.type_name), self.name, self.qos.profile(),
+            event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
     def subscription(self, node, callback, qos=None):
         """Create a subscription of ``node``, with this topic's QoS unless ``qos`` is given."""
