@@ -41,7 +41,6 @@ from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
-TICK_SAMPLES = 100_000       # witness samples one tick may take (Simulator.MAX_SAMPLES)
 
 
 def _stamp(t):
@@ -64,7 +63,7 @@ class SimNode(Node):
         self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
                     for s in NODE_SPECS}
         self.sim = Simulator(self.p)
-        self.sim.MAX_SAMPLES = TICK_SAMPLES       # a stuck tick ends in 0.1 to 1 s
+        self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']   # 1e5: a stuck tick ends in < 1 s
         self._fault = None
         self.dt = 1.0 / self.cfg['rate_hz']
         self.pacer = Pacer(self.dt, self.cfg['real_time_factor'],
@@ -136,7 +135,7 @@ class SimNode(Node):
         # Simulated time runs on: /clock and the stamps never go back for use_sim_time peers.
         t = self.sim.state.t
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
-        self.sim.MAX_SAMPLES = TICK_SAMPLES
+        self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']
         self._guard, self._cmd = 0, None
         if self._gate is not None:
             self._gate.reset()                # the restarted state goes out first

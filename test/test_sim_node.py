@@ -304,3 +304,27 @@ def test_command_stale_even_when_it_equals_the_idle_force(probe, procs):
     n = len(probe.msgs['diagnostics'])               # no more commands: 0.05 s later, stale
     spin_until(probe.node, lambda: len(probe.msgs['diagnostics']) > n, proc=proc)
     assert probe.diag('command_stale') == 'True'
+
+
+def test_a_tick_over_its_work_budget_pauses_and_the_node_stays_responsive(probe, procs):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+    proc = procs(tick_work_budget=10, idle_force=150.0)     # no contact tick fits in 10
+
+    def level():
+        d = probe.msgs['diagnostics']
+        return d[-1].status[0] if d else None
+    spin_until(probe.node, lambda: level() is not None and level().level == b'\x02', proc=proc,
+               timeout=60)
+    assert 'paused' in level().message and 'witness samples' in level().message
+    n = len(probe.msgs['joint_states'])
+    # services answer while paused: the budget raised, then ~/reset runs the new engagement
+    v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=100000)
+    req = SetParameters.Request(parameters=[Parameter(name='tick_work_budget', value=v)])
+    assert probe.call(SetParameters, '/sim_node/set_parameters', req, proc).results[0].successful
+    assert len(probe.msgs['joint_states']) == n                # nothing stepped meanwhile
+    assert probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc).success
+    spin_until(probe.node, lambda: probe.msgs['location'][-1:] == [4], proc=proc, timeout=60)
+    spin_until(probe.node, lambda: level().level != b'\x02', proc=proc, timeout=30)
+    assert proc.stop() == 0 and 'Traceback' not in proc.output()

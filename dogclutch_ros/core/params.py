@@ -118,6 +118,9 @@ NODE_SPECS = (
        read_only=True),
     _s('lockstep_timeout', 1.0, 's', 1, 0.0, 3600.0, True,
        'wall time a lockstep tick waits for its command; then the last one holds (a miss)'),
+    _s('tick_work_budget', 100000, '-', 1, 10, 100000000, False,
+       'witness samples one tick may take; a tick that needs more pauses the plant (ERROR '
+       'diagnostic) until ~/reset, so the node stays responsive'),
     _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False, 'stop the node once engaged (l4)'),
     _s('start_paused', False, '-', 1, None, None, False,
