@@ -20,9 +20,8 @@ import time
 import zlib
 
 from mcap.data_stream import ReadDataStream, RecordBuilder
-from mcap.exceptions import EndOfFile
 from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata,
+from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata,
                           MetadataIndex, Schema, Statistics, SummaryOffset)
 import yaml
 import zstandard
@@ -355,17 +354,24 @@ def _scan(f, verify):
 
 
 def _chunk_messages(f, pos):
-    """Return the decompressed records of the chunk at ``pos``, or None if it is damaged."""
-    f.seek(pos + 9)
+    """
+    Return ``[(offset, Message)]`` of the chunk at ``pos``, or None if it is damaged.
+
+    The reader's check (bag_read: decompressed, CRC, records parsed), so a chunk the repair
+    keeps is one replay reads.
+    """
+    from .bag_read import _Damaged, _unpack_chunk
+    f.seek(pos)
+    head = f.read(_RECORD.size)
+    if len(head) < _RECORD.size:
+        return None
+    n = _RECORD.unpack(head)[1]
+    body = f.read(n)
     try:
-        rec = Chunk.read(ReadDataStream(f))
-        data = zstandard.decompress(rec.data, max_output_size=rec.uncompressed_size) \
-            if rec.compression == 'zstd' else rec.data
-    except (zstandard.ZstdError, EndOfFile, struct.error, UnicodeDecodeError):
+        return [(off, r) for off, r in _unpack_chunk(body, 0, len(body))[1]
+                if isinstance(r, Message)] if len(body) == n else None
+    except _Damaged:
         return None
-    if len(data) != rec.uncompressed_size or zlib.crc32(data) != rec.uncompressed_crc:
-        return None
-    return data
 
 
 def _last_chunk(f, s):
@@ -381,13 +387,9 @@ def _last_chunk(f, s):
         s.end = c.chunk_start_offset
     if not s.chunks:
         return
-    index, p = {}, 0
-    while p + 9 <= len(data):
-        op, n = _RECORD.unpack_from(data, p)
-        if op == Opcode.MESSAGE:
-            cid, _, t = struct.unpack_from('<HIQ', data, p + 9)
-            index.setdefault(cid, array('Q')).extend((t, p))
-        p += 9 + n
+    index = {}
+    for off, r in data:
+        index.setdefault(r.channel_id, array('Q')).extend((r.log_time, off))
     c.message_index_offsets, off = {}, c.chunk_start_offset + c.chunk_length
     for cid, a in index.items():
         c.message_index_offsets[cid] = off
