@@ -268,14 +268,46 @@ def oscillators(p):
             (math.sqrt(p.k_t / p.J_red), p.d_t / (2.0 * math.sqrt(p.k_t * p.J_red))))
 
 
+class Axial(NamedTuple):
+    """
+    The axial channel ``x(t) = p0 + p1 t + p2 t^2 + kappa e(t) + kappa_fl f(t)`` [m].
+
+    ``e`` is the axial spring's transient from ``(e0, ed0)`` [m, m/s] (Eq. 14, 19); ``f`` the
+    flank spring's (:class:`Relative`), which the sleeve rides on under flank friction.
+    """
+
+    p0: float
+    p1: float
+    p2: float
+    kappa: float
+    e0: float
+    ed0: float
+    kappa_fl: float
+
+
+class Relative(NamedTuple):
+    """
+    The relative channel ``xi(t) = p0 + p1 t + p2 t^2 + kappa_ax e(t) + kappa_fl f(t)`` [rad].
+
+    ``e`` is the axial transient (:class:`Axial`; face friction, Eq. 26-27), ``f`` the flank
+    spring's from ``(f0, fd0)`` [rad, rad/s] (Eq. 21).
+    """
+
+    p0: float
+    p1: float
+    p2: float
+    kappa_ax: float
+    kappa_fl: float
+    f0: float
+    fd0: float
+
+
 def channels(s, p, u, xp=SCALAR):
     """
     Exact trajectories of both channels from ``s`` with the inputs ``u`` held.
 
     Each is ``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` with ``e`` a transient of one of the
-    :func:`oscillators` started at ``(e0, e0')``.  Returns ``(p0, p1, p2, kappa_ax, e0, e0',
-    kappa_fl)`` of the axial channel (e0, e0' of its own oscillator) and ``(p0, p1, p2,
-    kappa_ax, kappa_fl, e0, e0')`` of the relative one (e0, e0' of the flank's); kappa_ax
+    :func:`oscillators` started at ``(e0, e0')``.  Returns ``(Axial, Relative)``; kappa_ax
     multiplies the axial transient, kappa_fl the flank's.
 
     While pressing, face and both stops obey m x'' + d x' + k (x - L) = F (Eq. 14, 19).  Face
@@ -295,8 +327,8 @@ def channels(s, p, u, xp=SCALAR):
     on = s.ax_on & xp.not_(l4)
     qe = stop_level(s, p, xp) + F / p.k
     still = on | l4
-    ax = (w(on, qe, x), w(still, 0.0, v), w(still, 0.0, 0.5 * (F / p.m)), w(on, 1.0, 0.0),
-          w(on, x - qe, 0.0), w(on, v, 0.0), 0.0)
+    ax = Axial(w(on, qe, x), w(still, 0.0, v), w(still, 0.0, 0.5 * (F / p.m)),
+               w(on, 1.0, 0.0), w(on, x - qe, 0.0), w(on, v, 0.0), 0.0)
     flank = (loc == L3) & s.rel_on
     sgn = slip_sign(s, p, u, xp)
     face = (loc == L2) & on
@@ -306,11 +338,11 @@ def channels(s, p, u, xp=SCALAR):
     kappa = c_f * p.m
     p2 = 0.5 * (a_rel - c_f * F) if p.face_friction == 'coulomb' else 0.5 * a_rel + 0.0 * c_f
     xi_eq = s.xi_c0 + p.J_red * a_rel / p.k_t
-    rel = (w(flank, xi_eq, w(friction, xi + kappa * (qe - x), xi)),
-           w(flank | l4 | stuck, 0.0, w(friction, dw - kappa * v, dw)),
-           w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
-           w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
-           w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
+    rel = Relative(w(flank, xi_eq, w(friction, xi + kappa * (qe - x), xi)),
+                   w(flank | l4 | stuck, 0.0, w(friction, dw - kappa * v, dw)),
+                   w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
+                   w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
+                   w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
     if p.mu_flank > 0.0 and p.unilateral:
         fr = flank_friction(s, p, xp)
         sx = axial_sign(s, xp)
@@ -318,11 +350,11 @@ def channels(s, p, u, xp=SCALAR):
         side3 = slide & (loc == L3)
         c_x = p.mu_flank * sx * s.side * p.J_red / (p.r * p.m)     # m/rad: x per flank xi
         F_fr = p.mu_flank * sx * abs(p.J_red * a_rel) / p.r          # N: engaged (l4)
-        ax = (w(side3, x - c_x * (xi - xi_eq), ax[0]),
-              w(slide, w(side3, v - c_x * dw, v), w(fr, 0.0, ax[1])),
-              w(slide, 0.5 * w(side3, F / p.m - c_x * a_rel, (F - F_fr) / p.m),
-                w(fr, 0.0, ax[2])),
-              ax[3], ax[4], ax[5], w(side3, c_x, 0.0))
+        ax = Axial(w(side3, x - c_x * (xi - xi_eq), ax.p0),
+                   w(slide, w(side3, v - c_x * dw, v), w(fr, 0.0, ax.p1)),
+                   w(slide, 0.5 * w(side3, F / p.m - c_x * a_rel, (F - F_fr) / p.m),
+                     w(fr, 0.0, ax.p2)),
+                   ax.kappa, ax.e0, ax.ed0, w(side3, c_x, 0.0))
     return ax, rel
 
 

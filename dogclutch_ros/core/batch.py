@@ -100,8 +100,9 @@ def _start(p, xi0, dw0):
 
 def _channels_at(ax, rel, osc, t):
     """``(x, v, xi, dw)`` of each member at its own time t [s] (automaton.channels)."""
-    fast = Fast(ax[4], ax[5], *osc[0], ARRAY)     # face friction rides on the axial transient
-    x, v = Channel(*ax[:4], fast).at(t)
-    xi, dw = Channel(*rel[:4], fast).at(t)
-    e, ed = Fast(rel[5], rel[6], *osc[1], ARRAY).at(t)   # flank friction rides on the flank's
-    return x + ax[6] * e, v + ax[6] * ed, xi + rel[4] * e, dw + rel[4] * ed
+    fast = Fast(ax.e0, ax.ed0, *osc[0], ARRAY)     # face friction rides on the axial transient
+    x, v = Channel(ax.p0, ax.p1, ax.p2, ax.kappa, fast).at(t)
+    xi, dw = Channel(rel.p0, rel.p1, rel.p2, rel.kappa_ax, fast).at(t)
+    e, ed = Fast(rel.f0, rel.fd0, *osc[1], ARRAY).at(t)   # flank friction rides on the flank's
+    kx, kr = ax.kappa_fl, rel.kappa_fl
+    return x + kx * e, v + kx * ed, xi + kr * e, dw + kr * ed

@@ -8,9 +8,11 @@ crossed.  The work is done on (member, armed witness) pairs, grouped by the tran
 channel carries (none, the axial spring's or the flank spring's), so each group has one
 oscillator.
 """
+from typing import NamedTuple
+
 import numpy as np
 
-from .automaton import SLOT_CHANNEL, Witness
+from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
 from .channel import (_DECADES_12, _REL_ZERO, _SMALLEST, _T_ZERO, _TINY, Channel, Fast,
                       T_TOL)
 from .xp import ARRAY
@@ -29,19 +31,20 @@ def next_events(ax, rel, ws, T, osc):
     monotone up to the member's relative events and are bracketed by their end values.
     """
     n = T.size
-    a, b, c, tag = (np.stack([np.broadcast_to(w[k], (n,)) for w in ws], axis=1)
-                    for k in range(4))
+    a, b, c, tag = (np.stack([np.broadcast_to(f, (n,)) for f in field], axis=1)
+                    for field in zip(*ws))
     mi, si = np.nonzero(tag)
     on_ax = _SLOT_CH[si] == 0
-    AX = [np.broadcast_to(f, (n,))[mi] for f in ax]
-    RL = [np.broadcast_to(f, (n,))[mi] for f in rel]
-    grp = np.where(on_ax, np.where(AX[6] != 0.0, 3, np.where(AX[3] != 0.0, 1, 0)),
-                   np.where(RL[4] != 0.0, 2, np.where(RL[3] != 0.0, 1, 0)))
+    AX = Axial(*(np.broadcast_to(f, (n,))[mi] for f in ax))
+    RL = Relative(*(np.broadcast_to(f, (n,))[mi] for f in rel))
+    grp = np.where(on_ax, np.where(AX.kappa_fl != 0.0, 3, np.where(AX.kappa != 0.0, 1, 0)),
+                   np.where(RL.kappa_fl != 0.0, 2, np.where(RL.kappa_ax != 0.0, 1, 0)))
     flank = grp >= 2
-    coef = (np.where(on_ax, AX[0], RL[0]), np.where(on_ax, AX[1], RL[1]),
-            np.where(on_ax, AX[2], RL[2]),
-            np.where(grp == 3, AX[6], np.where(on_ax, AX[3], np.where(flank, RL[4], RL[3]))),
-            np.where(flank, RL[5], AX[4]), np.where(flank, RL[6], AX[5]))
+    coef = _Path(np.where(on_ax, AX.p0, RL.p0), np.where(on_ax, AX.p1, RL.p1),
+                 np.where(on_ax, AX.p2, RL.p2),
+                 np.where(grp == 3, AX.kappa_fl, np.where(
+                     on_ax, AX.kappa, np.where(flank, RL.kappa_fl, RL.kappa_ax))),
+                 np.where(flank, RL.f0, AX.e0), np.where(flank, RL.fd0, AX.ed0))
     pa, pb, pc = a[mi, si], b[mi, si], c[mi, si]
     Tp = T[mi]
     cand = np.full(mi.size, np.inf)
@@ -82,6 +85,17 @@ def next_events(ax, rel, ws, T, osc):
     rows = np.arange(n)
     return t_ev, Witness(a[rows, slot], b[rows, slot], c[rows, slot],
                          np.where(hit, tag[rows, slot], 0))
+
+
+class _Path(NamedTuple):
+    """One channel of each pair with the one transient it carries (automaton.channels)."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    p2: np.ndarray
+    kappa: np.ndarray
+    e0: np.ndarray
+    ed0: np.ndarray
 
 
 class _Pairs:

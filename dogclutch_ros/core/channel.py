@@ -18,6 +18,7 @@ at the transient's extrema into pieces where it is monotone, so every crossing i
 bracketed, and refined to :data:`T_TOL`.
 """
 import math
+from typing import NamedTuple
 
 from .xp import SCALAR
 
@@ -32,6 +33,16 @@ _LONG = 1e30                   # s, a grid step longer than any step
 
 class ZenoError(RuntimeError):
     """A step cannot finish: too many events, or too much work to find them."""
+
+
+class Hit(NamedTuple):
+    """An event found in a segment: time t [s] from its start and its Witness (None: none)."""
+
+    t: object
+    w: object
+
+
+NO_HIT = Hit(None, None)
 
 
 class Budget:
@@ -238,8 +249,8 @@ class Channel:
         too.  With ``monotone`` every witness is known to be monotone on [0, T] (the sleeve
         sliding under flank friction between the events that change its direction or its
         net force, automaton.witnesses), so its end values bracket its crossing: its parts
-        may be large and opposite there, where piece bounds could not decide.  Returns
-        ``(t, w)`` or ``(None, None)``.
+        may be large and opposite there, where piece bounds could not decide.  Returns a
+        :class:`Hit` (:data:`NO_HIT`: none).
         """
         q0, qd0 = self.at(0.0)
         derivs = None
@@ -278,9 +289,10 @@ class Channel:
                 t = self._transient_event(a, b, c, G, gf, g0, T, lim)
             if t is not None and (best_t is None or t < best_t):
                 best_t, best_w = t, w
-        if best_t is not None:                   # only the winner needs to be past its root
-            best_t = self._hi_side(best_t, best_w.a, best_w.b, best_w.c, T)
-        return best_t, best_w
+        if best_t is None:
+            return NO_HIT
+        # only the winner needs to be past its root
+        return Hit(self._hi_side(best_t, best_w.a, best_w.b, best_w.c, T), best_w)
 
     def _transient_event(self, a, b, c, G, gf, g0, T, lim):
         """

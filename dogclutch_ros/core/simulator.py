@@ -129,15 +129,15 @@ class Simulator:
             if rides:
                 # flank friction: the flank's events (its release, the net axial force
                 # changing sign) end the span where every axial witness is monotone
-                t_rel, w_rel = rel.first_event(ws_rel, T)
-                t_ev, hit = ax.first_event(ws_ax, T if t_rel is None else t_rel, True)
+                h_rel = rel.first_event(ws_rel, T)
+                h_ax = ax.first_event(ws_ax, T if h_rel.t is None else h_rel.t, True)
             else:
-                t_ev, hit = ax.first_event(ws_ax, T)
-                t_rel, w_rel = rel.first_event(ws_rel, T if t_ev is None else t_ev)
-            if t_rel is not None and (t_ev is None or t_rel < t_ev):
-                t_ev, hit = t_rel, w_rel
-            if t_ev is None:
-                t_ev = T
+                h_ax = ax.first_event(ws_ax, T)
+                h_rel = rel.first_event(ws_rel, T if h_ax.t is None else h_ax.t)
+            first = h_rel if h_rel.t is not None and (h_ax.t is None or h_rel.t < h_ax.t) \
+                else h_ax
+            hit = first.w
+            t_ev = T if first.t is None else first.t
             self._account(s, ax, rel, t_ev)
             x, v = ax.at(t_ev)
             xi, dw = rel.at(t_ev)
@@ -168,18 +168,18 @@ class Simulator:
 
         And whether the axial one rides on the flank's transient (flank friction).
         """
-        (p0, p1, p2, ka, e0, ed0, kaf), (r0, r1, r2, kra, krf, f0, fd0) = \
-            ha.channels(s, self.p, u)
-        fast = Fast(e0, ed0, *self._osc[0]) if ka else None
-        flank = Fast(f0, fd0, *self._osc[1]) if krf else None
+        ax, rel = ha.channels(s, self.p, u)
+        fast = Fast(ax.e0, ax.ed0, *self._osc[0]) if ax.kappa else None
+        flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget
-        if krf:
-            rel = Channel(r0, r1, r2, krf, flank, b)
+        if rel.kappa_fl:
+            rel_ch = Channel(rel.p0, rel.p1, rel.p2, rel.kappa_fl, flank, b)
         else:
-            rel = Channel(r0, r1, r2, kra, fast if kra else None, b)
-        if kaf:
-            return Channel(p0, p1, p2, kaf, flank, b), rel, True
-        return Channel(p0, p1, p2, ka, fast, b), rel, False
+            rel_ch = Channel(rel.p0, rel.p1, rel.p2, rel.kappa_ax,
+                             fast if rel.kappa_ax else None, b)
+        if ax.kappa_fl:
+            return Channel(ax.p0, ax.p1, ax.p2, ax.kappa_fl, flank, b), rel_ch, True
+        return Channel(ax.p0, ax.p1, ax.p2, ax.kappa, fast, b), rel_ch, False
 
     def _account(self, s, ax, rel, T):
         """Time in location and exact peaks of F_c and T_c over a segment of length T."""
