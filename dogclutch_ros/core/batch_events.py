@@ -13,11 +13,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_DECADES_12, _REL_ZERO, _SMALLEST, _T_ZERO, _TINY, Channel, Fast,
-                      T_TOL)
+from .channel import (_REFINE_MOST, Channel, EV_ARRAY, Fast, horizon, moving_in, nudge,
+                      on_boundary, refine, root_bracket, T_TOL, upcross, witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
+REFINE_ROUND = 8                 # Illinois steps between dropping the brackets that closed
 _SLOT_CH = np.array(SLOT_CHANNEL)
 
 
@@ -108,23 +109,14 @@ class _Pairs:
         self.ch = self._channel(slice(None))
         q0, qd0 = self.ch.at(0.0)
         A, B = self.a, self.b
-        self.G = (A * self.p0 + B * self.p1 - self.c, A * self.p1 + 2.0 * B * self.p2,
-                  A * self.p2)
         g0 = A * q0 + B * qd0 - self.c
-        f = self.ch.fast
-        qdd, qddd = 2.0 * self.p2, 0.0 * A       # Channel.first_event, per pair
-        if f is not None:
-            edd, eddd = f.higher(*f.at(0.0))
-            qdd, qddd = qdd + self.kappa * edd, self.kappa * eddd
+        qdd, qddd = self.ch.derivs()             # the start rule of Channel.first_event
         up = A * qd0 + B * qdd
-        at_zero = abs(g0) <= (_REL_ZERO * (abs(A * q0) + abs(B * qd0) + abs(self.c))
-                              + abs(up) * _T_ZERO)
-        self.now = at_zero & ((up > 0.0) | ((up == 0.0) & (A * qdd + B * qddd > 0.0)))
+        at_zero = on_boundary(g0, A, B, self.c, q0, qd0, up)
+        self.now = at_zero & moving_in(up, A * qdd + B * qddd)
         self.g0 = np.where(at_zero, 0.0, g0)
-        self.gf = 0.0 * A if f is None else \
-            abs(self.kappa) * (abs(A) * f.amp + abs(B) * f.ampd)
-        scale = abs(self.c) + abs(self.G[0]) + abs(self.G[1]) + abs(self.G[2])
-        self.has_tr = self.gf > _TINY * scale
+        self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
+        f = self.ch.fast
         self.grid = None if f is None else \
             f.grid(A, B, (self.G[1] == 0.0) & (self.G[2] == 0.0))  # Channel._transient_event
 
@@ -148,7 +140,8 @@ class _Pairs:
         out = np.full(self.a.size, np.inf)
         k = ~self.has_tr
         G0, G1, G2, T = (v[k] for v in (*self.G, self.T))
-        t = _upcross(G0, G1, G2, 0.0, T, self.g0[k] < 0.0)
+        with np.errstate(all='ignore'):
+            t = upcross((G0, G1, G2), 0.0, T, self.g0[k] < 0.0, EV_ARRAY)
         end = np.isinf(t) & (self.g0[k] < 0.0)
         if end.any():                            # evaluated as the state will be
             end[end] = self._g(np.nonzero(k)[0][end])(T[end]) >= 0.0
@@ -177,14 +170,8 @@ class _Pairs:
         if tr.size == 0:
             return out
         gf, T, G = self.gf[tr], self.T[tr], [v[tr] for v in self.G]
-        if f.decay > 0.0:
-            t_max = np.minimum(T, _DECADES_12 / f.decay)
-            floor = np.maximum(np.maximum(_quad_min_abs(*G, t_max), gf * 1e-12), _SMALLEST)
-            with np.errstate(divide='ignore'):
-                t_h = np.where(gf > floor, np.minimum(
-                    T, np.maximum(0.0, np.log(gf / floor) / f.decay)), 0.0)
-        else:
-            t_h = T
+        with np.errstate(all='ignore'):
+            t_h = horizon(f, G, gf, T, EV_ARRAY)
         mem = members[tr]
         lim = np.minimum(bound[mem], T)
         found, armed = self._scan(tr, np.minimum(t_h, lim), bound, mem)
@@ -197,8 +184,10 @@ class _Pairs:
             g = self._g(k)
             g_h = g(th)
             at_h = armed[late] & (g_h >= 0.0)
-            t = _upcross(*(v[late] for v in G), th, lim[late], armed[late] | (g_h < 0.0))
-            lo, hi = np.maximum(th, t - 1e-9), np.minimum(T[late], t + 1e-9)
+            with np.errstate(all='ignore'):
+                t = upcross([v[late] for v in G], th, lim[late], armed[late] | (g_h < 0.0),
+                            EV_ARRAY)
+            lo, hi = root_bracket(t, th, T[late], EV_ARRAY)
             ok = np.isfinite(t)
             glo = np.where(ok, g(np.where(ok, lo, 0.0)), 0.0)
             ghi = np.where(ok, g(np.where(ok, hi, 0.0)), 0.0)
@@ -253,80 +242,20 @@ class _Pairs:
         return found, armed
 
     def past_root(self, k, t):
-        """Nudge each root up until its witness is > 0 there (Channel._hi_side)."""
-        k, t = np.nonzero(k)[0], t.copy()
-        a = np.nonzero((self._g(k)(t) <= 0.0) & (t < self.T[k]))[0]
-        if a.size == 0:                        # most roots from a bracket already are
-            return t
-        g, ta, T = self._g(k[a]), t[a], self.T[k[a]]
-        step = np.maximum(np.abs(ta) * 1e-15, 1e-18)
-        need = np.ones(a.size, bool)
-        for _ in range(1100):
-            ta = np.where(need, np.minimum(T, ta + step), ta)
-            step = np.where(need, 2.0 * step, step)
-            need = (g(ta) <= 0.0) & (ta < T)
-            if not need.any():
-                break
-        t[a] = ta
-        return t
+        """Nudge each root of pairs k up until its witness is > 0 there (channel.nudge)."""
+        k = np.nonzero(k)[0]
+        return nudge(self._g(k), t, self.T[k], EV_ARRAY)
 
     def _refine(self, k, lo, glo, hi, ghi):
-        """Illinois regula falsi on brackets g(lo) < 0 <= g(hi) of pairs k (channel._refine)."""
+        """Refine brackets g(lo) < 0 <= g(hi) of pairs k to T_TOL (channel.refine)."""
         lo, glo, hi, ghi = lo.copy(), glo.copy(), hi.copy(), ghi.copy()
         side = np.zeros(lo.size, int)
         act = np.nonzero(hi - lo > T_TOL)[0]
-        cur, g = act, self._g(k[act])          # g is built for cur; act shrinks inside it
-        pos = np.arange(act.size)
-        for _ in range(200):
-            if act.size == 0:
-                break
-            if act.size < 0.5 * cur.size:      # rebuilding costs about two evaluations
-                cur, g, pos = act, self._g(k[act]), np.arange(act.size)
-            L, GL, H, GH, S = lo[act], glo[act], hi[act], ghi[act], side[act]
-            with np.errstate(all='ignore'):
-                t = (L * GH - H * GL) / (GH - GL)
-            t = np.where((L < t) & (t < H), t, 0.5 * (L + H))
-            tc = hi[cur].copy()
-            tc[pos] = t
-            gt = g(tc)[pos]
-            up = gt >= 0.0
-            H, GH = np.where(up, t, H), np.where(up, gt, GH)
-            L, GL = np.where(up, L, t), np.where(up, GL, gt)
-            GL = np.where(up & (S == -1), 0.5 * GL, GL)
-            GH = np.where(~up & (S == 1), 0.5 * GH, GH)
-            lo[act], glo[act], hi[act], ghi[act] = L, GL, H, GH
-            side[act] = np.where(up, -1, 1)
-            keep = H - L > T_TOL
-            act, pos = act[keep], pos[keep]
+        left = _REFINE_MOST
+        while act.size and left > 0:             # in rounds, each on the brackets still open
+            n = min(REFINE_ROUND, left)
+            lo[act], glo[act], hi[act], ghi[act], side[act] = refine(
+                self._g(k[act]), lo[act], glo[act], hi[act], ghi[act], side[act], n, EV_ARRAY)
+            left -= n
+            act = act[hi[act] - lo[act] > T_TOL]
         return hi
-
-
-def _quad_min_abs(G0, G1, G2, T):
-    """Minimum over [0, T] of |G0 + G1 t + G2 t^2| (channel._quad_min_abs, per element)."""
-    with np.errstate(all='ignore'):
-        tv = np.where(G2 != 0.0, -G1 / (2.0 * G2), 0.0)
-    gT = G0 + T * (G1 + T * G2)
-    gv = np.where((tv > 0.0) & (tv < T), G0 + tv * (G1 + tv * G2), G0)
-    lo = np.minimum(np.minimum(G0, gT), gv)
-    hi = np.maximum(np.maximum(G0, gT), gv)
-    return np.where((lo <= 0.0) & (hi >= 0.0), 0.0,
-                    np.minimum(np.minimum(abs(G0), abs(gT)), abs(gv)))
-
-
-def _upcross(G0, G1, G2, t0, T, armed):
-    """First up-crossing in (t0, T] (channel._quad_upcross, per element), inf where none."""
-    with np.errstate(all='ignore'):
-        lin = G2 == 0.0
-        disc = G1 * G1 - 4.0 * G2 * G0
-        qq = -0.5 * (G1 + np.copysign(np.sqrt(np.maximum(disc, 0.0)), G1))
-        quad = ~lin & (disc >= 0.0)
-        ra = np.where(lin, np.where(G1 > 0.0, -G0 / G1, np.nan),
-                      np.where(quad, qq / G2, np.nan))
-        rb = np.where(quad & (qq != 0.0), G0 / qq, np.nan)
-    touch = ~lin & (disc == 0.0) & (G2 < 0.0) & armed
-
-    def ok(r):
-        return (r > t0) & (r <= T) & ((G1 + 2.0 * G2 * r > 0.0) | touch)
-
-    first, second = np.fmin(ra, rb), np.fmax(ra, rb)
-    return np.where(ok(first), first, np.where(ok(second), second, np.inf))

@@ -17,10 +17,16 @@ the polynomial part roots are exact; while the stiff transient matters the witne
 at the transient's extrema into pieces where it is monotone, so every crossing is
 bracketed, and refined to :data:`T_TOL`.
 """
+import ast
+import inspect
 import math
+import textwrap
+from types import SimpleNamespace
 from typing import NamedTuple
 
-from .xp import SCALAR
+import numpy as np
+
+from .xp import ARRAY, SCALAR
 
 T_TOL = 1e-14      # s, width of the bracket an event time is refined to (needed: 1e-9)
 _REL_ZERO = 1e-12  # a witness this close to zero at t = 0 is on its boundary,
@@ -29,6 +35,59 @@ _TINY = 1e-280     # a transient this small next to the polynomial part has deca
 _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
 _SMALLEST = 5e-324             # a floor that cannot underflow to 0
 _LONG = 1e30                   # s, a grid step longer than any step
+_ROOT_BRACKET = 1e-9           # s, each side of a polynomial root re-bracketed on g itself
+_REFINE_MOST = 200             # Illinois iterations (about 10 reach T_TOL)
+_NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
+_NUDGE_MOST = 1100                      # doubled this often at most (past any T)
+
+# The event rules (:func:`rule`) are written once with ``xp``; the batch evaluates them on
+# numpy rows (EV_ARRAY: xp.ARRAY and the operations more they need), the Simulator on
+# Python floats through the same source compiled for floats (``.scalar``).
+EV_ARRAY = SimpleNamespace(**vars(ARRAY), sqrt=np.sqrt, minimum=np.minimum, any=np.any)
+_FLOAT_OPS = {'minimum': 'min', 'maximum': 'max', 'sqrt': 'math.sqrt', 'log': 'math.log',
+              'exp': 'math.exp', 'copysign': 'math.copysign', 'floor': 'math.floor'}
+_RULES = set()
+
+
+class _ForFloats(ast.NodeTransformer):
+    """``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, others to math's."""
+
+    def visit_Call(self, node):
+        self.generic_visit(node)
+        f = node.func
+        if isinstance(f, ast.Name) and f.id in _RULES:        # a rule calling a rule
+            node.func = ast.Attribute(f, 'scalar', ast.Load())
+            return node
+        if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name)
+                and f.value.id == 'xp'):
+            return node
+        if f.attr == 'where':
+            return ast.IfExp(*node.args)
+        if f.attr == 'any':                      # a float's own truth
+            return node.args[0]
+        if f.attr == 'not_':
+            return ast.UnaryOp(ast.Not(), node.args[0])
+        node.func = ast.parse(_FLOAT_OPS[f.attr], mode='eval').body
+        return node
+
+
+def rule(fn):
+    """
+    Mark ``fn`` an event rule: ``fn(..., xp)`` for rows, ``fn.scalar(..., xp)`` for floats.
+
+    ``fn.scalar`` is fn's own source compiled again with xp's calls replaced by Python's
+    (:class:`_ForFloats`), so the Simulator's 1 kHz steps pay no ``where`` call and take
+    only the branch they need, and both paths run the same rule (its ``xp`` is ignored).
+    """
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    tree.body[0].decorator_list = []
+    tree = ast.fix_missing_locations(_ForFloats().visit(tree))
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    _RULES.add(fn.__name__)
+    scope = {}
+    exec(compile(tree, fn.__code__.co_filename, 'exec'), fn.__globals__, scope)
+    fn.scalar = scope[fn.__name__]
+    return fn
 
 
 class ZenoError(RuntimeError):
@@ -230,7 +289,7 @@ class Channel:
     def derivs(self, t=0.0):
         """Return the second and third derivatives of q at t (they decide a zero witness)."""
         qdd, qddd = 2.0 * self.p2, 0.0
-        if self.fast is not None and self.kappa != 0.0:
+        if self.fast is not None:                # kappa = 0: adds exact zeros
             e, ed = self.fast.at(t)
             edd, eddd = self.fast.higher(e, ed)
             qdd += self.kappa * edd
@@ -250,30 +309,28 @@ class Channel:
         sliding under flank friction between the events that change its direction or its
         net force, automaton.witnesses), so its end values bracket its crossing: its parts
         may be large and opposite there, where piece bounds could not decide.  Returns a
-        :class:`Hit` (:data:`NO_HIT`: none).
+        :class:`Hit` (:data:`NO_HIT`: none).  The rules are the module's functions, which
+        the batch (:mod:`~dogclutch_ros.core.batch_events`) applies to its rows.
         """
         q0, qd0 = self.at(0.0)
         derivs = None
-        fast = self.fast
         best_t, best_w = None, None
         for w in ws:
             a, b, c = w.a, w.b, w.c
             g0 = a * q0 + b * qd0 - c
-            scale = _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c))
-            if b != 0.0 or abs(g0) <= scale + abs(a * qd0) * _T_ZERO:
+            # with b = 0, g'(0) = a q'(0): the derivatives are needed only near zero
+            if b != 0.0 or on_boundary(g0, a, b, c, q0, qd0, a * qd0):
                 if derivs is None:
                     derivs = self.derivs()
                 qdd, qddd = derivs
                 up = a * qd0 + b * qdd
-                if abs(g0) <= scale + abs(up) * _T_ZERO:      # on its boundary
-                    if up > 0.0 or (up == 0.0 and a * qdd + b * qddd > 0.0):
+                if on_boundary(g0, a, b, c, q0, qd0, up):
+                    if moving_in(up, a * qdd + b * qddd):
                         best_t, best_w = 0.0, w      # and moving in: now
                         break
                     g0 = 0.0
             lim = T if best_t is None else best_t
-            G = (a * self.p0 + b * self.p1 - c, a * self.p1 + 2.0 * b * self.p2, a * self.p2)
-            gf = 0.0 if fast is None else \
-                abs(self.kappa) * (abs(a) * fast.amp + abs(b) * fast.ampd)
+            G, gf, matters = witness_parts(a, b, c, self)
             if monotone:
                 t = None
                 if g0 < 0.0:
@@ -281,10 +338,11 @@ class Channel:
                     g1 = g(lim)
                     if g1 >= 0.0:
                         t = _refine(g, 0.0, g0, lim, g1)
-            elif not gf > _TINY * (abs(c) + abs(G[0]) + abs(G[1]) + abs(G[2])):
-                t = _quad_upcross(*G, 0.0, lim, g0 < 0.0)
-                if t is None and g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0:
-                    t = lim                      # the root rounded just past the end
+            elif not matters:
+                t = _upcross(G, 0.0, lim, g0 < 0.0, None)
+                if t == math.inf:
+                    # the root rounded just past the end (g as the state will be computed)
+                    t = lim if g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0 else None
             else:
                 t = self._transient_event(a, b, c, G, gf, g0, T, lim)
             if t is not None and (best_t is None or t < best_t):
@@ -298,19 +356,12 @@ class Channel:
         """
         First up-crossing in (0, lim] where the transient matters.
 
-        The witness is sampled on the transient's grid (:meth:`Fast.phase`, every extremum
+        The witness is sampled on the transient's grid (:meth:`Fast.grid`, every extremum
         on it), so each piece between samples is one where the transient part is monotone;
-        past the horizon ``t_h`` only the polynomial part can cross.
+        past the :func:`horizon` only the polynomial part can cross.
         """
         fast = self.fast
-        t_h = T
-        if fast.decay > 0.0:
-            # Past t_h the transient is smaller than the polynomial part can come to zero
-            # (judged only where the transient is above 1e-12 of itself, so a far root of
-            # the polynomial does not stretch the search).
-            t_max = min(T, _DECADES_12 / fast.decay)
-            floor = max(_quad_min_abs(*G, t_max), gf * 1e-12, _SMALLEST)
-            t_h = min(T, max(0.0, math.log(gf / floor) / fast.decay)) if gf > floor else 0.0
+        t_h = _horizon(fast, G, gf, T, None)
         g = self._g(a, b, c)
         kap = self.kappa
         spend = self.budget.spend
@@ -340,10 +391,10 @@ class Channel:
         g_h = g(t_h)
         if armed and g_h >= 0.0:                  # crossed exactly at the horizon
             return t_h
-        tr = _quad_upcross(*G, t_h, lim, armed or g_h < 0.0)
-        if tr is None:
+        tr = _upcross(G, t_h, lim, armed or g_h < 0.0, None)
+        if tr == math.inf:
             return None
-        lo, hi = max(t_h, tr - 1e-9), min(T, tr + 1e-9)
+        lo, hi = _root_bracket(tr, t_h, T, None)
         glo, ghi = g(lo), g(hi)
         return _refine(g, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
@@ -355,16 +406,7 @@ class Channel:
 
     def _hi_side(self, t, a, b, c, T):
         """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
-        if t is None:
-            return None
-        step = max(abs(t) * 1e-15, 1e-18)        # far below T_TOL; doubles until past
-        for _ in range(1100):
-            q, qd = self.at(t)
-            if a * q + b * qd - c > 0.0 or t >= T:
-                return t
-            t = min(T, t + step)
-            step *= 2.0
-        return t
+        return _nudge(self._g(a, b, c), t, T, None)
 
     def max_of(self, a, b, c, T):
         """Largest value of ``a q + b q' - c`` on [0, T] (peak contact force or torque)."""
@@ -382,40 +424,155 @@ class Channel:
         return best
 
 
-def _quad_min_abs(G0, G1, G2, T):
-    """Return the minimum over [0, T] of |G0 + G1 t + G2 t^2|."""
-    vals = [G0, G0 + T * (G1 + T * G2)]
-    if G2 != 0.0:
-        tv = -G1 / (2.0 * G2)
-        if 0.0 < tv < T:
-            vals.append(G0 + tv * (G1 + tv * G2))
-    if min(vals) <= 0.0 <= max(vals):
-        return 0.0
-    return min(abs(v) for v in vals)
-
-
-def _quad_upcross(G0, G1, G2, t0, T, armed=True):
+def witness_parts(a, b, c, ch):
     """
-    First up-crossing in (t0, T] of G0 + G1 t + G2 t^2, or None.
+    Split ``g = a q + b q' - c`` on channel ``ch``: ``((G0, G1, G2), gf, matters)``.
+
+    ``G0 + G1 t + G2 t^2`` is its polynomial part, ``gf`` a bound on its transient part
+    ``|kappa (a e + b e')|`` over t >= 0 (0: none), and ``matters`` whether that can move g
+    next to the polynomial part (else only the polynomial's roots count).
+    """
+    G = (a * ch.p0 + b * ch.p1 - c, a * ch.p1 + 2.0 * b * ch.p2, a * ch.p2)
+    f = ch.fast
+    gf = 0.0 * a if f is None else abs(ch.kappa) * (abs(a) * f.amp + abs(b) * f.ampd)
+    return G, gf, gf > _TINY * (abs(c) + abs(G[0]) + abs(G[1]) + abs(G[2]))
+
+
+def on_boundary(g0, a, b, c, q0, qd0, up):
+    """
+    Tell whether g is at zero at t = 0, on its boundary (the start rule's first half).
+
+    ``|g(0)|`` is within the rounding of its terms or within what its rate ``up = g'(0)``
+    covers in ``_T_ZERO`` s, so an event exactly on a step boundary is seen.
+    """
+    return abs(g0) <= _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c)) + abs(up) * _T_ZERO
+
+
+def moving_in(up, curv):
+    """Tell whether g's first non-zero derivative at 0 (g', then g'') points up (second half)."""
+    return (up > 0.0) | ((up == 0.0) & (curv > 0.0))
+
+
+@rule
+def quad_min_abs(G, T, xp):
+    """Return the minimum over [0, T] of ``|G0 + G1 t + G2 t^2|``."""
+    G0, G1, G2 = G
+    bent = G2 != 0.0
+    tv = xp.where(bent, -G1 / (2.0 * xp.where(bent, G2, 1.0)), 0.0)    # the vertex
+    gT = G0 + T * (G1 + T * G2)
+    gv = xp.where((tv > 0.0) & (tv < T), G0 + tv * (G1 + tv * G2), G0)
+    lo = xp.minimum(xp.minimum(G0, gT), gv)
+    hi = xp.maximum(xp.maximum(G0, gT), gv)
+    return xp.where((lo <= 0.0) & (hi >= 0.0), 0.0,
+                    xp.minimum(xp.minimum(abs(G0), abs(gT)), abs(gv)))
+
+
+@rule
+def horizon(fast, G, gf, T, xp):
+    """
+    Time [s] past which the transient (bound ``gf``) cannot bring g to zero against G.
+
+    Judged only where the transient is above 1e-12 of itself, so a far root of the
+    polynomial does not stretch the search.  T where the transient does not decay.
+    """
+    if not fast.decay > 0.0:
+        return T
+    t_max = xp.minimum(T, _DECADES_12 / fast.decay)
+    floor = xp.maximum(xp.maximum(quad_min_abs(G, t_max, xp), gf * 1e-12), _SMALLEST)
+    above = gf > floor
+    decades = xp.log(xp.where(above, gf / floor, 1.0))
+    return xp.where(above, xp.minimum(T, xp.maximum(0.0, decades / fast.decay)), 0.0)
+
+
+@rule
+def _roots_up(G, disc, t0, T, armed, xp):
+    """:func:`upcross` of a parabola with real roots: the stable pair qq / G2, G0 / qq."""
+    G0, G1, G2 = G
+    G2 = xp.where(G2 != 0.0, G2, 1.0)            # rows of lines, where this is not used
+    qq = -0.5 * (G1 + xp.copysign(xp.sqrt(xp.maximum(disc, 0.0)), G1))
+    r1 = qq / G2
+    r2 = xp.where(qq != 0.0, G0 / xp.where(qq != 0.0, qq, 1.0), math.inf)
+    r1, r2 = xp.minimum(r1, r2), xp.maximum(r1, r2)
+    touch = (disc == 0.0) & (G2 < 0.0) & armed
+    # the first root in (t0, T] that rises (min: no inf * 0 where there is none)
+    return xp.where((r1 > t0) & (r1 <= T) & ((G1 + 2.0 * G2 * xp.minimum(r1, T) > 0.0) | touch),
+                    r1, xp.where((r2 > t0) & (r2 <= T)
+                                 & ((G1 + 2.0 * G2 * xp.minimum(r2, T) > 0.0) | touch),
+                                 r2, math.inf))
+
+
+@rule
+def _parabola_up(G, disc, t0, T, armed, xp):
+    """:func:`upcross` of a parabola (G2 != 0) with discriminant ``disc``."""
+    return xp.where(disc >= 0.0, _roots_up(G, disc, t0, T, armed, xp), math.inf)
+
+
+@rule
+def upcross(G, t0, T, armed, xp):
+    """
+    First up-crossing in (t0, T] of ``G0 + G1 t + G2 t^2`` [s], inf where there is none.
 
     A root with positive slope is one; so is a double root where the parabola only touches
-    zero from below.  With ``armed`` False the parabola is at or above zero at t0, so a
+    zero from below.  Where ``armed`` is False the parabola is at or above zero at t0, so a
     root there that it only touches is not an event.
     """
-    if G2 == 0.0:
-        if G1 <= 0.0:
-            return None
-        r = -G0 / G1
-        return r if t0 < r <= T else None
-    disc = G1 * G1 - 4.0 * G2 * G0
-    if disc < 0.0:
-        return None
-    qq = -0.5 * (G1 + math.copysign(math.sqrt(disc), G1))
-    roots = sorted(r for r in (qq / G2, G0 / qq if qq != 0.0 else None) if r is not None)
-    for r in roots:
-        if t0 < r <= T and (G1 + 2.0 * G2 * r > 0.0 or (disc == 0.0 and G2 < 0.0 and armed)):
-            return r
-    return None
+    G0, G1, G2 = G
+    line = G2 == 0.0
+    rising = G1 > 0.0
+    r = -G0 / xp.where(rising, G1, 1.0)          # a line's root, where it rises
+    return xp.where(line, xp.where(rising & (r > t0) & (r <= T), r, math.inf),
+                    _parabola_up(G, G1 * G1 - 4.0 * G2 * G0, t0, T, armed, xp))
+
+
+@rule
+def root_bracket(tr, t_lo, T, xp):
+    """``(lo, hi)`` [s]: a polynomial root tr re-bracketed on g, within [t_lo, T]."""
+    return xp.maximum(t_lo, tr - _ROOT_BRACKET), xp.minimum(T, tr + _ROOT_BRACKET)
+
+
+@rule
+def refine(g, lo, glo, hi, ghi, side, most, xp):
+    """
+    Illinois regula falsi on brackets g(lo) < 0 <= g(hi), ``most`` steps at most.
+
+    Each step samples g at the regula falsi point (the midpoint where that is not inside);
+    the sample replaces the end of its sign, and where the same end (``side``: -1 hi, 1 lo)
+    moved twice in a row the other end's value is halved, so the bracket closes from both
+    sides.  A bracket narrower than T_TOL keeps its hi.  Returns ``(lo, glo, hi, ghi, side)``.
+    """
+    for _ in range(most):
+        wide = hi - lo > T_TOL
+        if not xp.any(wide):
+            break
+        den = ghi - glo                          # 0 only once glo has halved away
+        t = xp.where(den != 0.0, (lo * ghi - hi * glo) / xp.where(den != 0.0, den, 1.0), lo)
+        t = xp.where((lo < t) & (t < hi), t, 0.5 * (lo + hi))
+        t = xp.where(wide, t, hi)                # a closed bracket samples its hi: it stays
+        gt = g(t)
+        up = gt >= 0.0                           # t becomes hi, else lo
+        glo = xp.where(up, xp.where(side == -1, 0.5 * glo, glo), gt)
+        ghi = xp.where(up, gt, xp.where(side == 1, 0.5 * ghi, ghi))
+        lo = xp.where(up, lo, t)
+        hi = xp.where(up, t, hi)
+        side = xp.where(up, -1, 1)
+    return lo, glo, hi, ghi, side
+
+
+@rule
+def nudge(g, t, T, xp):
+    """
+    Move roots t [s] up until their witness g is > 0 there (or T), so the jump sees it crossed.
+
+    The first step is far below T_TOL; it doubles until past.
+    """
+    step = xp.maximum(abs(t) * _NUDGE_REL, _NUDGE_ABS)
+    for _ in range(_NUDGE_MOST):
+        need = xp.not_((g(t) > 0.0) | (t >= T))
+        if not xp.any(need):
+            break
+        t = xp.where(need, xp.minimum(T, t + step), t)
+        step = 2.0 * step
+    return t
 
 
 def _piece(parts, g, lo, hi, armed, depth=0):
@@ -447,24 +604,11 @@ def _piece(parts, g, lo, hi, armed, depth=0):
     return _piece(parts, g, mid, hi, armed, depth + 1)
 
 
+# the rules on floats, for Channel
+_horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
+_refine_, _nudge = refine.scalar, nudge.scalar
+
+
 def _refine(g, lo, glo, hi, ghi):
-    """Illinois regula falsi on a bracket with g(lo) < 0 <= g(hi); returns the hi side."""
-    side = 0
-    for _ in range(200):
-        if hi - lo <= T_TOL:
-            break
-        t = (lo * ghi - hi * glo) / (ghi - glo) if ghi != glo else lo
-        if not lo < t < hi:
-            t = 0.5 * (lo + hi)
-        gt = g(t)
-        if gt >= 0.0:
-            hi, ghi = t, gt
-            if side == -1:
-                glo *= 0.5
-            side = -1
-        else:
-            lo, glo = t, gt
-            if side == 1:
-                ghi *= 0.5
-            side = 1
-    return hi
+    """Refine a bracket g(lo) < 0 <= g(hi) to T_TOL by :func:`refine`; return its hi side."""
+    return _refine_(g, lo, glo, hi, ghi, 0, _REFINE_MOST, None)[2]
