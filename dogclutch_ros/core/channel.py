@@ -50,7 +50,17 @@ _RULES = set()
 
 
 class _ForFloats(ast.NodeTransformer):
-    """``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, others to math's."""
+    """
+    ``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, the others to math's.
+
+    And a mask's ``&``, ``|`` to ``and``, ``or``: on the rules' bools they are the same, and
+    short-circuit.
+    """
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        op = {ast.BitAnd: ast.And, ast.BitOr: ast.Or}.get(type(node.op))
+        return node if op is None else ast.BoolOp(op(), [node.left, node.right])
 
     def visit_Call(self, node):
         self.generic_visit(node)
@@ -486,7 +496,7 @@ def horizon(fast, G, gf, T, xp):
 
 @rule
 def _roots_up(G, disc, t0, T, armed, xp):
-    """:func:`upcross` of a parabola with real roots: the stable pair qq / G2, G0 / qq."""
+    """:func:`upcross` of a parabola (G2 != 0) with real roots: the pair qq / G2, G0 / qq."""
     G0, G1, G2 = G
     G2 = xp.where(G2 != 0.0, G2, 1.0)            # rows of lines, where this is not used
     qq = -0.5 * (G1 + xp.copysign(xp.sqrt(xp.maximum(disc, 0.0)), G1))
@@ -502,12 +512,6 @@ def _roots_up(G, disc, t0, T, armed, xp):
 
 
 @rule
-def _parabola_up(G, disc, t0, T, armed, xp):
-    """:func:`upcross` of a parabola (G2 != 0) with discriminant ``disc``."""
-    return xp.where(disc >= 0.0, _roots_up(G, disc, t0, T, armed, xp), math.inf)
-
-
-@rule
 def upcross(G, t0, T, armed, xp):
     """
     First up-crossing in (t0, T] of ``G0 + G1 t + G2 t^2`` [s], inf where there is none.
@@ -517,11 +521,11 @@ def upcross(G, t0, T, armed, xp):
     root there that it only touches is not an event.
     """
     G0, G1, G2 = G
-    line = G2 == 0.0
     rising = G1 > 0.0
     r = -G0 / xp.where(rising, G1, 1.0)          # a line's root, where it rises
-    return xp.where(line, xp.where(rising & (r > t0) & (r <= T), r, math.inf),
-                    _parabola_up(G, G1 * G1 - 4.0 * G2 * G0, t0, T, armed, xp))
+    disc = G1 * G1 - 4.0 * G2 * G0
+    return xp.where(G2 == 0.0, xp.where(rising & (r > t0) & (r <= T), r, math.inf),
+                    xp.where(disc >= 0.0, _roots_up(G, disc, t0, T, armed, xp), math.inf))
 
 
 @rule
