@@ -1,0 +1,72 @@
+"""One event finder: the batch runs the rules the Simulator runs, from the same source."""
+import inspect
+import re
+
+from dogclutch_ros.core import batch_events, channel
+from dogclutch_ros.core.channel import EV_ARRAY
+import numpy as np
+
+RULES = ('witness_parts', 'on_boundary', 'moving_in', 'horizon', 'upcross', 'root_bracket',
+         'refine', 'nudge')
+
+
+def test_the_batch_defines_no_rule_or_tolerance_of_its_own():
+    # a copied root formula, refinement or start rule would be a function here, a copied
+    # tolerance a number like 1e-12
+    for name in RULES:
+        assert getattr(batch_events, name) is getattr(channel, name), name
+    own = {n for n, f in inspect.getmembers(batch_events, inspect.isfunction)
+           if f.__module__ == batch_events.__name__}
+    assert own == {'next_events'}
+    assert not re.findall(r'\d\.?\d*e-\d+', inspect.getsource(batch_events))
+
+
+def _parabolas(rng, n):
+    """Quadratics with the knife-edges: lines, flat lines, double roots, roots on t0 and T."""
+    G0, G1, G2 = (rng.normal(size=n) * 10.0 ** rng.integers(-3, 3, n) for _ in range(3))
+    k = rng.integers(0, 6, n)
+    G2 = np.where(k == 1, 0.0, G2)                           # lines
+    G1 = np.where(k == 2, 0.0, G1)
+    G0 = np.where(k == 3, G1 * G1 / (4.0 * np.where(G2 == 0.0, 1.0, G2)), G0)   # touching
+    G0 = np.where(k == 4, 0.0, G0)                           # a root at t0 = 0
+    G0 = np.where(k == 5, -(G1 + G2), G0)                    # a root near T = 1
+    return G0, G1, G2
+
+
+def test_the_float_build_of_each_rule_is_its_array_build():
+    # channel.rule compiles each rule a second time for floats (where -> if, & -> and):
+    # both builds must give the same numbers, bit for bit (+ - * / sqrt are exact in both)
+    rng = np.random.default_rng(11)
+    n = 4000
+    G = _parabolas(rng, n)
+    armed = rng.random(n) < 0.5
+    t0 = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.0, 0.5, n))
+    with np.errstate(all='ignore'):
+        up = channel.upcross(G, t0, 1.0, armed, EV_ARRAY)
+        q = channel.quad_min_abs(G, 1.0, EV_ARRAY)
+    for i in range(n):
+        Gi = (float(G[0][i]), float(G[1][i]), float(G[2][i]))
+        assert channel.upcross.scalar(Gi, float(t0[i]), 1.0, bool(armed[i]), None) == up[i], Gi
+        assert channel.quad_min_abs.scalar(Gi, 1.0, None) == q[i], Gi
+    assert np.isfinite(up).sum() > n // 10 and np.isinf(up).sum() > n // 10   # both seen
+
+
+def test_refine_and_nudge_are_one_rule_on_floats_and_rows():
+    rng = np.random.default_rng(12)
+    c = rng.uniform(0.1, 0.9, 300)               # g(t) = (t - c) (1 + 3 t^2), a root at c
+    T = np.full(c.size, 1.0)
+
+    def g(t):
+        return (t - c) * (1.0 + 3.0 * t * t)
+
+    lo, glo, hi, ghi, _ = channel.refine(g, 0.0 * c, g(0.0 * c), T, g(T), 0 * c.astype(int),
+                                         200, EV_ARRAY)
+    past = channel.nudge(g, hi, T, EV_ARRAY)
+    for i, ci in enumerate(c):
+        def gi(t):
+            return (t - ci) * (1.0 + 3.0 * t * t)
+        one = channel.refine.scalar(gi, 0.0, gi(0.0), 1.0, gi(1.0), 0, 200, None)
+        assert (one[0], one[2]) == (lo[i], hi[i])      # a closed row samples only its hi
+        assert hi[i] - ci < 1e-14 and gi(hi[i]) >= 0.0
+        assert channel.nudge.scalar(gi, hi[i], 1.0, None) == past[i]
+        assert gi(past[i]) > 0.0 or past[i] == 1.0
