@@ -1,12 +1,13 @@
 """
 Each member's next event: the witness search of a batch, vectorised over members.
 
-This is :meth:`Channel.first_event` for many channels at once: exact roots of the
-polynomial part, the transient sampled every ``0.5 / w`` up to its horizon, the crossing
-refined to ``T_TOL`` by Illinois regula falsi, and the root nudged until its witness has
-crossed.  The work is done on (member, armed witness) pairs, grouped by the transient their
-channel carries (none, the axial spring's or the flank spring's), so each group has one
-oscillator.
+This is :meth:`Channel.first_event` for many channels at once, with its rules (the
+functions of :mod:`~dogclutch_ros.core.channel`, evaluated on rows): the start rule, exact
+roots of the polynomial part, the transient sampled on its grid up to its horizon, the
+crossing refined to ``T_TOL`` by Illinois regula falsi, and the root nudged until its
+witness has crossed.  Only the control flow is the batch's own: the work is done on
+(member, armed witness) pairs, grouped by the transient their channel carries (none, the
+axial spring's or the flank spring's), so each group has one oscillator.
 """
 from typing import NamedTuple
 

@@ -16,6 +16,11 @@ Witness functions are linear: ``g(t) = a q + b q' - c``.  An event is the first 
 the polynomial part roots are exact; while the stiff transient matters the witness is cut
 at the transient's extrema into pieces where it is monotone, so every crossing is
 bracketed, and refined to :data:`T_TOL`.
+
+The rules of that search (the start rule, the polynomial's up-crossing, the horizon,
+Illinois refinement, the nudge past a root) are the module's functions, written once with
+``xp`` (:func:`rule`): :mod:`~dogclutch_ros.core.batch_events` runs them on numpy rows,
+:class:`Channel` on floats.
 """
 import ast
 import inspect
@@ -36,7 +41,7 @@ _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of it
 _SMALLEST = 5e-324             # a floor that cannot underflow to 0
 _LONG = 1e30                   # s, a grid step longer than any step
 _ROOT_BRACKET = 1e-9           # s, each side of a polynomial root re-bracketed on g itself
-_REFINE_MOST = 200             # Illinois iterations (about 10 reach T_TOL)
+_REFINE_MOST = 200             # Illinois steps at most (some 20 reach T_TOL)
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
 
