@@ -615,9 +615,9 @@ def _piece(parts, g, lo, hi, armed, depth=0):
 
 # the rules on floats, for Channel
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
-_refine_, _nudge = refine.scalar, nudge.scalar
+_refine_floats, _nudge = refine.scalar, nudge.scalar
 
 
 def _refine(g, lo, glo, hi, ghi):
     """Refine a bracket g(lo) < 0 <= g(hi) to T_TOL by :func:`refine`; return its hi side."""
-    return _refine_(g, lo, glo, hi, ghi, 0, _REFINE_MOST, None)[2]
+    return _refine_floats(g, lo, glo, hi, ghi, 0, _REFINE_MOST, None)[2]
