@@ -27,4 +27,6 @@ def test_a_signal_during_start_up_is_quiet(tmp_path, exe, sig):
         tb = out[out.find('Traceback'):] if 'Traceback' in out else ''
         assert f'{exe}: error:' not in out, f'{sig.name} after {delay} s:\n{out}'
         assert 'rclpy' not in tb and 'dogclutch_ros' not in tb, f'{sig.name} at {delay} s:\n{out}'
+        if 'Fatal Python error' in out:       # the interpreter's own start-up: exit 1
+            continue
         assert code in (0, 130, -sig), f'{sig.name} after {delay} s: exit {code}\n{out}'
