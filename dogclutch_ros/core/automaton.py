@@ -80,6 +80,9 @@ def initial_state(p, xi0=None, dw0=None):
     """
     State at t = 0 from the parameters' initial conditions (sleeve at x_s,i).
 
+    With ``start_engaged`` the run starts in l4 at x0 + h_t instead, at rest axially, both
+    shafts at the momentum-weighted common speed (dw = 0, as g10 leaves them).
+
     ``xi0`` [rad] and ``dw0`` [rad/s] replace the parameters' (arrays for a batch).
     """
     xi0 = p.xi0 if xi0 is None else xi0
@@ -87,9 +90,17 @@ def initial_state(p, xi0=None, dw0=None):
     w_s = p.omega_s0
     w_g = w_s + dw0
     J = p.J_s + p.J_g
+    w_c = (p.J_s * w_s + p.J_g * w_g) / J
+    if p.start_engaged:
+        # locked as g10 locks: the common speed keeps the momentum, dw = 0; the sleeve
+        # tooth must sit in a gap (arithmetic only, so a batch's arrays pass too)
+        w = xi0 % p.phi
+        outside = w > p.Phi_b
+        xi = xi0 + (0.5 * p.Phi_b - w) * outside
+        return State(0.0, p.x_f, 0.0, xi, 0.0 * dw0, (p.J_g * xi) / J, w_c + 0.0 * dw0, L4)
     return State(0.0, p.x_s_i, p.v_s0, xi0, dw0,
                  (p.J_g * xi0) / J,              # theta_s = 0, theta_g = xi0
-                 (p.J_s * w_s + p.J_g * w_g) / J)
+                 w_c)
 
 
 def sleeve_gear(s, p):

@@ -1,17 +1,32 @@
 """
-Force laws of controller_node, without ROS: constant, ramp, profile, synchronized.
+Force and torque laws of controller_node, without ROS.
+
+Force laws (actuator force F_act only): constant, ramp, profile, synchronized.  Shift laws
+(F_act and the motor torque T_s): speed_sync, recover, full_shift (:class:`ShiftLaw`).
 
 ``synchronized`` is the impact-free shift the paper's conclusion asks for: with the sleeve at
 rest it plans one constant push so that the sleeve reaches x0 with ``xi'+`` in the middle of
 the window of Eq. 12-13, using the real arrival speed and overlap time (MODEL-NOTES,
 decision 4) instead of Eq. 11, and starts it ``latency`` seconds early.
+
+The shift laws add the drive motor (docs/model.md, "Shift laws"): a speed loop on ``dw``
+through ``T_s`` brings the mismatch to a small target before that push and to zero while
+the sleeve tooth slides into the gap; ``recover`` frees a shift blocked on a face with a
+torque pulse; ``full_shift`` starts engaged and runs unload, pull out, synchronize, engage
+and reload.  Every law is a deterministic function of what controller_node observes
+(joint_states positions and velocities, the location) and of its own phase.
 """
 import bisect
+from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
-from .automaton import L4, wrap
+from .automaton import L2, L4, wrap
+from .params import _s, check_value, ParameterError, RPM
 
-MODES = ('constant', 'ramp', 'profile', 'synchronized')
+FORCE_MODES = ('constant', 'ramp', 'profile', 'synchronized')
+SHIFT_MODES = ('speed_sync', 'recover', 'full_shift')
+MODES = FORCE_MODES + SHIFT_MODES
 
 
 def arrival(F, m, gap, x_fed):
@@ -35,8 +50,10 @@ class ForceLaw:
 
     def __init__(self, mode, F=150.0, ramp_rate=5000.0, ramp_limit=150.0, profile=(),
                  hold_force=20.0, latency=1e-3, plant=None, tick=1e-3):
-        if mode not in MODES:
-            raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+        if mode not in FORCE_MODES:
+            raise ValueError(f"mode {mode!r} is not one of {', '.join(FORCE_MODES)}"
+                             + (' (a shift mode: use ShiftLaw)' if mode in SHIFT_MODES
+                                else ''))
         if mode == 'synchronized' and plant is None:
             raise ValueError('synchronized needs the plant geometry (x0, x_fed, Phi_b, phi, m)')
         if mode == 'profile' and len(profile) < 1:
@@ -48,6 +65,10 @@ class ForceLaw:
         self.t_push = None
         self.F_push = F
         self.t0 = None
+
+    def done(self, loc):
+        """Whether the law has finished: engaged (l4)."""
+        return loc == L4
 
     def force(self, t, x, v, xi_w, dw, loc):
         """Force to command now; ``loc`` 4 (engaged) switches to the hold force."""
@@ -94,12 +115,358 @@ class ForceLaw:
         return (delta % phi) / dw if dw > 0.0 else ((-delta) % phi) / -dw
 
 
+
+# Parameters of the shift laws, in file units (rpm where the name says so), checked with the
+# same rules and one-line messages as the model's table (params.check_value).
+SHIFT_SPECS = (
+    _s('F', 150.0, 'N', 1, 0.0, 1e5, True, 'nominal push force; the push is sized near it'),
+    _s('hold_force', 20.0, 'N', 1, -1e5, 1e5, False, 'force once engaged'),
+    _s('max_force', 5000.0, 'N', 1, 0.0, 1e5, True, 'every commanded |F_act| is clipped to it'),
+    _s('max_torque', 1000.0, 'N m', 1, 0.0, 1e5, True,
+       'motor torque limit: every commanded |T_s| is clipped to it'),
+    _s('sync_dw_rpm', 20.0, 'rpm', RPM, 0.0, 1000.0, True,
+       'speed_sync: |dw| the motor brings the mismatch to before the push'),
+    _s('sync_tol_rpm', 2.0, 'rpm', RPM, 0.0, 100.0, True,
+       'speed_sync: |dw - target| at which the target counts as reached'),
+    _s('sync_tau', 0.001, 's', 1, 0.0, 1.0, True,
+       'time constant of the motor speed loop (at least one tick; one tick = deadbeat)'),
+    _s('phase_tol_deg', 0.5, 'deg', math.pi / 180.0, 0.0, 10.0, True,
+       'speed_sync: relative angle from the push start that times the push mid-window'),
+    _s('recover_dw_rpm', 30.0, 'rpm', RPM, 0.0, 1000.0, True,
+       'recover: largest |dw| of the pulse that turns the teeth to the gap'),
+    _s('blocked_time', 0.002, 's', 1, 0.0, 1.0, True,
+       'recover: how long l2 with dw = 0 counts as blocked before the pulse'),
+    _s('pull_force', 150.0, 'N', 1, 0.0, 1e5, True, 'full_shift: force pulling the sleeve out'),
+    _s('unload_rate', 20000.0, 'N m/s', 1, 0.0, 1e7, True,
+       'full_shift: rate T_s moves to the tooth-torque-free value before the pull'),
+    _s('reload_rate', 20000.0, 'N m/s', 1, 0.0, 1e7, True,
+       'full_shift: rate T_s returns to the drive torque once engaged'),
+)
+SHIFT_SPEC = {s.name: s for s in SHIFT_SPECS}
+SHIFT_FIELDS = ('F', 'hold_force', 'max_force', 'max_torque', 'sync_dw', 'sync_tol',
+                'sync_tau', 'phase_tol', 'recover_dw', 'blocked_time', 'pull_force',
+                'unload_rate', 'reload_rate')
+
+
+@dataclass(frozen=True)
+class ShiftConfig:
+    """Parameters of the shift laws in SI (N, N m, rad/s, rad, s, N m/s); see SHIFT_SPECS."""
+
+    F: float
+    hold_force: float
+    max_force: float
+    max_torque: float
+    sync_dw: float
+    sync_tol: float
+    sync_tau: float
+    phase_tol: float
+    recover_dw: float
+    blocked_time: float
+    pull_force: float
+    unload_rate: float
+    reload_rate: float
+
+
+def shift_config(values=None):
+    """ShiftConfig from file-unit values (missing ones default); ParameterError, one line."""
+    merged = {s.name: s.default for s in SHIFT_SPECS}
+    merged.update(values or {})
+    si = {}
+    for name, v in merged.items():
+        si[name.removesuffix('_rpm').removesuffix('_deg')] = check_value(name, v, SHIFT_SPEC)
+    if si['sync_tol'] >= si['sync_dw']:
+        raise ParameterError(f"parameter 'sync_tol_rpm' = {si['sync_tol'] / RPM:g} rpm is out "
+                             f"of range: must be < sync_dw_rpm = {si['sync_dw'] / RPM:g} rpm")
+    return ShiftConfig(**si)
+
+
+PLANT_NAMES = ('x0', 'x_fed', 'h_t', 'x_s_i', 'Phi_b', 'phi', 'm', 'J_s', 'J_g', 'T_s', 'T_g',
+               'mu_flank', 'start_engaged')
+
+
+def plant_of(p, tick=1e-3):
+    """
+    The plant a law needs, from Params: geometry, inertias, the drive and load torques.
+
+    ``T_s`` [N m] is the motor's drive torque before and after the shift (the plant's own
+    parameter), ``T_g`` the load; ``tick`` [s] the plant's step.  controller_node reads the
+    same names from sim_node's parameters.
+    """
+    out = {n: getattr(p, n) for n in PLANT_NAMES}
+    out['tick'] = tick
+    return out
+
+
+class Output(NamedTuple):
+    """What a shift law commands for the next tick: F_act [N], motor torque T_s [N m]."""
+
+    F_act: float
+    T_s: float
+
+
+class Phase(NamedTuple):
+    """One phase of a shift: its name and start and end times [s] (end None: running)."""
+
+    name: str
+    t0: float
+    t1: float | None
+
+
+ZERO_DW = 1e-9       # rad/s: a measured dw this small is the face stuck (rounding of w_g - w_s)
+REST_V = 1e-3        # m/s: a sleeve this slow counts as at rest for planning the push
+
+
+class ShiftLaw:
+    """
+    F_act and T_s of speed_sync, recover and full_shift from the observed state (SI).
+
+    ``plant`` as :func:`plant_of` gives it, ``cfg`` a :class:`ShiftConfig`; ``latency`` [s]
+    the command-to-plant delay (0 in lockstep).  :meth:`command` is called once a tick with
+    the observation; :attr:`phases` records each phase as it is entered.
+    """
+
+    def __init__(self, mode, plant, cfg=None, latency=0.0):
+        if mode not in SHIFT_MODES:
+            raise ValueError(f"mode {mode!r} is not one of {', '.join(SHIFT_MODES)}")
+        missing = [n for n in PLANT_NAMES + ('tick',) if n not in plant]
+        if missing:
+            raise ValueError(f"{mode} needs the plant's {', '.join(missing)}")
+        self.mode, self.P, self.cfg = mode, dict(plant), cfg or shift_config()
+        self.latency = latency
+        c, P = self.cfg, self.P
+        if c.sync_tau < P['tick']:
+            raise ParameterError(f"parameter 'sync_tau' = {c.sync_tau:g} s is out of range: "
+                                 f"must be >= the tick {P['tick']:g} s")
+        if mode == 'full_shift' and P['start_engaged'] and P['mu_flank'] == 0.0:
+            raise ParameterError("full_shift from start_engaged needs 'mu_flank' > 0: with 0 "
+                                 "the paper's l4 lock holds whatever the pull "
+                                 '(docs/model.md, disengagement)')
+        # the motor's authority over dw (a_rel = T_g / J_g - T_s / J_s) less the load's
+        # share: 80 % of it plans the approach, the rest is margin for contact torques
+        a_max = c.max_torque / P['J_s']
+        self.a_plan = max(0.8 * a_max - abs(P['T_g']) / P['J_g'], 0.1 * a_max)
+        self.T_drive = P['T_s']
+        self.T_free = P['J_s'] * P['T_g'] / P['J_g']      # a_rel = 0: no torque through teeth
+        self.phases = []
+        self.phase = None
+        self.dw_t = None              # signed speed_sync target [rad/s]
+        self.T_last = self.T_drive
+        self.stuck_since = None
+        self.push_F = None
+        self.t_engaged = None
+        self._done = False
+        self._enter('start', None)
+
+    # --- bookkeeping -----------------------------------------------------------------------
+    def _enter(self, name, t):
+        if self.phases and self.phases[-1].t1 is None:
+            self.phases[-1] = self.phases[-1]._replace(t1=t)
+        self.phase = name
+        if name is not None:
+            self.phases.append(Phase(name, t, None))
+
+    def phase_times(self):
+        """Duration [s] of each finished phase, name -> s (a phase entered twice adds up)."""
+        out = {}
+        for ph in self.phases:
+            if ph.t0 is not None and ph.t1 is not None:
+                out[ph.name] = out.get(ph.name, 0.0) + ph.t1 - ph.t0
+        return out
+
+    def done(self, loc):
+        """Whether the sequence has finished (engaged; full_shift: also reloaded)."""
+        return self._done
+
+    # --- the two loops ---------------------------------------------------------------------
+    def _clip_T(self, T):
+        m = self.cfg.max_torque
+        return max(-m, min(m, T))
+
+    def _clip_F(self, F):
+        m = self.cfg.max_force
+        return max(-m, min(m, F))
+
+    def speed_loop(self, dw, dw_ref):
+        """Return T_s [N m] bringing dw to dw_ref [rad/s] in sync_tau (free flight: exact)."""
+        P = self.P
+        a = (dw_ref - dw) / self.cfg.sync_tau        # wanted dw' = T_g / J_g - T_s / J_s
+        return self._clip_T(P['J_s'] * (P['T_g'] / P['J_g'] - a))
+
+    def _arrival(self, x, F):
+        """Push from rest at x [m] with F [N]: time to x0 [s] and the overlap time t21 [s]."""
+        P = self.P
+        t1, _, t21 = arrival(F, P['m'], P['x0'] - x, P['x_fed'])
+        return t1 + self.latency, t21
+
+    def _target(self, x, dw):
+        """xi'+ [rad] the sleeve should meet x0 with: the middle of the window (Eq. 12-13)."""
+        lo, hi = free_window(dw, self._arrival(x, self.cfg.F)[1], self.P['Phi_b'])
+        return 0.5 * (lo + hi)
+
+    def _to_go(self, x, xi_w, dw_t):
+        """
+        Relative angle [rad, >= 0] still to turn, in the direction of dw_t, before a push now.
+
+        Pushing with F when the teeth have turned it (then at dw_t) meets x0 mid-window.
+        """
+        t1 = self._arrival(x, self.cfg.F)[0]
+        delta = self._target(x, dw_t) - (xi_w + dw_t * t1)
+        phi = self.P['phi']
+        return delta % phi if dw_t > 0.0 else (-delta) % phi
+
+    # --- one tick --------------------------------------------------------------------------
+    def command(self, t, x, v, xi_w, dw, loc):
+        """
+        Output (F_act [N], T_s [N m]) for the next tick from the observed state.
+
+        ``x`` [m], ``v`` [m/s] the sleeve, ``xi_w`` = xi'+ [rad], ``dw`` [rad/s] as
+        controller_node computes them from joint_states, ``loc`` the location (1-4).
+        """
+        out = self._step(t, x, v, xi_w, dw, loc)
+        F, T = self._clip_F(out[0]), self._clip_T(out[1])
+        self.T_last = T
+        return Output(F, T)
+
+    def _step(self, t, x, v, xi_w, dw, loc):
+        P, c = self.P, self.cfg
+        ph = self.phase
+        if ph == 'start':
+            # an engaged start shifts out first; otherwise the sequence starts in neutral
+            self.phases = []
+            first = ('unload' if loc == L4 else 'sync') if self.mode == 'full_shift' else \
+                'sync' if self.mode == 'speed_sync' else 'push'
+            self._enter(first, t)
+            return self._step(t, x, v, xi_w, dw, loc)
+        if ph == 'unload':
+            # the drive torque ramps to the value that passes no torque through the teeth;
+            # the pull is on from the start: flank friction holds it until that is low
+            step = c.unload_rate * P['tick']
+            T = self.T_free if abs(self.T_free - self.T_last) <= step else \
+                self.T_last + math.copysign(step, self.T_free - self.T_last)
+            if x < P['x0'] + P['h_t'] - 1e-9 or v < 0.0:
+                self._enter('pull_out', t)
+            return -c.pull_force, T
+        if ph == 'pull_out':
+            if loc != L4:
+                self._enter('neutral', t)
+                return self._step(t, x, v, xi_w, dw, loc)
+            step = c.unload_rate * P['tick']
+            T = self.T_free if abs(self.T_free - self.T_last) <= step else \
+                self.T_last + math.copysign(step, self.T_free - self.T_last)
+            return -c.pull_force, T
+        if ph == 'neutral':
+            # back to rest on the back stop, the motor already synchronizing
+            if x <= P['x_s_i'] + 1e-6 and abs(v) <= REST_V:
+                self._enter('sync', t)
+                return self._step(t, x, v, xi_w, dw, loc)
+            return -c.pull_force, self._sync_torque(P['x_s_i'], xi_w, dw)
+        if ph == 'sync':
+            T = self._sync_torque(x, xi_w, dw)
+            if abs(dw - self.dw_t) <= c.sync_tol and abs(v) <= REST_V:
+                go = self._to_go(x, xi_w, dw)
+                if min(go, P['phi'] - go) <= c.phase_tol:
+                    self._plan_push(x, xi_w, dw)
+                    self._enter('push', t)
+                    return self._step(t, x, v, xi_w, dw, loc)
+            return 0.0, T
+        if ph == 'push':
+            if loc == L4:
+                return self._engaged(t)
+            if self.mode != 'speed_sync' and loc == L2 and abs(dw) <= ZERO_DW:
+                self.stuck_since = t if self.stuck_since is None else self.stuck_since
+                if t - self.stuck_since >= c.blocked_time - 1e-12:
+                    self._enter('recover', t)
+                    return self._step(t, x, v, xi_w, dw, loc)
+            else:
+                self.stuck_since = None
+            F = self.push_F if self.push_F is not None else c.F
+            if self.mode == 'recover':
+                return F, self.T_drive
+            if x > P['x0'] and loc != L2:
+                self._enter('land', t)
+                return self._step(t, x, v, xi_w, dw, loc)
+            return F, self.T_free            # dw held where the push was timed for it
+        if ph == 'recover':
+            # a pulse toward the nearer gap edge: turn at most recover_dw, slowing to the gap
+            # centre; the push stays on, so the sleeve drops in as the gap arrives (g6)
+            if loc != L2:
+                self._enter('land', t)
+                return self._step(t, x, v, xi_w, dw, loc)
+            Pb, phi = P['Phi_b'], P['phi']
+            up = phi - xi_w + 0.5 * Pb           # dw > 0 turns xi'+ up, through phi to 0
+            down = xi_w - 0.5 * Pb
+            d, sg = (up, 1.0) if up <= down else (down, -1.0)
+            ref = sg * min(c.recover_dw, math.sqrt(2.0 * self.a_plan * max(d, 0.0)))
+            return c.F, self.speed_loop(dw, ref)
+        if ph == 'land':
+            # in the gap: the motor takes dw to 0 before the final stop, so g10 (|dw| <=
+            # omega_tol) holds on arrival instead of after side impacts
+            if loc == L4:
+                return self._engaged(t)
+            F = self.push_F if self.push_F is not None else c.F
+            return F, self.speed_loop(dw, 0.0)
+        if ph == 'reload':
+            step = c.reload_rate * P['tick']
+            if abs(self.T_drive - self.T_last) <= step:
+                self._enter(None, t)
+                self._done = True
+                return c.hold_force, self.T_drive
+            return c.hold_force, self.T_last + math.copysign(step, self.T_drive - self.T_last)
+        return c.hold_force, self.T_drive              # finished
+
+    def _sync_torque(self, x, xi_w, dw):
+        """Speed and phase loop: dw to the signed target, arriving when the phase is right."""
+        c = self.cfg
+        if self.dw_t is None:
+            # keep dw's direction (no pass through 0); a locked start (dw ~ 0) turns up
+            self.dw_t = math.copysign(c.sync_dw, dw) if abs(dw) > 1e-6 else c.sync_dw
+        # the speed at which decelerating at a_plan reaches dw_t just as the teeth have
+        # turned the angle still to go: no waiting up to a pitch at the small target speed
+        go = self._to_go(x, xi_w, self.dw_t)
+        if min(go, self.P['phi'] - go) <= c.phase_tol:
+            go = 0.0
+        ref = math.copysign(math.sqrt(self.dw_t ** 2 + 2.0 * self.a_plan * go), self.dw_t)
+        return self.speed_loop(dw, ref)
+
+    def _plan_push(self, x, xi_w, dw):
+        """Push now, sized so that x0 is met with xi'+ mid-window at the measured dw."""
+        P, c = self.P, self.cfg
+        t1 = self._arrival(x, c.F)[0]
+        err = self._target(x, dw) - (xi_w + dw * t1)
+        err = (err + 0.5 * P['phi']) % P['phi'] - 0.5 * P['phi']   # in [-phi/2, phi/2)
+        t_arr = t1 + err / dw - self.latency
+        self.push_F = 2.0 * (P['x0'] - x) * P['m'] / (t_arr * t_arr)
+
+    def _engaged(self, t):
+        if self.t_engaged is None:
+            self.t_engaged = t
+        if self.mode == 'full_shift':
+            self._enter('reload', t)
+            return self._step(t, 0.0, 0.0, 0.0, 0.0, L4)
+        self._enter(None, t)
+        self._done = True
+        return self.cfg.hold_force, self.T_drive
+
+
 def closed_loop(sim, law, t_end, dt=1e-3):
-    """Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do."""
+    """
+    Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do.
+
+    A force law commands F_act; the torques are the plant's T_s, T_g (sim_node's inputs
+    while a command names no torque).  A :class:`ShiftLaw` also commands T_s; T_g stays the
+    plant's load.  Stops at ``t_end`` [s] or when the law is done.  Returns the transitions.
+    """
     p = sim.p
     trans = []
-    while sim.state.t < t_end - 1e-12 and sim.state.loc != L4:
+    shift = isinstance(law, ShiftLaw)
+    while sim.state.t < t_end - 1e-12:
         s = sim.state
-        F = law.force(s.t, s.x, s.v, wrap(s.xi, p.phi), s.dw, s.loc)
-        trans += sim.advance(dt, F)
+        obs = (s.t, s.x, s.v, wrap(s.xi, p.phi), s.dw, s.loc)
+        if shift:
+            F, T_s = law.command(*obs)
+        else:
+            F, T_s = law.force(*obs), p.T_s
+        if law.done(s.loc):
+            break
+        trans += sim.advance(dt, F, T_s=T_s, T_g=p.T_g)
     return trans

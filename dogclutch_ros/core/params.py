@@ -86,6 +86,10 @@ SPECS = (
     _s('xi0_deg', 0.0, 'deg', DEG, -360.0, 360.0, False, 'initial relative angle xi0 (Eq. 3)'),
     _s('dw0_rpm', 50.0, 'rpm', RPM, -1e5, 1e5, False, 'initial mismatch speed dw0 (Eq. 6)'),
     _s('omega_s0_rpm', 0.0, 'rpm', RPM, -1e5, 1e5, False, 'initial sleeve speed omega_s'),
+    _s('start_engaged', False, '-', 1, None, None, False,
+       'start in l4 at x0 + h_t (a shift out of this gear): both shafts at the common speed '
+       'of omega_s0_rpm and dw0_rpm (momentum kept), the sleeve tooth in its gap (xi0 if '
+       'xi0 mod the pitch is in [0, Phi_b], else the middle of that gap), v_s0 unused'),
     _s('omega_tol_rpm', 5.0, 'rpm', RPM, 0.0, 1000.0, True,
        'engagement tolerance on |dw| for g10 (Table 2 reads dw = 0)'),
     _s('contact', 'unilateral', '-', 1, None, None, False,
@@ -164,6 +168,7 @@ class Params:
     xi0: float
     dw0: float
     omega_s0: float
+    start_engaged: bool
     omega_tol: float
     contact: str
     face_friction: str
@@ -285,7 +290,7 @@ def to_values(p):
     out = {}
     for s in SPECS:
         v = getattr(p, _si_name(s.name))
-        out[s.name] = v if s.choices or s.name == 'z' else v / s.to_si
+        out[s.name] = v if s.choices or s.name == 'z' or isinstance(v, bool) else v / s.to_si
     return out
 
 
