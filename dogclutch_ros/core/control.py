@@ -115,7 +115,6 @@ class ForceLaw:
         return (delta % phi) / dw if dw > 0.0 else ((-delta) % phi) / -dw
 
 
-
 # Parameters of the shift laws, in file units (rpm where the name says so), checked with the
 # same rules and one-line messages as the model's table (params.check_value).
 SHIFT_SPECS = (
@@ -168,7 +167,7 @@ class ShiftConfig:
 
 
 def shift_config(values=None):
-    """ShiftConfig from file-unit values (missing ones default); ParameterError, one line."""
+    """Return the ShiftConfig of file-unit values (missing ones default); one-line errors."""
     merged = {s.name: s.default for s in SHIFT_SPECS}
     merged.update(values or {})
     si = {}
@@ -186,7 +185,7 @@ PLANT_NAMES = ('x0', 'x_fed', 'h_t', 'x_s_i', 'Phi_b', 'phi', 'm', 'J_s', 'J_g',
 
 def plant_of(p, tick=1e-3):
     """
-    The plant a law needs, from Params: geometry, inertias, the drive and load torques.
+    Return the plant a law needs, from Params: geometry, inertias, drive and load torques.
 
     ``T_s`` [N m] is the motor's drive torque before and after the shift (the plant's own
     parameter), ``T_g`` the load; ``tick`` [s] the plant's step.  controller_node reads the
@@ -245,11 +244,16 @@ class ShiftLaw:
         # share: 80 % of it plans the approach, the rest is margin for contact torques
         a_max = c.max_torque / P['J_s']
         self.a_plan = max(0.8 * a_max - abs(P['T_g']) / P['J_g'], 0.1 * a_max)
+        if self.landable() < 1e-3 * c.sync_dw:
+            raise ParameterError(f"parameter 'max_torque' = {c.max_torque:g} N m is too small: "
+                                 f"against the load T_g = {P['T_g']:g} N m the motor cannot "
+                                 'take dw to 0 while the sleeve slides in')
         self.T_drive = P['T_s']
         self.T_free = P['J_s'] * P['T_g'] / P['J_g']      # a_rel = 0: no torque through teeth
         self.phases = []
         self.phase = None
         self.dw_t = None              # signed speed_sync target [rad/s]
+        self.sync_tol = c.sync_tol
         self.T_last = self.T_drive
         self.stuck_since = None
         self.push_F = None
@@ -362,7 +366,7 @@ class ShiftLaw:
             return -c.pull_force, self._sync_torque(P['x_s_i'], xi_w, dw)
         if ph == 'sync':
             T = self._sync_torque(x, xi_w, dw)
-            if abs(dw - self.dw_t) <= c.sync_tol and abs(v) <= REST_V:
+            if abs(dw - self.dw_t) <= self.sync_tol and abs(v) <= REST_V:
                 go = self._to_go(x, xi_w, dw)
                 if min(go, P['phi'] - go) <= c.phase_tol:
                     self._plan_push(x, xi_w, dw)
@@ -419,7 +423,9 @@ class ShiftLaw:
         c = self.cfg
         if self.dw_t is None:
             # keep dw's direction (no pass through 0); a locked start (dw ~ 0) turns up
-            self.dw_t = math.copysign(c.sync_dw, dw) if abs(dw) > 1e-6 else c.sync_dw
+            target = min(c.sync_dw, self.landable())
+            self.dw_t = math.copysign(target, dw) if abs(dw) > 1e-6 else target
+            self.sync_tol = min(c.sync_tol, 0.5 * target)
         # the speed at which decelerating at a_plan reaches dw_t just as the teeth have
         # turned the angle still to go: no waiting up to a pitch at the small target speed
         go = self._to_go(x, xi_w, self.dw_t)
@@ -427,6 +433,21 @@ class ShiftLaw:
             go = 0.0
         ref = math.copysign(math.sqrt(self.dw_t ** 2 + 2.0 * self.a_plan * go), self.dw_t)
         return self.speed_loop(dw, ref)
+
+    def landable(self):
+        """
+        Largest |dw| [rad/s] the motor can take to 0 while the sleeve runs from x0 to x0 + h_t.
+
+        The push from rest at x_s,i with F reaches x0 at v1; landing starts a tick later at
+        the latest and has the motor's full authority less the load's share.  A weaker motor
+        so synchronizes closer than sync_dw_rpm, and g10 still holds on arrival.
+        """
+        P, c = self.P, self.cfg
+        a = c.F / P['m']
+        v1 = arrival(c.F, P['m'], P['x0'] - P['x_s_i'], P['x_fed'])[1]
+        t_in = (-v1 + math.sqrt(v1 * v1 + 2.0 * a * P['h_t'])) / a
+        a_land = c.max_torque / P['J_s'] - abs(P['T_g']) / P['J_g']
+        return max(a_land * (t_in - P['tick']), 0.0)
 
     def _plan_push(self, x, xi_w, dw):
         """Push now, sized so that x0 is met with xi'+ mid-window at the measured dw."""
@@ -452,13 +473,14 @@ def closed_loop(sim, law, t_end, dt=1e-3):
     """
     Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do.
 
-    A force law commands F_act; the torques are the plant's T_s, T_g (sim_node's inputs
-    while a command names no torque).  A :class:`ShiftLaw` also commands T_s; T_g stays the
-    plant's load.  Stops at ``t_end`` [s] or when the law is done.  Returns the transitions.
+    A force law (``force``) commands F_act; the torques are the plant's T_s, T_g (sim_node's
+    inputs while a command names no torque).  A shift law (``command``, :class:`ShiftLaw`)
+    also commands T_s; T_g stays the plant's load.  Stops at ``t_end`` [s] or when the law
+    is done.  Returns the transitions.
     """
     p = sim.p
     trans = []
-    shift = isinstance(law, ShiftLaw)
+    shift = hasattr(law, 'command')
     while sim.state.t < t_end - 1e-12:
         s = sim.state
         obs = (s.t, s.x, s.v, wrap(s.xi, p.phi), s.dw, s.loc)
