@@ -92,6 +92,28 @@ def test_speed_sync_reaches_its_target_before_pushing(dw_rpm):
     assert [t.guard for t in tr] == [10]
 
 
+@pytest.mark.parametrize('dw_rpm', [500.0, 50.0, -50.0])
+def test_speed_sync_sizes_the_push_to_meet_x0_mid_window(dw_rpm):
+    sim, law, tr, log = shift('speed_sync', dw0_rpm=dw_rpm)
+    p, t_push = sim.p, law.phases[1].t0
+    (t0, x0_, v0, xi0, dw0, _), out = next((o, c) for o, c in log if o[0] >= t_push - 1e-12)
+    F = out.F_act
+    assert abs(F - law.cfg.F) < 0.2 * law.cfg.F and v0 == 0.0
+    # the plant: a parabola from rest to x0, dw held (a_rel = 0) on the way
+    t_arr = math.sqrt(2.0 * p.m * (p.x0 - x0_) / F)
+    for (t, x, v, xi_w, dw, loc), _ in log:
+        if t_push < t < t_push + t_arr:
+            assert x == pytest.approx(x0_ + 0.5 * F / p.m * (t - t0) ** 2, abs=1e-12)
+            assert dw == pytest.approx(dw0, abs=1e-9)
+    # xi'+ at x0 is the middle of the window of Eq. 12-13
+    t21 = (-math.sqrt(2.0 * F / p.m * (p.x0 - x0_)) + math.sqrt(
+        2.0 * F / p.m * (p.x0 - x0_ + p.x_fed))) / (F / p.m)
+    lo, hi = (0.0, p.Phi_b - dw0 * t21) if dw0 > 0 else (-dw0 * t21, p.Phi_b)
+    mid = wrap(xi0 + dw0 * t_arr, p.phi)
+    assert lo < mid < hi
+    assert mid == pytest.approx(0.5 * (lo + hi), abs=2e-3 * p.Phi_b)
+
+
 def test_speed_sync_beats_the_constant_push_on_the_default():
     sim = shift('speed_sync')[0]
     ref = naive()
@@ -125,8 +147,10 @@ def loaded_engaged(**over):
     return dict(name='realistic', start_engaged=True, T_s=20.0, T_g=-2.0, **over)
 
 
-def test_full_shift_reports_every_phase():
+@pytest.mark.parametrize('T_s,T_g', [(20.0, -2.0), (500.0, -50.0)])
+def test_full_shift_reports_every_phase(T_s, T_g):
     kw = loaded_engaged()
+    kw.update(T_s=T_s, T_g=T_g)
     sim, law, tr, log = shift('full_shift', kw.pop('name'), **kw)
     assert [ph.name for ph in law.phases] == FULL
     assert law.phases[0].t0 == 0.0
@@ -136,7 +160,16 @@ def test_full_shift_reports_every_phase():
     times = law.phase_times()
     assert list(times) == FULL and sum(times.values()) == pytest.approx(law.phases[-1].t1)
     assert [t.guard for t in tr] == [ha.G11, 10]        # out of the gear, back in it
-    assert log[-1][1].T_s == 20.0                       # the drive torque reloaded
+    assert log[-1][1].T_s == T_s                        # the drive torque reloaded
+    # the pull is held until the unloading has brought mu_flank T / r below it
+    p = sim.p
+    out = next(obs for obs, _ in log if obs[1] < p.x_f)
+    T_then = [o.T_s for obs, o in log if obs[0] < out[0]][-1]
+    T_teeth = p.J_red * abs(T_g / p.J_g - T_then / p.J_s)
+    assert p.mu_flank * T_teeth / p.r < law.cfg.pull_force
+    T_before = p.J_red * abs(T_g / p.J_g - T_s / p.J_s)
+    if p.mu_flank * T_before / p.r > law.cfg.pull_force:     # 500 N m: 192 N > 150 N
+        assert times['unload'] > 5e-3
     assert sim.tally.face_impacts == 0 and sim.tally.side_impacts == 0
     # out at g11 while pulling, in neutral the motor already synchronizing
     t11 = tr[0].t

@@ -129,7 +129,7 @@ SHIFT_SPECS = (
        'speed_sync: |dw - target| at which the target counts as reached'),
     _s('sync_tau', 0.001, 's', 1, 0.0, 1.0, True,
        'time constant of the motor speed loop (at least one tick; one tick = deadbeat)'),
-    _s('phase_tol_deg', 0.5, 'deg', math.pi / 180.0, 0.0, 10.0, True,
+    _s('phase_tol_deg', 0.25, 'deg', math.pi / 180.0, 0.0, 10.0, True,
        'speed_sync: relative angle from the push start that times the push mid-window'),
     _s('recover_dw_rpm', 30.0, 'rpm', RPM, 0.0, 1000.0, True,
        'recover: largest |dw| of the pulse that turns the teeth to the gap'),
