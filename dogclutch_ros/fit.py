@@ -1,16 +1,19 @@
 """
-``dogclutch fit``: identify model parameters from rig bags (joint_states + force only).
+``dogclutch fit``: identify model parameters from rig bags (joint_states + commands only).
 
-Each bag's recorded force is replayed through the exact model (:class:`Simulator`, tick by
-tick at the bag's sample times); the model is sampled at those times and both are reduced
-to the same contact features (:mod:`dogclutch_ros.features`).  ``least_squares`` fits the
-free parameters (bounded, soft-L1 loss) with two nuisances per bag: the initial relative
-angle ``xi0``, unknown on a rig, and the mismatch ``dw0``, measured from the speeds before
-the first contact but not well enough for the timing of a long face contact.  Residuals are feature
-differences over each feature's standard deviation, matched by order; an episode the model
-misses, or one it has too many, costs a fixed penalty.  Intervals come from the Jacobian:
-``s^2 (J^T J)^-1`` with ``s^2`` the residual variance; directions with (near-)zero singular
-values of the column-scaled Jacobian are reported as not identifiable.
+Each bag's recorded inputs (the force, and the shaft torques where ``joint_commands`` holds
+them) are replayed through the exact model (:class:`Simulator`, tick by tick at the bag's
+sample times); the model is sampled at those times and both are reduced to the same
+contact features (:mod:`dogclutch_ros.features`).  ``least_squares`` fits the free
+parameters with two nuisances per bag: the initial relative angle ``xi0``, unknown on a
+rig, and the mismatch ``dw0``, measured from the speeds before the first contact but not
+well enough for the timing of a long face contact.  A robust round (soft-L1) is followed by
+plain least squares to the minimum.  Residuals are feature differences over each
+feature's standard deviation (from the bag's own noise), matched by order; an episode the
+model misses, or one it has too many, costs a fixed penalty.  Intervals come from a
+central-difference Jacobian at the result: ``max(1, s^2) (J^T J)^-1`` with ``s^2`` the
+residual variance; directions with (near-)zero singular values of the column-scaled
+Jacobian are reported as not identifiable.
 """
 from dataclasses import dataclass
 import json
@@ -32,7 +35,14 @@ from .core.simulator import Simulator, ZenoError
 PENALTY = 10.0          # residual of a feature the model does not produce (in sigmas)
 Z95 = 1.959964          # two-sided 95 % normal quantile
 SINGULAR = 1e-6         # singular value / largest below this: a direction the data lack
-FITTABLE = ('k', 'd', 'mu', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
+# mu_flank where the core has flank friction (docs/model.md, decision 8)
+FITTABLE = tuple(n for n in ('k', 'd', 'mu', 'mu_flank', 'd_t', 'k_t', 'J_s', 'J_g', 'm')
+                 if n in SPEC)
+POLISH_ROUNDS = 3       # plain least-squares rounds after the robust one, at most
+AX_JUMPS = slice(3, 5)  # the shaft-speed jumps among fe.AX_COLS
+JAC_STEP = 1e-3         # the intervals' Jacobian steps, in x_scale units (1e-4 relative)
+RETRY_S2 = 3.0          # residual variance above which the fit starts again, horizon growing
+CONTINUATION = (1 / 3, 2 / 3)
 SPAN = 100.0            # a fit searches start / SPAN .. start * SPAN, within the table's range
 
 
@@ -48,26 +58,39 @@ class Bag:
     dw0: float
 
 
-def prepare(path, p):
+def torques(rec, p):
+    """Shaft torques ``(T_s, T_g)`` [N m] per tick of a record: recorded, else ``p``'s."""
+    n = len(rec.t)
+    out = []
+    for rec_T, T in ((rec.T_s, p.T_s), (rec.T_g, p.T_g)):
+        T = np.full(n, T) if rec_T is None else np.where(np.isnan(rec_T), T, rec_T)
+        out.append(T)
+    return tuple(out)
+
+
+def prepare(path, p, torque_source='auto'):
     """Load a bag and extract its features (BagError for bags a fit cannot use)."""
-    rec = rig.load(path)
-    s = fe.Samples(rec.t, rec.x, rec.v, rec.w_s, rec.w_g, rec.th_g - rec.th_s, rec.F)
+    rec = rig.load(path, torque_source)
+    T_s, T_g = torques(rec, p)
+    s = fe.Samples(rec.t, rec.x, rec.v, rec.w_s, rec.w_g, rec.th_g - rec.th_s, rec.F, T_s, T_g)
     noise = fe.estimate_noise(s, p)
     w_s0, dw0 = fe.initial_speeds(s, p, noise)
     return Bag(rec, s, noise, fe.extract(s, p, noise), w_s0, dw0)
 
 
 def simulate(p, bag):
-    """Sample the model at the bag's times under its recorded force: :class:`Samples`."""
+    """Sample the model at the bag's times under its recorded inputs: :class:`Samples`."""
     sim = Simulator(p)
+    s_in = bag.samples
     n = len(bag.rec.t)
     out = np.empty((6, n))
-    for i, (t, F) in enumerate(zip(bag.rec.t, bag.rec.F)):
-        sim.advance(max(0.0, t - sim.state.t), F, T_s=p.T_s, T_g=p.T_g)
+    for i, (t, F, T_s, T_g) in enumerate(zip(bag.rec.t, bag.rec.F, s_in.T_s, s_in.T_g)):
+        sim.advance(max(0.0, t - sim.state.t), F, T_s=T_s, T_g=T_g)
         s = sim.state
         th_s, w_s, th_g, w_g = ha.sleeve_gear(s, p)
         out[:, i] = (s.x, s.v, w_s, w_g, th_g - th_s, 0.0)
-    return fe.Samples(bag.rec.t, out[0], out[1], out[2], out[3], out[4], bag.rec.F)
+    return fe.Samples(bag.rec.t, out[0], out[1], out[2], out[3], out[4], bag.rec.F,
+                      s_in.T_s, s_in.T_g)
 
 
 def _pairs(data, model, sig):
@@ -82,10 +105,11 @@ def _pairs(data, model, sig):
     return out
 
 
-def residuals(data, model, scale):
+def residuals(data, model):
     """Residual vector of one bag (fixed length: the data's features, then 2 counts)."""
-    ra = _pairs(data.ax, model.ax, data.ax_sig) / scale['ax']
-    rr = _pairs(data.rot, model.rot, data.rot_sig) / scale['rot']
+    ra = _pairs(data.ax, model.ax, data.ax_sig)
+    ra[data.ax_shared, AX_JUMPS] = 0.0          # that jump is a flank episode's feature
+    rr = _pairs(data.rot, model.rot, data.rot_sig)
     if np.isnan(data.t_engage) and np.isnan(model.t_engage):
         re = 0.0
     elif np.isnan(data.t_engage) or np.isnan(model.t_engage):
@@ -133,14 +157,14 @@ def free_params(names, p0):
         hi = spec.hi if spec.hi is not None else math.inf
         # a scale bounded away from 0 (k, J_s, ...) is fitted in log; a closed bound at 0
         # (d, d_t, mu: 0 is allowed) stays linear
-        log = spec.lo_open and lo == 0.0
+        log = lo > 0.0 or (spec.lo_open and lo == 0.0)
         v = getattr(p0, n)
         if log:
             lo, hi = math.log(v / SPAN), min(math.log(v * SPAN), math.log(hi))
-            out.append(Free(n, True, lo, hi, 1.0))
+            out.append(Free(n, True, lo, hi, 0.1))
         else:
             top = abs(v) * SPAN if v else 1.0
-            out.append(Free(n, False, max(lo, -top), min(hi, top), abs(v) if v else 1.0))
+            out.append(Free(n, False, max(lo, -top), min(hi, top), 0.1 * abs(v) if v else 0.1))
     return out
 
 
@@ -149,9 +173,13 @@ class Problem:
 
     def __init__(self, p0, free, bags):
         self.p0, self.free, self.bags = p0, free, bags
-        self.scale = [{'ax': 1.0, 'rot': 1.0} for _ in bags]
         self.kinds = [_kinds(b.feat) for b in bags]
         self.sizes = [len(k) for k in self.kinds]
+        # per residual row: the time of its data episode (t_engage and counts: never early)
+        self.row_t = [np.concatenate((np.repeat(b.feat.ax_at, len(fe.AX_COLS)),
+                                      np.repeat(b.feat.rot_at, len(fe.ROT_COLS)),
+                                      [math.inf] * 3)) for b in bags]
+        self.horizon = None          # per bag: rows after it are left out (continuation)
         self.nfev = 0
         self.progress = None
 
@@ -168,8 +196,21 @@ class Problem:
         try:
             model = fe.extract(simulate(self.params(u, i), b), self.p0, b.noise)
         except (ZenoError, ParameterError, ValueError, FloatingPointError):
-            return np.full(self.sizes[i], PENALTY)
-        return residuals(b.feat, model, self.scale[i])
+            r = np.full(self.sizes[i], PENALTY)
+        else:
+            r = residuals(b.feat, model)
+        if self.horizon is not None:
+            r = np.where(self.row_t[i] <= self.horizon[i], r, 0.0)
+        return r
+
+    def horizons(self, frac):
+        """Per bag: the time of its episode at ``frac`` of its episodes (at least two)."""
+        out = []
+        for t in self.row_t:
+            t = np.unique(t[np.isfinite(t)])
+            out.append(t[min(len(t) - 1, max(1, int(math.ceil(frac * len(t))) - 1))]
+                       if len(t) else math.inf)
+        return out
 
     def __call__(self, u):
         self.nfev += 1
@@ -186,17 +227,6 @@ class Problem:
             S[r:r + m, nf + 2 * i:nf + 2 * i + 2] = 1
             r += m
         return S
-
-    def reweight(self, u):
-        """Scale each bag's axial and flank residuals to unit RMS (residual variance)."""
-        for i, b in enumerate(self.bags):
-            r = self.bag_residuals(u, i)
-            kinds = self.kinds[i]
-            for grp in ('ax', 'rot'):
-                sel = np.array([k.startswith(grp) for k in kinds]) & (np.abs(r) < PENALTY / 2)
-                if sel.sum() >= 4:
-                    rms = math.sqrt(float(np.mean(r[sel] ** 2)))
-                    self.scale[i][grp] *= min(max(rms, 0.3), 30.0)
 
 
 def _progress_bar(total, t0, stream=sys.stderr):
@@ -224,11 +254,53 @@ def xi0_start(prob, u, i, grid):
     return best
 
 
-def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
+def _solve(prob, u, lo, hi, xs, opts):
+    """
+    ``least_squares`` from ``u`` in offsets from it in units of ``xs`` (about 10 % of each).
+
+    trf's first trust region is as large as the start: in absolute coordinates that is
+    log k = 22 or dw0 = 52 rad/s, and its first step threw J_s down by a factor of 13
+    (case 3). From offsets it is one unit of ``xs``, and a relative ``diff_step`` of the
+    offsets is that fraction of each unit.  The result's ``x`` and ``jac`` are in u.
+    """
+    res = least_squares(lambda z: prob(u + xs * z), np.zeros_like(u),
+                        bounds=((lo - u) / xs, (hi - u) / xs), **opts)
+    res.x = u + xs * res.x
+    J = res.jac.toarray() if hasattr(res.jac, 'toarray') else np.asarray(res.jac)
+    res.jac = J / xs
+    return res
+
+
+def _minimise(prob, u, lo, hi, xs, opts):
+    """Run a robust round from ``u``, then plain least squares to the minimum."""
+    # robust first (a start far off mismatches episodes: penalties the soft loss caps) ...
+    res = _solve(prob, u, lo, hi, xs, opts)
+    # ... then plain least squares to the minimum: the robust round stops on xtol where its
+    # trust region collapses, often well before it (d_t 0.4 % off in case 2, 3 sigma), and
+    # an interval is only worth something around the minimum itself
+    polish = dict(opts, loss='linear', ftol=1e-10, xtol=1e-10, gtol=1e-10)
+    res.cost = 0.5 * float(np.sum(res.fun ** 2))
+    for _ in range(POLISH_ROUNDS):
+        before = res.cost
+        nxt = _solve(prob, res.x, lo, hi, xs, polish)
+        if nxt.cost > before:
+            break
+        res = nxt
+        if nxt.status > 0 or nxt.cost > before * (1.0 - 1e-6):    # converged
+            break
+    return res
+
+
+def _variance(r, n):
+    """Residual variance over the rows that carry something (see :func:`report`)."""
+    return float(np.sum(r ** 2)) / max(1, int(np.count_nonzero(r)) - n)
+
+
+def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True, torque_source='auto'):
     """Run the fit; return the result dict (what fit.json holds)."""
     t_start = time.monotonic()
     free = free_params(free_names, p0)
-    bags = [prepare(path, p0) for path in paths]
+    bags = [prepare(path, p0, torque_source) for path in paths]
     prob = Problem(p0, free, bags)
     nf = len(free)
     u = np.array([f.to_u(getattr(p0, f.name)) for f in free] +
@@ -236,30 +308,74 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True):
     lo = np.array([f.lo for f in free] + [-math.inf] * 2 * len(bags))
     hi = np.array([f.hi for f in free] + [math.inf] * 2 * len(bags))
     # each least_squares round is at most max_nfev iterations of (nf + 3) model runs
-    budget = len(bags) * (xi0_grid + 2 * max_nfev * (nf + 3) + 4)
+    budget = len(bags) * (xi0_grid + (1 + POLISH_ROUNDS) * max_nfev * (nf + 3) +
+                          2 * (nf + 2) + 5)
     if progress:
         prob.progress = _progress_bar(budget, time.monotonic())
     for i in range(len(bags)):
         if xi0_grid:
             u[nf + 2 * i] = xi0_start(prob, u, i, xi0_grid)
-    xs = np.array([f.scale for f in free] + [DEG, 1e-2] * len(bags))
-    opts = {'bounds': (lo, hi), 'loss': 'soft_l1', 'f_scale': 3.0, 'x_scale': xs,
-            'jac_sparsity': prob.sparsity(), 'diff_step': 1e-6, 'max_nfev': max_nfev,
+    xs = np.array([f.scale for f in free] + [0.1 * DEG, 1e-2] * len(bags))
+    opts = {'loss': 'soft_l1', 'f_scale': 3.0,
+            'jac_sparsity': prob.sparsity(), 'diff_step': 1e-5, 'max_nfev': max_nfev,
             'method': 'trf', 'ftol': 1e-5, 'xtol': 1e-5}
-    res = least_squares(prob, u, **opts)
-    prob.reweight(res.x)
-    res = least_squares(prob, res.x, **opts)
+    res = _minimise(prob, u, lo, hi, xs, opts)
+    if _variance(res.fun, nf + 2 * len(bags)) > RETRY_S2:
+        # a misfit (the sigmas are the bag's own noise): a local minimum where later
+        # episodes, whose timing compounds every earlier error, were matched first. Again
+        # from the start, growing the horizon: the first third of each bag's episodes,
+        # two thirds, then all (case 2, seed 18: cost 203 -> 4.8)
+        v = u
+        for frac in CONTINUATION:
+            prob.horizon = prob.horizons(frac)
+            v = _solve(prob, v, lo, hi, xs, opts).x
+        prob.horizon = None
+        alt = _minimise(prob, v, lo, hi, xs, opts)
+        if alt.cost < res.cost:
+            res = alt
+    res.fun = prob(res.x)
+    res.jac = jacobian(prob, res.x, xs * JAC_STEP)
     if progress:
         prob.progress(budget)
     return report(prob, res, time.monotonic() - t_start)
 
 
+def jacobian(prob, u, h):
+    """
+    Central-difference Jacobian of the residuals at ``u`` with steps ``h``, bag by bag.
+
+    least_squares returns the Jacobian of its last accepted iterate, which is not its
+    final x when it stops on xtol (case 3: a column 30 times too large), and under a robust
+    loss a modified one; the intervals need the plain Jacobian at the reported point.
+    """
+    nf = len(prob.free)
+    J = np.zeros((sum(prob.sizes), len(u)))
+    row = 0
+    for i, m in enumerate(prob.sizes):
+        for j in list(range(nf)) + [nf + 2 * i, nf + 2 * i + 1]:
+            up, dn = u.copy(), u.copy()
+            up[j] += h[j]
+            dn[j] -= h[j]
+            J[row:row + m, j] = (prob.bag_residuals(up, i) - prob.bag_residuals(dn, i)) / \
+                (2.0 * h[j])
+        row += m
+    return J
+
+
 def report(prob, res, wall):
     """Return the result dict: values, 95 % intervals, identifiability, residuals."""
     free, nf = prob.free, len(prob.free)
-    J, r = res.jac.toarray() if hasattr(res.jac, 'toarray') else res.jac, res.fun
+    J, r = res.jac, res.fun
     m, n = J.shape
-    s2 = float(np.sum(r ** 2)) / max(1, m - n)
+    # residual variance over the rows that carry something (not the zeros of episodes
+    # both sides lack, nor the jumps counted as flank features)
+    m_eff = int(np.count_nonzero(np.any(J != 0, axis=1) | (r != 0)))
+    s2 = float(np.sum(r ** 2)) / max(1, m_eff - n)
+    # the sigmas come from the bag's own noise, so (J^T J)^-1 is the covariance itself; a
+    # residual variance above 1 (misfit, sigmas too small) widens it, one below 1 does not
+    # narrow it: with a few residuals per bag it is below 1 by chance (case 3: 0.3 on 6
+    # degrees of freedom made k's interval half as wide as its scatter)
+    inflate = max(1.0, s2)
     norms = np.linalg.norm(J, axis=0)
     ok = norms > 0
     Jn = J[:, ok] / norms[ok]
@@ -267,7 +383,7 @@ def report(prob, res, wall):
     keep = S > SINGULAR * S[0] if len(S) else S > 0
     cov = np.full((n, n), np.inf)
     Vk = Vt[keep].T / S[keep]
-    cov_ok = (Vk @ Vk.T) * s2 / np.outer(norms[ok], norms[ok])
+    cov_ok = (Vk @ Vk.T) * inflate / np.outer(norms[ok], norms[ok])
     cov[np.ix_(ok, ok)] = cov_ok
     null = np.zeros(n)
     null[ok] = np.max(np.abs(Vt[~keep]), axis=0) if (~keep).any() else 0.0
@@ -289,6 +405,9 @@ def report(prob, res, wall):
                           spec.hi if spec.hi is not None else math.inf)
         else:
             lo95, hi95 = f.from_u(u - Z95 * sd), f.from_u(u + Z95 * sd)
+            # within the table's range (a linear d's interval would reach below 0)
+            lo95 = max(lo95, spec.lo) if spec.lo is not None else lo95
+            hi95 = min(hi95, spec.hi) if spec.hi is not None else hi95
         params[f.name] = {'value': val, 'start': getattr(prob.p0, f.name), 'unit': spec.unit,
                           'std': sd * (val if f.log else 1.0), 'ci95': [lo95, hi95],
                           'identifiable': why is None, 'reason': why}
@@ -305,6 +424,7 @@ def report(prob, res, wall):
                      'dw0_rpm': float(res.x[j + 1]) / RPM,
                      'dw0_std_rpm': float(sd[1]) / RPM if np.isfinite(sd[1]) else None,
                      'dw0_measured_rpm': b.dw0 / RPM, 'omega_s0_rpm': b.omega_s0 / RPM,
+                     'torques': b.rec.torques,
                      'axial_episodes': len(b.feat.ax),
                      'flank_episodes': len(b.feat.rot),
                      'noise': {'x_m': b.noise.x, 'v_m_s': b.noise.v, 'xi_rad': b.noise.xi,
@@ -389,7 +509,8 @@ def main(args):
         raise ParameterError('--free names no parameter')
     if args.xi0_grid < 0:
         raise ParameterError(f'--xi0-grid {args.xi0_grid} must be >= 0')
-    result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet)
+    result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet,
+                 torque_source=getattr(args, 'torques', 'auto'))
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'fit.json'), 'w', encoding='utf-8') as f:
         json.dump(result, f, indent=1)

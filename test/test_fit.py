@@ -13,8 +13,9 @@ import subprocess
 import sys
 
 from conftest import ROOT
-from dogclutch_ros.bag import BagWriter, qos_profile
-from dogclutch_ros.core.params import load_file
+from dogclutch_ros.bag import BagWriter
+from dogclutch_ros.core.params import load_file, SPEC
+from dogclutch_ros.interface import QoS
 from dogclutch_ros.rig import Noise, write_synthetic
 from fitcases import covered, FREE, synth_fit
 import pytest
@@ -34,9 +35,7 @@ def fits(tmp_path_factory):
     return get
 
 
-@pytest.mark.parametrize('case', ['case1', 'case2', pytest.param('case3', marks=pytest.mark.xfail(
-    strict=True, reason='known: with case 3 light damping (zeta 3e-4) the fits land 5-25 % '
-    'off in d (and d_t) with intervals too narrow to hold the truth; see README'))])
+@pytest.mark.parametrize('case', ['case1', 'case2', 'case3'])
 def test_truth_inside_the_intervals_in_9_of_10_seeds(fits, case):
     runs = fits(case)
     for name in FREE:
@@ -48,7 +47,8 @@ def test_a_parameter_without_influence_is_reported_not_identifiable(fits):
     for p, r in fits('case2'):                 # case 2 never touches the face
         mu = r['free']['mu']
         assert not mu['identifiable'] and mu['reason'] == 'no influence on the features'
-        assert mu['ci95'] == [0.0, math.inf] and mu['value'] == pytest.approx(0.11)
+        # its interval is its whole range in the parameter table
+        assert mu['ci95'] == [SPEC['mu'].lo, SPEC['mu'].hi] and mu['value'] == pytest.approx(0.11)
     hits = sum(r['free']['mu']['identifiable'] for p, r in fits('case1'))
     assert hits >= 9, f'case 1 (a long rest on the face): mu identified in {hits} of 10'
 
@@ -87,13 +87,13 @@ def _bag_with(path, topics):
     w = BagWriter(path)
     for topic in topics:
         if topic == '/joint_states':
-            cid = w.add_topic(topic, 'sensor_msgs/msg/JointState', qos_profile())
+            cid = w.add_topic(topic, 'sensor_msgs/msg/JointState', QoS().rosbag2())
             for i in range(20):
                 w.write(cid, serialize_message(JointState(name=['sleeve_axial', 'sleeve'],
                                                           position=[0.0, 0.0],
                                                           velocity=[0.0, 0.0])), i * 1000000)
         else:
-            cid = w.add_topic(topic, 'std_msgs/msg/Float64', qos_profile())
+            cid = w.add_topic(topic, 'std_msgs/msg/Float64', QoS().rosbag2())
             w.write(cid, serialize_message(Float64(data=150.0)), 0)
     w.close()
 
@@ -123,3 +123,51 @@ def test_synthetic_rig_is_what_the_model_gives_without_noise(tmp_path):
     for a, b in ((bag.rec.x, m.x), (bag.rec.v, m.v), (bag.rec.w_g, m.w_g)):
         assert list(a) == pytest.approx(list(b), rel=1e-9, abs=1e-12)
     assert len(bag.rec.t) == 50 and bag.rec.t[0] == pytest.approx(1e-3)
+
+
+def test_shaft_torques_in_joint_commands_are_replayed_with_the_force(tmp_path):
+    """A bag of joint_states and joint_commands only (no actuator_force): T_s, T_g are inputs."""
+    from conftest import case_params
+    from dogclutch_ros import fit
+    p = case_params('case2')                 # its file has T_s = T_g = 0
+
+    def torque(t):                           # motor and drag, changed at 50 ms
+        return (10.0, -1.0) if t < 0.05 - 1e-9 else (-5.0, 0.5)
+    bag = write_synthetic(str(tmp_path / 'rig'), p, 0.12, seed=5, torque=torque,
+                          commands=True)
+    start = p.replace(d_t=p.d_t / 1.1, J_s=p.J_s * 1.1, xi0=p.xi0 + 0.1 * math.pi / 180)
+    r = fit.fit(start, ['d_t', 'J_s'], [bag], xi0_grid=0, progress=False)
+    assert r['bags'][0]['torques'] == 'commands'
+    assert r['residual_variance'] < 3.0
+    for name in ('d_t', 'J_s'):
+        assert covered(p, r, name), (name, r['free'][name])
+    # the same bag replayed with the parameter file's zero torques does not fit
+    r = fit.fit(start, ['d_t', 'J_s'], [bag], xi0_grid=0, progress=False,
+                torque_source='params')
+    assert r['bags'][0]['torques'] == 'params' and r['residual_variance'] > 3.0
+
+
+def test_torques_asked_from_a_bag_without_them_is_a_bag_error(tmp_path):
+    from conftest import case_params
+    from dogclutch_ros import rig
+    from dogclutch_ros.bag import BagError
+    bag = write_synthetic(str(tmp_path / 'rig'), case_params('case2'), 0.02)
+    assert rig.load(bag).torques == 'params'
+    with pytest.raises(BagError, match='no /joint_commands with sleeve or gear efforts'):
+        rig.load(bag, 'commands')
+    assert rig.load(bag, 'efforts').T_s is not None       # sim_node's contact torques
+
+
+@pytest.mark.skipif('mu_flank' not in SPEC, reason='a core without flank friction')
+def test_flank_friction_is_fitted_from_the_same_features(tmp_path):
+    """mu_flank slows the sliding sleeve in each side contact: it shows in the axial samples."""
+    from conftest import case_params
+    from dogclutch_ros import fit
+    p = case_params('case2', mu_flank=0.05)
+    for seed in range(3):
+        bag = write_synthetic(str(tmp_path / f'rig{seed}'), p, 0.12, seed=seed)
+        start = p.replace(d_t=p.d_t / 1.1, mu_flank=0.055, xi0=p.xi0 + 0.1 * math.pi / 180)
+        r = fit.fit(start, ['d_t', 'mu_flank'], [bag], xi0_grid=0, progress=False)
+        v = r['free']['mu_flank']
+        assert v['identifiable'] and covered(p, r, 'mu_flank'), (seed, v)
+        assert v['ci95'][1] - v['ci95'][0] < 0.3 * p.mu_flank

@@ -6,6 +6,7 @@ import signal
 from conftest import case_params
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
+from dogclutch_ros.interface import I_AXIAL, JOINTS
 import pytest
 import rosutil
 from rosutil import Probe, spin_until, stamp_s
@@ -34,26 +35,27 @@ def start_when_connected(probe, proc):
     n = probe.node
     spin_until(n, lambda: all(n.count_publishers(t) for t in (
         '/guard', '/location', '/joint_states', '/clock')), proc=proc)
-    spin_until(n, lambda: n.count_subscribers('/guard') >= 1 and
-               probe.msgs['guard'][:1] == [0], proc=proc)
+    # the latched location is in, and the (volatile) guard stream is matched
+    spin_until(n, lambda: probe.msgs['location'][:1] == [1] and
+               probe.subs['guard'].get_publisher_count() >= 1, proc=proc)
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
 
 
 def test_state_answers_a_force_step(probe, procs):
     proc = procs()                                # idle_force 0: the sleeve rests
     spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 20, proc=proc)
-    assert probe.msgs['joint_states'][-1].position[0] == 0.0
+    assert probe.msgs['joint_states'][-1].position[I_AXIAL] == 0.0
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
     n0 = len(probe.msgs['joint_states'])
 
     def moving():
         probe.send(150.0)
         js = probe.msgs['joint_states'][n0:]
-        return js and js[-1].velocity[0] > 0.05
+        return js and js[-1].velocity[I_AXIAL] > 0.05
     spin_until(probe.node, moving, proc=proc)
     js = probe.msgs['joint_states'][-1]
-    assert js.name == ['sleeve_axial', 'sleeve', 'gear']
-    assert js.position[0] > 0.0 and js.effort[0] == 150.0
+    assert tuple(js.name) == JOINTS
+    assert js.position[I_AXIAL] > 0.0 and js.effort[I_AXIAL] == 150.0
 
 
 def test_case2_engages_as_offline(probe, procs, tmp_path):
@@ -68,7 +70,8 @@ def test_case2_engages_as_offline(probe, procs, tmp_path):
     # topics have no order between them: wait for the last message of each
     spin_until(probe.node, lambda: probe.msgs['guard'][-1:] == [10] and
                probe.msgs['location'][-1:] == [4], proc=None)
-    assert probe.msgs['guard'][1:] == [t.guard for t in offline]
+    # every transition, live (and the start's 0 if the probe matched before it went out)
+    assert [g for g in probe.msgs['guard'] if g] == [t.guard for t in offline]
     live = [(t, m.data) for topic, _, t, m in read_messages(bag) if topic == '/guard']
     assert [g for _, g in live[1:]] == [t.guard for t in offline]
     for (t_ns, _), tr in zip(live[1:], offline):
@@ -104,12 +107,12 @@ def test_pause_and_reset(probe, procs):
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
     spin_until(probe.node, lambda: stamp_s(probe.msgs['joint_states'][-1].header.stamp) >
                t_paused + 0.01, proc=proc)
-    x_before = probe.msgs['joint_states'][-1].position[0]
+    x_before = probe.msgs['joint_states'][-1].position[I_AXIAL]
     r = probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc)
     assert r.success and 'restarted at t = ' in r.message
     n = len(probe.msgs['joint_states'])
     # the sleeve comes back to its start, and simulated time runs on (never back)
-    spin_until(probe.node, lambda: any(m.position[0] < x_before
+    spin_until(probe.node, lambda: any(m.position[I_AXIAL] < x_before
                                        for m in probe.msgs['joint_states'][n:]), proc=proc)
     stamps = [stamp_s(m.header.stamp) for m in probe.msgs['joint_states']]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
@@ -134,6 +137,27 @@ def test_stage_latched_at_start_and_again_after_reset(ros, procs):
     spin_until(late.node, lambda: late.msgs['stage'][-1:] == [1], proc=proc)
     assert late.msgs['location'][-1] in (1, 2)
     late.destroy()
+
+
+def test_a_late_subscriber_gets_exactly_the_current_location_and_stage(ros, procs):
+    """Location and stage are latest values (depth 1): no history, however many changed."""
+    proc = procs(idle_force=150.0, real_time_factor=0.0, start_paused=True)
+    early = Probe('early')
+    start_when_connected(early, proc)                    # engages, then steps on
+    spin_until(early.node, lambda: early.msgs['location'][-1:] == [4] and
+               early.msgs['stage'][-1:] == [4], proc=proc, timeout=60)
+    assert len(early.msgs['location']) > 1                   # it went through other values
+    early.destroy()
+    late = Probe('late')
+    try:
+        spin_until(late.node, lambda: late.msgs['location'] and late.msgs['stage'], proc=proc)
+        n = len(late.msgs['joint_states'])
+        # a history would arrive with the match, before these later states
+        spin_until(late.node, lambda: len(late.msgs['joint_states']) > n + 50, proc=proc)
+        assert late.msgs['location'] == [4] and late.msgs['stage'] == [4]
+        assert late.msgs['guard'] == []                      # the transitions are not replayed
+    finally:
+        late.destroy()
 
 
 def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path):
@@ -177,7 +201,8 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
 
     def applied():              # matched on our side is not yet matched on the node's
         probe.send(150.0)
-        return probe.msgs['joint_states'][-1:] and probe.msgs['joint_states'][-1].effort[0] == 150
+        js = probe.msgs['joint_states']
+        return js and js[-1].effort[I_AXIAL] == 150
     spin_until(probe.node, applied, proc=proc)
 
     def rejected():
@@ -189,11 +214,13 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
     def valid_then_bad():
         probe.send(150.0)
         probe.send(bad)
-        return len(probe.msgs['joint_states']) > n + 100
+        F = [js.effort[I_AXIAL] for js in probe.msgs['joint_states'][n:]]
+        return 150.0 in F and len(F) - F.index(150.0) > 100     # 100 states since
     spin_until(probe.node, valid_then_bad, proc=proc)
     assert all(rosutil.finite(js) for js in probe.msgs['joint_states'])
-    # the bad value never became the force: the last valid one holds
-    assert {js.effort[0] for js in probe.msgs['joint_states'][n + 20:]} == {150.0}
+    # the bad value never became the force: from the first valid one on, it holds
+    F = [js.effort[I_AXIAL] for js in probe.msgs['joint_states']]
+    assert 150.0 in F and set(F[F.index(150.0):]) == {150.0}
     assert 'rejected actuator_force' in proc.output()
 
 
@@ -250,7 +277,7 @@ def test_recording_stopped_by_signal_opens_in_rosbags_and_mcap(probe, procs, tmp
     spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
     spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > 100, proc=proc)
     probe.send(120.0)
-    spin_until(probe.node, lambda: probe.msgs['joint_states'][-1].effort[0] == 120.0,
+    spin_until(probe.node, lambda: probe.msgs['joint_states'][-1].effort[I_AXIAL] == 120.0,
                proc=proc)
     assert proc.stop(sig) == 0, proc.output()
     assert (bag / 'metadata.yaml').exists()
@@ -277,3 +304,27 @@ def test_command_stale_even_when_it_equals_the_idle_force(probe, procs):
     n = len(probe.msgs['diagnostics'])               # no more commands: 0.05 s later, stale
     spin_until(probe.node, lambda: len(probe.msgs['diagnostics']) > n, proc=proc)
     assert probe.diag('command_stale') == 'True'
+
+
+def test_a_tick_over_its_work_budget_pauses_and_the_node_stays_responsive(probe, procs):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+    proc = procs(tick_work_budget=10, idle_force=150.0)     # no contact tick fits in 10
+
+    def level():
+        d = probe.msgs['diagnostics']
+        return d[-1].status[0] if d else None
+    spin_until(probe.node, lambda: level() is not None and level().level == b'\x02', proc=proc,
+               timeout=60)
+    assert 'paused' in level().message and 'witness samples' in level().message
+    n = len(probe.msgs['joint_states'])
+    # services answer while paused: the budget raised, then ~/reset runs the new engagement
+    v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=100000)
+    req = SetParameters.Request(parameters=[Parameter(name='tick_work_budget', value=v)])
+    assert probe.call(SetParameters, '/sim_node/set_parameters', req, proc).results[0].successful
+    assert len(probe.msgs['joint_states']) == n                # nothing stepped meanwhile
+    assert probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc).success
+    spin_until(probe.node, lambda: probe.msgs['location'][-1:] == [4], proc=proc, timeout=60)
+    spin_until(probe.node, lambda: level().level != b'\x02', proc=proc, timeout=30)
+    assert proc.stop() == 0 and 'Traceback' not in proc.output()
