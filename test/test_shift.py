@@ -310,3 +310,15 @@ def test_closed_loop_gives_a_force_law_the_plants_torques():
     ref.advance(0.01, 0.0, T_s=3.0, T_g=-1.0)
     assert sim.state.dw == pytest.approx(ref.state.dw, rel=1e-12)
     assert sim.state.dw == pytest.approx((-1.0 / p.J_g - 3.0 / p.J_s) * 0.01, rel=1e-9)
+
+
+def test_the_shipped_shift_file_runs_the_whole_shift():
+    import os
+    from conftest import CONFIG
+    from dogclutch_ros.core.param_file import node_values
+    path = os.path.join(CONFIG, 'shift.yaml')
+    assert node_values(path, '/controller_node')['mode'] == 'full_shift'
+    p = case_params('shift')
+    assert p.start_engaged and p.mu_flank > 0.0 and p.T_g < 0.0
+    sim, law, tr, _ = shift('full_shift', 'shift')
+    assert [ph.name for ph in law.phases] == FULL and sim.outcome() == 'engaged'
