@@ -336,8 +336,10 @@ class ShiftLaw:
         ph = self.phase
         if ph == 'start':
             # an engaged start shifts out first; otherwise the sequence starts in neutral
+            # (the plant's start_engaged too: a location topic may lag its first state)
             self.phases = []
-            first = ('unload' if loc == L4 else 'sync') if self.mode == 'full_shift' else \
+            engaged = loc == L4 or P['start_engaged']
+            first = ('unload' if engaged else 'sync') if self.mode == 'full_shift' else \
                 'sync' if self.mode == 'speed_sync' else 'push'
             self._enter(first, t)
             return self._step(t, x, v, xi_w, dw, loc)
@@ -351,7 +353,7 @@ class ShiftLaw:
                 self._enter('pull_out', t)
             return -c.pull_force, T
         if ph == 'pull_out':
-            if loc != L4:
+            if x < P['x0']:                  # g11 is x_s through x0: out of the gear
                 self._enter('neutral', t)
                 return self._step(t, x, v, xi_w, dw, loc)
             step = c.unload_rate * P['tick']
