@@ -322,3 +322,35 @@ def test_the_shipped_shift_file_runs_the_whole_shift():
     assert p.start_engaged and p.mu_flank > 0.0 and p.T_g < 0.0
     sim, law, tr, _ = shift('full_shift', 'shift')
     assert [ph.name for ph in law.phases] == FULL and sim.outcome() == 'engaged'
+
+
+def test_a_non_finite_observation_is_refused_not_answered():
+    p = case_params('default')
+    law = ShiftLaw('speed_sync', plant_of(p))
+    law.command(0.0, p.x_s_i, 0.0, 0.1, 5.0, L1)
+    with pytest.raises(ValueError, match='dw = nan rad/s is not finite'):
+        law.command(1e-3, p.x_s_i, 0.0, 0.1, math.nan, L1)
+    with pytest.raises(ValueError, match='x = inf m'):
+        law.command(1e-3, math.inf, 0.0, 0.1, 5.0, L1)
+    assert [ph.name for ph in law.phases] == ['sync']
+
+
+@pytest.mark.parametrize('dw_rpm', [0.0, 5.0, 50.0, 500.0])
+def test_speed_sync_beats_the_naive_push_over_a_pitch(dw_rpm):
+    # bench_shift's claim on 6 angles: fewer face impacts, no blocked shift, shorter time
+    n, naive_t, sync_t, naive_face, naive_blocked = 6, [], [], 0, 0
+    for i in range(n):
+        over = {'dw0_rpm': dw_rpm, 'xi0_deg': 36.0 * i / n}
+        ref = naive(**over)
+        sim = shift('speed_sync', **over)[0]
+        assert sim.outcome() == 'engaged' and sim.tally.face_impacts == 0
+        naive_face += ref.tally.face_impacts
+        naive_blocked += ref.outcome() == 'blocked'
+        sync_t.append(sim.state.t)
+        if ref.outcome() == 'engaged':
+            naive_t.append(ref.state.t)
+    assert naive_face > 0
+    if dw_rpm < 50.0:
+        assert naive_blocked >= n // 2
+    else:
+        assert sorted(sync_t)[n // 2] < sorted(naive_t)[n // 2]

@@ -324,8 +324,13 @@ class ShiftLaw:
         Output (F_act [N], T_s [N m]) for the next tick from the observed state.
 
         ``x`` [m], ``v`` [m/s] the sleeve, ``xi_w`` = xi'+ [rad], ``dw`` [rad/s] as
-        controller_node computes them from joint_states, ``loc`` the location (1-4).
+        controller_node computes them from joint_states, ``loc`` the location (1-4).  A
+        non-finite observation raises ValueError (the law's phase is left as it was).
         """
+        for name, val, unit in (('t', t, 's'), ('x', x, 'm'), ('v', v, 'm/s'),
+                                ("xi'+", xi_w, 'rad'), ('dw', dw, 'rad/s')):
+            if not math.isfinite(val):        # a command from it would be refused anyway
+                raise ValueError(f'observation {name} = {val!r} {unit} is not finite')
         out = self._step(t, x, v, xi_w, dw, loc)
         F, T = self._clip_F(out[0]), self._clip_T(out[1])
         self.T_last = T
