@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple
 
-from .automaton import L2, L4, wrap
+from .automaton import L2, L4, sleeve_gear, wrap
 from .params import _s, check_value, ParameterError, RPM
 
 FORCE_MODES = ('constant', 'ramp', 'profile', 'synchronized')
@@ -490,7 +490,9 @@ def closed_loop(sim, law, t_end, dt=1e-3):
     shift = hasattr(law, 'command')
     while sim.state.t < t_end - 1e-12:
         s = sim.state
-        obs = (s.t, s.x, s.v, wrap(s.xi, p.phi), s.dw, s.loc)
+        # observed as controller_node does, from joint_states' shaft angles and speeds
+        th_s, w_s, th_g, w_g = sleeve_gear(s, p)
+        obs = (s.t, s.x, s.v, wrap(th_g - th_s, p.phi), w_g - w_s, s.loc)
         if shift:
             F, T_s = law.command(*obs)
         else:
