@@ -28,10 +28,13 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from . import interface as ifc, ros_args
+from .core import automaton as ha
 from .core.automaton import wrap
-from .core.control import ForceLaw, MODES
-from .core.params import check_value, NODE_SPEC, ParameterError, pitch, ROS_NAMES, Spec
-from .interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE
+from .core.control import (ForceLaw, MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS,
+                           ShiftLaw)
+from .core.params import (check_value, from_values, NODE_SPEC, ParameterError, ROS_NAMES, SPEC as
+                          MODEL_SPEC, Spec)
+from .interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
 
 F_MAX = 1e5               # [N], as sim_node's F_act range
 
@@ -59,8 +62,11 @@ SPECS = (
     _spec('lockstep', False, '-', None, None, 'answer each joint_states with joint_commands of '
           'its stamp (sim_node lockstep)'),
 )
+# the shift laws' own settings (F and hold_force are shared with the force laws)
+SPECS += tuple(s for s in SHIFT_SPECS if s.name not in {t.name for t in SPECS})
 SPEC = {s.name: s for s in SPECS}
-PLANT = ('x0', 'x_fed', 'Phi_b_deg', 'z', 'm', 'rate_hz')     # what the laws need of sim_node
+# the plant's model (one source) and its tick; sim_node's t_end is its own (0 = no end)
+PLANT = tuple(n for n in MODEL_SPEC if n != 't_end') + ('rate_hz',)
 
 
 def check_one(name, value):
@@ -108,16 +114,22 @@ class ControllerNode(Node):
         if self.lockstep:
             g['latency'] = 0.0
         plant = self._plant()
-        self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
-                            ramp_limit=g['ramp_limit'],
-                            profile=list(zip(g['profile_t'], g['profile_F'])),
-                            hold_force=g['hold_force'], latency=g['latency'], plant=plant,
-                            tick=plant['tick'])
+        self.shift = g['mode'] in SHIFT_MODES
+        if self.shift:                  # force and motor torque: joint_commands carries both
+            self.law = ShiftLaw(g['mode'], plant, shift_config(
+                {s.name: g[s.name] for s in SHIFT_SPECS}), latency=g['latency'])
+            self._reported = False
+        else:
+            self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
+                                ramp_limit=g['ramp_limit'],
+                                profile=list(zip(g['profile_t'], g['profile_F'])),
+                                hold_force=g['hold_force'], latency=g['latency'], plant=plant,
+                                tick=plant['tick'])
         self.state = None
-        self.loc = 1
+        self.loc = ha.L4 if plant['start_engaged'] else ha.L1
         self.phi = plant['phi']
-        cmd, on_state = (ifc.JOINT_COMMANDS, self._answer) if self.lockstep else \
-            (ifc.ACTUATOR_FORCE, self._on_state)
+        cmd = ifc.JOINT_COMMANDS if self.lockstep or self.shift else ifc.ACTUATOR_FORCE
+        on_state = self._answer if self.lockstep else self._on_state
         self.pub = cmd.publisher(self)
         ifc.JOINT_STATES.subscription(self, on_state)
         if not self.lockstep:
@@ -159,15 +171,14 @@ class ControllerNode(Node):
     def _plant(self):
         res = self._call(GetParameters, 'get_parameters', GetParameters.Request(
             names=list(PLANT))).values
-        si = {}
+        vals = {}
         for n, pv in zip(PLANT, res):
             # by the value's own type: sim_node takes -p m:=6 (an integer) for a double
-            v = parameter_value_to_python(pv)
-            if v is None:
+            vals[n] = parameter_value_to_python(pv)
+            if vals[n] is None:
                 raise RuntimeError(f'{self.plant_name} has no parameter {n!r}: not a sim_node?')
-            si[n] = check_value(n, v, NODE_SPEC if n == 'rate_hz' else None)  # file units to SI
-        return {'x0': si['x0'], 'x_fed': si['x_fed'], 'Phi_b': si['Phi_b_deg'],
-                'phi': pitch(si['z']), 'm': si['m'], 'tick': 1.0 / si['rate_hz']}
+        tick = 1.0 / check_value('rate_hz', vals.pop('rate_hz'), NODE_SPEC)
+        return plant_of(from_values(vals), tick)          # the plant's own Params, in SI
 
     def _from_plant_only(self):
         """
@@ -214,22 +225,35 @@ class ControllerNode(Node):
             cli = self.create_client(SetBool, f'{self.plant_name}/{ifc.PAUSE.name}')
             cli.call_async(SetBool.Request(data=False))
 
-    def _force(self, s):
-        """Force [N] the law gives for the joint_states message ``s``."""
+    def _command(self, s):
+        """``(names, efforts)`` the law gives for the joint_states message ``s``."""
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
         xi_w = wrap(s.position[I_GEAR] - s.position[I_SLEEVE], self.phi)
         dw = s.velocity[I_GEAR] - s.velocity[I_SLEEVE]
-        return float(self.law.force(t, s.position[I_AXIAL], s.velocity[I_AXIAL], xi_w, dw,
-                                    self.loc))
+        obs = (t, s.position[I_AXIAL], s.velocity[I_AXIAL], xi_w, dw, self.loc)
+        if not self.shift:
+            return [AXIAL], [float(self.law.force(*obs))]
+        out = self.law.command(*obs)      # gear left out: the plant's load T_g holds
+        if self.law.done(self.loc) and not self._reported:
+            self._reported = True
+            self.get_logger().info('shift phases [s]: ' + ', '.join(
+                f'{k} {v:.4f}' for k, v in self.law.phase_times().items()))
+        return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)]
 
     def _on_timer(self):
-        if self.state is not None:
-            self.pub.publish(Float64(data=self._force(self.state)))
+        if self.state is None:
+            return
+        names, efforts = self._command(self.state)
+        if self.shift:
+            self.pub.publish(JointState(header=self.state.header, name=names, effort=efforts))
+        else:
+            self.pub.publish(Float64(data=efforts[0]))
 
     def _answer(self, s):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
-        self.pub.publish(JointState(header=s.header, name=[AXIAL], effort=[self._force(s)]))
+        names, efforts = self._command(s)
+        self.pub.publish(JointState(header=s.header, name=names, effort=efforts))
 
 
 def main(args=None):

@@ -1,5 +1,7 @@
 """``dogclutch replay BAG``: summary, CSV, plot and live playback of a sim_node recording."""
+import bisect
 import json
+import math
 import os
 import sys
 import time
@@ -7,9 +9,9 @@ import time
 from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
-from .interface import I_AXIAL, I_GEAR, I_SLEEVE
+from .interface import GEAR, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
 
-READ = ifc.STATE + ifc.CHANGES                      # what a summary is made of
+READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,)   # what a summary is made of
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
 
 
@@ -31,6 +33,13 @@ def load(path, params=None):
     events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     pending = None
+    # shaft torques commanded over joint_commands: (t, T_s, T_g), each held from its tick
+    torques = [(-1.0, *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))]
+
+    def held(t_end):
+        """T_s, T_g [N m] over the tick ending at t_end: the last command before it."""
+        i = bisect.bisect_left(torques, (t_end - 1e-12,)) - 1
+        return torques[i][1:]
 
     def flush(p):
         js = p['js']
@@ -51,8 +60,7 @@ def load(path, params=None):
         E = None if params is None else quality.kinetic(params, x, v, th_s, w_s, th_g, w_g)
         t_prev = figures.last_t
         figures.step(quality.Sample(p['t'], x, v, th_s, w_s, th_g, w_g,
-                                    p.get(ifc.DW, 0.0), figures.loc, E), F,
-                     *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))
+                                    p.get(ifc.DW, 0.0), figures.loc, E), F, *held(p['t']))
         if p['t'] > t_prev:
             figures.peak(t_prev, p['t'], p.get(ifc.CONTACT_FORCE_PEAK, 0.0),
                          p.get(ifc.CONTACT_TORQUE_PEAK, 0.0))
@@ -78,6 +86,12 @@ def load(path, params=None):
                 events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
         elif key == ifc.STAGE:
             events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
+        elif key == ifc.JOINT_COMMANDS:
+            named = dict(zip(msg.name, msg.effort))
+            T_s, T_g = torques[-1][1:]
+            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
+            if math.isfinite(T_s) and math.isfinite(T_g):     # sim_node refuses the others
+                torques.append((t, T_s, T_g))
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)

@@ -276,11 +276,13 @@ class SimNode(Node):
             self.paused = True
             self._timer.cancel()
             return
+        engaged = False                                  # in this tick, by g10
         for ev in self.sim.step_events:                  # in the order they happened
             if isinstance(ev, StageChange):
                 self.out.publish(ifc.STAGE, UInt8(data=ev.stage), ev.t)
             else:
                 self._guard = ev.guard
+                engaged = engaged or ev.dst == ha.L4
                 self._publish_events(ev.dst, ev.t)
         s = self.sim.state
         self._publish_state(s, u)
@@ -293,14 +295,14 @@ class SimNode(Node):
             st['overruns'] += 1                          # the tick's work exceeded its period
         t_end = self.cfg['t_end']
         if (t_end > 0 and s.t >= t_end - 1e-12) or \
-                (self.cfg['exit_on_engaged'] and s.loc == ha.L4):
+                (self.cfg['exit_on_engaged'] and engaged and s.loc == ha.L4):
             self.done.set_result(True)
 
     # --- output ----------------------------------------------------------------------------
     def _publish_start(self):
         """Location, guard and stage of a (re)started engagement (latched topics)."""
-        self._publish_events(ha.L1)
         s = self.sim.state
+        self._publish_events(s.loc)                      # l4 with start_engaged
         self.out.publish(ifc.STAGE, UInt8(data=ha.stage(s, self.p)), s.t)
 
     def _publish_events(self, loc, t=None):

@@ -193,3 +193,33 @@ def test_joint_command_keeps_what_it_does_not_name():
         joint_command(['sleeve_axial'], [], held, 0.5, 100.0, 10.0)
     with pytest.raises(CommandError, match='sleeve effort'):
         joint_command(['sleeve'], [11.0], held, 0.5, 100.0, 10.0)
+
+
+@pytest.mark.parametrize('mode', ['speed_sync', 'recover'])
+def test_shift_law_live_in_lockstep_is_its_closed_loop(tmp_path, mode):
+    from dogclutch_ros.core.control import plant_of, shift_config, ShiftLaw
+    r = subprocess.run([EXE, 'demo', '--params', 'config/default.yaml', '--mode', mode,
+                        '--lockstep', '--real-time-factor', '0', '--out', str(tmp_path),
+                        '--timeout', '120'], capture_output=True, text=True, timeout=170,
+                       cwd=rosutil.ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
+               if os.path.isdir(os.path.join(tmp_path, d)))
+    with open(os.path.join(bag, 'summary.json')) as f:
+        live = json.load(f)
+    # the motor torque went out on joint_commands, named, every tick
+    cmds = streams(bag)['/joint_commands']
+    assert cmds and all(m[2] == [AXIAL, 'sleeve'] for _, m in cmds)
+    p = case_params('default')
+    offline = closed_loop(Simulator(p), ShiftLaw(mode, plant_of(p), shift_config()), 2.0)
+    assert live['outcome'] == 'engaged'
+    assert [t['guard'] for t in live['transitions']] == [t.guard for t in offline]
+    assert [t['t'] for t in live['transitions']] == \
+        pytest.approx([t.t for t in offline], abs=1e-9)
+    if mode == 'speed_sync':
+        assert live['face_impacts'] == 0 and live['side_impacts'] == 0
+    # replay counts the motor's work from the recorded joint_commands: nothing from nowhere
+    rep = subprocess.run([EXE, 'replay', bag, '--params', 'config/default.yaml', '--json'],
+                         capture_output=True, text=True, cwd=rosutil.ROOT)
+    assert rep.returncode == 0, rep.stderr
+    assert json.loads(rep.stdout)['figures']['energy_dissipated_J'] > 0.0

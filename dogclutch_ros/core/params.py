@@ -126,7 +126,8 @@ NODE_SPECS = (
        'witness samples one tick may take; a tick that needs more pauses the plant (ERROR '
        'diagnostic) until ~/reset, so the node stays responsive'),
     _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
-    _s('exit_on_engaged', False, '-', 1, None, None, False, 'stop the node once engaged (l4)'),
+    _s('exit_on_engaged', False, '-', 1, None, None, False,
+       'stop the node once it engages (g10 into l4; not an engaged start)'),
     _s('start_paused', False, '-', 1, None, None, False,
        'start paused; ~/pause false starts the engagement (lets peers connect first)',
        read_only=True),
