@@ -15,6 +15,15 @@ def case_params(name, **over):
     return from_values(vals)
 
 
+@pytest.fixture(scope='module')
+def ros():
+    """Initialise rclpy for the nodes (probes) of a test module."""
+    import rclpy
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
 @pytest.fixture
 def procs(tmp_path):
     """Start sim_node processes (rosutil.sim_node arguments); stop them after the test."""

@@ -15,14 +15,6 @@ rosutil.isolate()
 CASE2 = os.path.join(rosutil.ROOT, 'config', 'case2.yaml')
 
 
-@pytest.fixture(scope='module')
-def ros():
-    import rclpy
-    rclpy.init()
-    yield
-    rclpy.shutdown()
-
-
 def controller(tmp_path, *args):
     return Proc('controller_node', '--ros-args', *args, log_dir=str(tmp_path))
 

@@ -1,20 +1,11 @@
 """The interface table (dogclutch_ros.interface) is what sim_node offers, on DDS and in a bag."""
 from dogclutch_ros import interface as ifc
 from dogclutch_ros.bag_read import read_messages
-import pytest
 import rosutil
 from rosutil import Probe, spin_until
 import yaml
 
 rosutil.isolate()
-
-
-@pytest.fixture(scope='module')
-def ros():
-    import rclpy
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
 def test_the_graph_and_the_bag_hold_the_table(ros, procs, tmp_path):

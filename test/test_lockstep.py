@@ -21,14 +21,6 @@ EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
 DETERMINED = tuple('/' + t.name for t in ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,))
 
 
-@pytest.fixture(scope='module')
-def ros():
-    import rclpy
-    rclpy.init()
-    yield
-    rclpy.shutdown()
-
-
 def streams(bag):
     """Every recorded message but /diagnostics (wall-clock figures), decoded, by topic."""
     out = {t: [] for t in DETERMINED}

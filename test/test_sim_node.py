@@ -14,14 +14,6 @@ from rosutil import Probe, spin_until, stamp_s
 rosutil.isolate()
 
 
-@pytest.fixture(scope='module')
-def ros():
-    import rclpy
-    rclpy.init()
-    yield
-    rclpy.shutdown()
-
-
 @pytest.fixture
 def probe(ros):
     pr = Probe()
