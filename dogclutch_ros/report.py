@@ -248,8 +248,7 @@ class StreamSummary:
 
     def guard(self, t, g):
         """Take a ``guard`` message: it completes the transition ``location`` announced."""
-        if self._pending is None or g == 0:
-            self._pending = None
+        if self._pending is None:
             return
         t, loc = self._pending
         self._pending = None
@@ -257,6 +256,9 @@ class StreamSummary:
             return
         self.time_in[self.loc] += t - self._t_loc
         self._t_loc = t
+        if g == 0:                   # a (re)start in loc (l4 with start_engaged): no jump
+            self.loc = loc
+            return
         self.trans.append({'t': t, 'from': self.loc, 'to': loc, 'guard': g})
         face, side = ha.impacts(self.loc, loc, g)
         self.face += face

@@ -9,7 +9,7 @@ from conftest import case_params
 from dogclutch_ros import interface as ifc
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
-from dogclutch_ros.core.control import closed_loop, ForceLaw
+from dogclutch_ros.core.control import closed_loop, ForceLaw, plant_of, shift_config, ShiftLaw
 from dogclutch_ros.interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE
 from dogclutch_ros.lockstep import Command, CommandError, joint_command
 import pytest
@@ -189,7 +189,6 @@ def test_joint_command_keeps_what_it_does_not_name():
 
 @pytest.mark.parametrize('mode', ['speed_sync', 'recover'])
 def test_shift_law_live_in_lockstep_is_its_closed_loop(tmp_path, mode):
-    from dogclutch_ros.core.control import plant_of, shift_config, ShiftLaw
     r = subprocess.run([EXE, 'demo', '--params', 'config/default.yaml', '--mode', mode,
                         '--lockstep', '--real-time-factor', '0', '--out', str(tmp_path),
                         '--timeout', '120'], capture_output=True, text=True, timeout=170,
@@ -215,3 +214,25 @@ def test_shift_law_live_in_lockstep_is_its_closed_loop(tmp_path, mode):
                          capture_output=True, text=True, cwd=rosutil.ROOT)
     assert rep.returncode == 0, rep.stderr
     assert json.loads(rep.stdout)['figures']['energy_dissipated_J'] > 0.0
+
+
+def test_full_shift_demo_pulls_out_and_engages_again(tmp_path):
+    r = subprocess.run([EXE, 'demo', '--params', 'config/shift.yaml', '--mode', 'full_shift',
+                        '--lockstep', '--real-time-factor', '0', '--out', str(tmp_path),
+                        '--timeout', '120'], capture_output=True, text=True, timeout=170,
+                       cwd=rosutil.ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
+               if os.path.isdir(os.path.join(tmp_path, d)))
+    rep = subprocess.run([EXE, 'replay', bag, '--params', 'config/shift.yaml', '--json'],
+                         capture_output=True, text=True, cwd=rosutil.ROOT)
+    assert rep.returncode == 0, rep.stderr
+    summ = json.loads(rep.stdout)
+    # engaged at the start, out of the gear (g11), in again (g10), as the offline shift
+    assert [(t['from'], t['to'], t['guard']) for t in summ['transitions']][0] == (4, 1, 11)
+    assert summ['transitions'][-1]['guard'] == 10 and summ['outcome'] == 'engaged'
+    assert summ['time_in_location_s']['l4'] > 0.0
+    p = case_params('shift')
+    offline = closed_loop(Simulator(p), ShiftLaw('full_shift', plant_of(p), shift_config()), 2.0)
+    cut = next(i for i, t in enumerate(offline) if t.guard == 10) + 1
+    assert [t['guard'] for t in summ['transitions']] == [t.guard for t in offline[:cut]]
