@@ -35,15 +35,27 @@ def streams(bag):
     return out
 
 
-def lockstep_demo(out, timeout=170):
-    """``dogclutch demo --lockstep`` of the synchronized shift as fast as possible."""
-    r = subprocess.run([EXE, 'demo', '--params', 'config/default.yaml', '--mode',
-                        'synchronized', '--lockstep', '--real-time-factor', '0', '--out',
-                        str(out), '--timeout', '120'], capture_output=True, text=True,
-                       timeout=timeout, cwd=rosutil.ROOT)
+def demo_bag(out, params='config/default.yaml', mode='synchronized', timeout=170):
+    """Run ``dogclutch demo --lockstep`` as fast as possible; return its bag directory."""
+    r = subprocess.run([EXE, 'demo', '--params', params, '--mode', mode, '--lockstep',
+                        '--real-time-factor', '0', '--out', str(out), '--timeout', '120'],
+                       capture_output=True, text=True, timeout=timeout, cwd=rosutil.ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
-    bag = next(os.path.join(out, d) for d in os.listdir(out)
-               if os.path.isdir(os.path.join(out, d)))
+    return next(os.path.join(out, d) for d in os.listdir(out)
+                if os.path.isdir(os.path.join(out, d)))
+
+
+def replay_json(bag, params):
+    """``dogclutch replay BAG --params PARAMS --json`` of an intact bag."""
+    rep = subprocess.run([EXE, 'replay', bag, '--params', params, '--json'],
+                         capture_output=True, text=True, cwd=rosutil.ROOT)
+    assert rep.returncode == 0, rep.stderr
+    return json.loads(rep.stdout)
+
+
+def lockstep_demo(out):
+    """The synchronized shift of config/default.yaml in lockstep: (streams, summary.json)."""
+    bag = demo_bag(out)
     with open(os.path.join(bag, 'summary.json')) as f:
         return streams(bag), json.load(f)
 
@@ -189,13 +201,7 @@ def test_joint_command_keeps_what_it_does_not_name():
 
 @pytest.mark.parametrize('mode', ['speed_sync', 'recover'])
 def test_shift_law_live_in_lockstep_is_its_closed_loop(tmp_path, mode):
-    r = subprocess.run([EXE, 'demo', '--params', 'config/default.yaml', '--mode', mode,
-                        '--lockstep', '--real-time-factor', '0', '--out', str(tmp_path),
-                        '--timeout', '120'], capture_output=True, text=True, timeout=170,
-                       cwd=rosutil.ROOT)
-    assert r.returncode == 0, r.stdout + r.stderr
-    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
-               if os.path.isdir(os.path.join(tmp_path, d)))
+    bag = demo_bag(tmp_path, mode=mode)
     with open(os.path.join(bag, 'summary.json')) as f:
         live = json.load(f)
     # the motor torque went out on joint_commands, named, every tick
@@ -210,24 +216,12 @@ def test_shift_law_live_in_lockstep_is_its_closed_loop(tmp_path, mode):
     if mode == 'speed_sync':
         assert live['face_impacts'] == 0 and live['side_impacts'] == 0
     # replay counts the motor's work from the recorded joint_commands: nothing from nowhere
-    rep = subprocess.run([EXE, 'replay', bag, '--params', 'config/default.yaml', '--json'],
-                         capture_output=True, text=True, cwd=rosutil.ROOT)
-    assert rep.returncode == 0, rep.stderr
-    assert json.loads(rep.stdout)['figures']['energy_dissipated_J'] > 0.0
+    assert replay_json(bag, 'config/default.yaml')['figures']['energy_dissipated_J'] > 0.0
 
 
 def test_full_shift_demo_pulls_out_and_engages_again(tmp_path):
-    r = subprocess.run([EXE, 'demo', '--params', 'config/shift.yaml', '--mode', 'full_shift',
-                        '--lockstep', '--real-time-factor', '0', '--out', str(tmp_path),
-                        '--timeout', '120'], capture_output=True, text=True, timeout=170,
-                       cwd=rosutil.ROOT)
-    assert r.returncode == 0, r.stdout + r.stderr
-    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
-               if os.path.isdir(os.path.join(tmp_path, d)))
-    rep = subprocess.run([EXE, 'replay', bag, '--params', 'config/shift.yaml', '--json'],
-                         capture_output=True, text=True, cwd=rosutil.ROOT)
-    assert rep.returncode == 0, rep.stderr
-    summ = json.loads(rep.stdout)
+    bag = demo_bag(tmp_path, 'config/shift.yaml', 'full_shift')
+    summ = replay_json(bag, 'config/shift.yaml')
     # engaged at the start, out of the gear (g11), in again (g10), as the offline shift
     assert [(t['from'], t['to'], t['guard']) for t in summ['transitions']][0] == (4, 1, 11)
     assert summ['transitions'][-1]['guard'] == 10 and summ['outcome'] == 'engaged'
