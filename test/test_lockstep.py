@@ -54,7 +54,7 @@ def replay_json(bag, params):
 
 
 def lockstep_demo(out):
-    """The synchronized shift of config/default.yaml in lockstep: (streams, summary.json)."""
+    """Run the synchronized shift of config/default.yaml in lockstep: (streams, summary)."""
     bag = demo_bag(out)
     with open(os.path.join(bag, 'summary.json')) as f:
         return streams(bag), json.load(f)
