@@ -14,6 +14,10 @@ def _run(module):
         main = importlib.import_module(module).main
     except KeyboardInterrupt:
         return 130
+    except ImportError as e:     # rpyutils re-raises the C extension's interrupted import
+        if isinstance(e.__cause__, KeyboardInterrupt):
+            return 130
+        raise
     return main()
 
 
