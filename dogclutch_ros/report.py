@@ -47,15 +47,19 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     guard = 0
     rows = None if dt_out is None else [row(sim.state, p, p.F_act, guard)]
     trans = []
+    tr_engaged = False
     for t_stop, F, tick, keep in steps:
         for tr in quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick):
             guard = tr.guard
+            tr_engaged = tr_engaged or guard == 10
             trans.append(tr)
             if rows is not None:
                 rows.append(row(tr.state, p, F, guard))
         if keep:
             rows.append(row(sim.state, p, F, guard))
-        if sim.state.loc == ha.L4 or (forces is None and sim.blocked):
+        # an engaged start runs on (to its pull-out, g11); an engagement (g10) ends the run
+        if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) \
+                or (forces is None and sim.blocked):
             if sim.state.t < t_stop:
                 # the rest of the tick, on a copy: the figures end with the tick, as a
                 # recording does, and the summary at the outcome
@@ -104,8 +108,12 @@ def summary(sim, transitions):
 def human(summ, name=''):
     """Return a short text summary for people."""
     o = summ['outcome']
-    head = f'engaged at {summ["t_engaged"]:.4f} s' if o == 'engaged' else \
-        f'{o.replace("_", " ")} after {summ["t_end"]:.4f} s'
+    if o == 'engaged' and summ['t_engaged'] is None:        # an engaged start, held
+        head = f'still engaged after {summ["t_end"]:.4f} s (engaged start)'
+    elif o == 'engaged':
+        head = f'engaged at {summ["t_engaged"]:.4f} s'
+    else:
+        head = f'{o.replace("_", " ")} after {summ["t_end"]:.4f} s'
     guards = ' '.join(f'g{tr["guard"]}' for tr in summ['transitions'])
     tl = summ['time_in_location_s']
     return '\n'.join([

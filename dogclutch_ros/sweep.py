@@ -181,7 +181,9 @@ def run_chunk(p, items, K, engine='batch', figures=True):
     xi0 = (j + 0.5) * p.phi / K
     members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
-    if engine == 'scalar':
+    if engine == 'scalar' or p.start_engaged:
+        # the batch ends a member at l4, where an engaged start begins (its pull-out is
+        # the question): such a grid runs on the scalar simulator whatever the engine
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     r = batch.run(p, xi0, dw * RPM, F)

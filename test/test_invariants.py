@@ -32,8 +32,9 @@ def violations(s, p, E0, W, u):
     if ex > TOL_X and ea > TOL_A:
         bad.append(f'inside a tooth by {ex:.3g} m, {ea:.3g} rad beyond the contact')
     if s.loc == ha.L4:
-        # flank friction lets a pull move the engaged sleeve back, never past the stop
-        if s.x != p.x_f and not (p.mu_flank > 0.0 and p.x0 <= s.x < p.x_f):
+        # flank friction or a back-taper lets a pull move the engaged sleeve back, never
+        # past the stop
+        if s.x != p.x_f and not (ha.sliding(p) and p.x0 <= s.x < p.x_f):
             bad.append(f'engaged at x = {s.x!r}')
     else:
         comp = s.d_y + TOL_X

@@ -19,6 +19,7 @@ Dynamics, witnesses and jumps are written once for one state or a batch of them:
 import math
 from typing import NamedTuple
 
+from . import teeth
 from .xp import SCALAR
 
 L1, L2, L3, L4 = 1, 2, 3, 4
@@ -204,9 +205,16 @@ def flank_friction(s, p, xp=SCALAR):
     ``|T_c|`` would switch with its sign).  While an end stop presses it takes the axial
     load and the friction is left out (docs/model.md, flank friction).
     """
-    if not (p.mu_flank > 0.0 and p.unilateral):
+    if not sliding(p):
         return False
+    if p.mu_flank == 0.0:                # a tapered flank alone: only the lock slides
+        return s.loc == L4
     return ((s.loc == L3) & s.rel_on & xp.not_(s.ax_on)) | (s.loc == L4)
+
+
+def sliding(p):
+    """Return whether the engaged sleeve can slide: flank friction or a back-taper."""
+    return p.unilateral and (p.mu_flank > 0.0 or p.back_taper > 0.0)
 
 
 def flank_normal(s, p, u, xp=SCALAR):
@@ -237,6 +245,8 @@ def axial_rest(s, p, u, xp=SCALAR):
     lim = p.mu_flank * flank_normal(s, p, u, xp)
     F = u.F
     slip = xp.where(F > lim, 1, xp.where(F < -lim, -1, 0))
+    if teeth.tapered(p):
+        slip = xp.where(s.loc == L4, teeth.rest_slip(p, u.a_rel, F, xp), slip)
     return xp.where((s.loc == L4) & (s.x >= p.x_f) & (slip > 0), 0, slip)
 
 
@@ -366,6 +376,12 @@ def channels(s, p, u, xp=SCALAR):
                    w(slide, 0.5 * w(side3, F / p.m - c_x * a_rel, (F - F_fr) / p.m),
                      w(fr, 0.0, ax.p2)),
                    ax.kappa, ax.e0, ax.ed0, w(side3, c_x, 0.0))
+    if teeth.tapered(p):
+        # engaged on a tapered flank the slide is along it: x and xi are parabolas
+        slide4 = (loc == L4) & (axial_sign(s, xp) != 0.0)
+        lk = teeth.lock(p, a_rel, F, axial_sign(s, xp), xp)
+        ax = ax._replace(p1=w(slide4, v, ax.p1), p2=w(slide4, 0.5 * lk.acc_x, ax.p2))
+        rel = rel._replace(p1=w(slide4, dw, rel.p1), p2=w(slide4, 0.5 * lk.acc_xi, rel.p2))
     return ax, rel
 
 
@@ -464,7 +480,7 @@ def witnesses(s, p, u, xp=SCALAR):
                      w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
-    if not (p.mu_flank > 0.0 and uni):
+    if not sliding(p):
         return _NONE, up, down, spring, leave, upper, second, _NONE
     fr = flank_friction(s, p, xp)
     l4f = fr & (loc == L4)
@@ -595,7 +611,7 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
               w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
                   g7, 7, w(leave_flank, 9, 0))))))))
-    if p.mu_flank > 0.0 and uni:
+    if sliding(p):
         starts = eng | side | g45 | (tag == REL_CONTACT) | ax_release
         return _axial_jump(s, new, guard, tag, starts, p, u, xp)
     return new, guard
@@ -614,6 +630,8 @@ def _axial_jump(s, new, guard, tag, starts, p, u, xp):
     stop = tag == L4_STOP
     rest = (tag == AX_STICK) | stop
     out = tag == PULL_OUT
+    if teeth.tapered(p):                # on a tapered flank xi' rides on x_s' (teeth.py)
+        new = new._replace(dw=w(rest & (new.loc == L4), 0.0, new.dw))
     new = new._replace(x=w(stop, p.x_f, new.x), v=w(rest, 0.0, new.v),
                        loc=w(out, L1, new.loc),        # the lock let the kept surfaces go
                        d_y=w(out, 0.0, new.d_y), y_t=w(out, 0.0, new.y_t))

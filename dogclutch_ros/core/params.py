@@ -8,6 +8,7 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 import math
 
+from . import teeth
 from .param_file import node_values, ParameterError
 
 DEG = math.pi / 180.0
@@ -75,6 +76,10 @@ SPECS = (
        'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
        'sleeve in side contact and engaged, with sticking (0: the paper, l4 locked at '
        'x0 + h_t)'),
+    _s('back_taper_deg', 0.0, 'deg', DEG, 0.0, 30.0, False,
+       'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
+       'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
+       'T / r tan(beta + atan(mu_flank)); 0: flat flanks (the paper); unilateral law only'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -164,6 +169,7 @@ class Params:
     d_t: float
     mu: float
     mu_flank: float
+    back_taper: float
     F_act: float
     T_s: float
     T_g: float
@@ -271,6 +277,14 @@ def _cross_checks(p):
     if p.x_fed >= p.h_t:
         raise ParameterError(f"parameter 'x_fed' = {p.x_fed:g} m is out of range: "
                              f'must be < h_t = {p.h_t:g} m')
+    if p.back_taper > 0.0 and not p.unilateral:
+        raise ParameterError(f"parameter 'back_taper_deg' = {p.back_taper / DEG:g} deg needs "
+                             "'contact' = unilateral: the printed law has flat teeth")
+    if p.back_taper > 0.0 and teeth.wedged(p):
+        raise ParameterError(f"parameters 'back_taper_deg' = {p.back_taper / DEG:g} deg and "
+                             f"'mu_flank' = {p.mu_flank:g} wedge the tapered flank with 'm' = "
+                             f'{p.m:g} kg against J_red / r^2 = {p.J_red / p.r ** 2:g} kg: '
+                             'friction would lock a slide with an unbounded normal force')
     if p.x_s_i >= p.x0:
         raise ParameterError(f"parameter 'x_s_i' = {p.x_s_i:g} m is out of range: "
                              f'must be < x0 = {p.x0:g} m')

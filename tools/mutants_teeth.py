@@ -1,0 +1,80 @@
+"""
+Break the back-taper one way at a time and show the first test of test_teeth.py that catches it.
+
+Run:  .venv/bin/python tools/mutants_teeth.py [NAME ...]   (from the repository root)
+Each mutant replaces one line of core/teeth.py, core/automaton.py, core/params.py or
+report.py, runs test/test_teeth.py up to its first failure, prints it and restores the file.
+A mutant no test catches prints "survived".
+"""
+import subprocess
+import sys
+
+T = 'dogclutch_ros/core/teeth.py'
+A = 'dogclutch_ros/core/automaton.py'
+P = 'dogclutch_ros/core/params.py'
+R = 'dogclutch_ros/report.py'
+MUTANTS = (
+    ('xi does not ride the flank', T,
+     'return Lock(N, acc_x, sg * (s / c) * acc_x / p.r)',
+     'return Lock(N, acc_x, 0.0 * acc_x)'),
+    ('friction pushes', T,
+     'acc_x = (F + N * s - mu * abs(N) * sx * c) / p.m',
+     'acc_x = (F + N * s + mu * abs(N) * sx * c) / p.m'),
+    ('no pull-in', T,
+     'acc_x = (F + N * s - mu * abs(N) * sx * c) / p.m',
+     'acc_x = (F - mu * abs(N) * sx * c) / p.m'),
+    ('normal force of the flat lock', T,
+     'N_on = b / (mob.w0 - mu * sx * mob.w1)',
+     'N_on = b / (mob.w0 + 0.0 * sx * mob.w1)'),
+    ('pull-out formula without friction', T,
+     'return abs(T) / p.r * math.tan(p.back_taper + math.atan(p.mu_flank))',
+     'return abs(T) / p.r * math.tan(p.back_taper)'),
+    ('never pulled back in', T,
+     'into = lock(p, a_rel, F, 1.0, xp).acc_x > 0.0',
+     'into = lock(p, a_rel, F, 1.0, xp).acc_x > 1e300'),
+    ('relative speed kept at rest', A,
+     'new = new._replace(dw=w(rest & (new.loc == L4), 0.0, new.dw))',
+     'new = new._replace(dw=new.dw)'),
+    ('relative speed not carried', A,
+     'rel = rel._replace(p1=w(slide4, dw, rel.p1), p2=w(slide4, 0.5 * lk.acc_xi, rel.p2))',
+     'rel = rel._replace(p1=rel.p1, p2=w(slide4, 0.5 * lk.acc_xi, rel.p2))'),
+    ('no taper at rest', A,
+     'slip = xp.where(s.loc == L4, teeth.rest_slip(p, u.a_rel, F, xp), slip)',
+     'slip = slip'),
+    ('no wedge check', P,
+     'if p.back_taper > 0.0 and teeth.wedged(p):',
+     'if False:'),
+    ('engaged start stops at once', R,
+     'if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) \\',
+     'if (sim.state.loc == ha.L4) \\'),
+)
+
+
+def main(names):
+    """Run the mutants named (all if none); return 1 if one survived."""
+    survived = 0
+    for name, path, old, new in MUTANTS:
+        if names and name not in names:
+            continue
+        with open(path, encoding='utf-8') as f:
+            src = f.read()
+        assert old in src, name
+        with open(path, 'w', encoding='utf-8') as f:
+            f.write(src.replace(old, new, 1))
+        try:
+            # -x: the first failing test is enough (a mutant can make the stepping chatter)
+            r = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-x', '-p', 'no:warnings',
+                                '--tb=no', '-rf', 'test/test_teeth.py'],
+                               capture_output=True, text=True, timeout=900)
+        finally:
+            with open(path, 'w', encoding='utf-8') as f:
+                f.write(src)
+        failed = sorted({ln.split('::')[1].split(' ')[0] for ln in r.stdout.splitlines()
+                         if ln.startswith('FAILED')})
+        survived += not failed
+        print(f"{name}: {', '.join(failed) if failed else 'survived'}", flush=True)
+    return 1 if survived else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))
