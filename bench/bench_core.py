@@ -39,14 +39,22 @@ def case_table(repeat):
 def snapshots():
     """States in each location, taken where the node would step them."""
     out = {}
-    for name, t, what in (('case1', 0.010, 'l1 free flight'),
-                          ('case1', 0.02830, 'l2 face impact (transient)'),
-                          ('case1', 0.080, 'l2 resting on the face'),
-                          ('case2', 0.02985, 'l3 side impact'),
-                          ('case1', 0.40, 'l4 engaged')):
-        p = params(name)
+    pull = {'F_act': -700.0}          # beyond the pull-out force of back_taper.yaml: sliding
+    for name, t, what, over in (
+            ('case1', 0.010, 'l1 free flight', {}),
+            ('case1', 0.02830, 'l2 face impact (transient)', {}),
+            ('case1', 0.080, 'l2 resting on the face', {}),
+            ('case2', 0.02985, 'l3 side impact', {}),
+            ('case1', 0.40, 'l4 engaged', {}),
+            # inclined contacts (issue 14): the engaged sleeve held, and sliding out, on
+            # flat flanks with friction and on back-tapered ones
+            ('back_taper', 0.010, 'l4 held under 200 N m, flat flanks', {'back_taper_deg': 0.0}),
+            ('back_taper', 0.010, 'l4 held under 200 N m, back-taper 3 deg', {}),
+            ('back_taper', 0.010, 'l4 sliding out, flat flanks', {'back_taper_deg': 0.0, **pull}),
+            ('back_taper', 0.010, 'l4 sliding out, back-taper 3 deg', pull)):
+        p = params(name, **over)
         sim = Simulator(p)
-        sim.advance(t, p.F_act)
+        sim.advance(t, p.F_act, T_s=p.T_s, T_g=p.T_g)
         out[what] = (p, sim.state)
     return out
 
@@ -60,7 +68,7 @@ def step_table(n):
         for _ in range(n):
             sim = Simulator(p, state=s)
             t0 = time.perf_counter()
-            sim.advance(1e-3, p.F_act)
+            sim.advance(1e-3, p.F_act, T_s=p.T_s, T_g=p.T_g)
             ts.append(time.perf_counter() - t0)
         ts.sort()
         print(f'| {what} | {statistics.median(ts) * 1e6:.1f} | '

@@ -65,6 +65,27 @@ def test_torque_pulls_a_half_out_sleeve_back_unless_friction_holds_it(beta, mu, 
         assert sim.state.x < x_half                 # it came to rest on the way out
 
 
+def test_every_engaged_jump_leaves_xi_riding_on_x(monkeypatch):
+    # a jump (stick, relock on the front stop) keeps xi' = sg tan(beta) x_s' / r: stopping
+    # the sleeve stops the relative rotation with it
+    seen = []
+    jump = ha.jump
+
+    def recording(s, w, p, u, xp=ha.SCALAR):
+        new, guard = jump(s, w, p, u, xp)
+        seen.append((int(w.tag), new, u))
+        return new, guard
+    monkeypatch.setattr(ha, 'jump', recording)
+    p = engaged_start(10.0, 0.1)
+    sim, _ = ticks(p, -2.0 * teeth.pull_out(p, torque(p)), 10)
+    ticks(p, 0.0, 100, sim)
+    tags = [t for t, _, _ in seen]
+    assert ha.L4_STOP in tags
+    for _, s, u in seen:
+        slope = math.copysign(1.0, u.a_rel) * math.tan(p.back_taper) / p.r
+        assert s.dw == pytest.approx(slope * s.v, abs=1e-15)
+
+
 def test_pull_in_force_is_T_over_r_tan_beta():
     p = engaged_start(4.0, 0.0)
     assert teeth.pull_in(p, torque(p)) == pytest.approx(teeth.pull_out(p, torque(p)))
