@@ -70,3 +70,13 @@ def test_refine_and_nudge_are_one_rule_on_floats_and_rows():
         assert hi[i] - ci < 1e-14 and gi(hi[i]) >= 0.0
         assert channel.nudge.scalar(gi, hi[i], 1.0, None) == past[i]
         assert gi(past[i]) > 0.0 or past[i] == 1.0
+
+
+def test_a_line_whose_slope_has_decayed_to_nothing_has_no_root_and_no_warning():
+    """A slope of 1e-320 puts the root at 1e320 s: past the step, found without overflow."""
+    G = (np.array([-1.0, -1.0]), np.array([1e-320, 2.0]), np.array([0.0, 0.0]))
+    with np.errstate(over='raise', divide='raise', invalid='raise'):
+        up = channel.upcross(G, np.zeros(2), 1.0, np.ones(2, bool), EV_ARRAY)
+        one = channel.upcross.scalar((np.float64(-1.0), np.float64(1e-320), np.float64(0.0)),
+                                     0.0, 1.0, True, None)
+    assert up[0] == np.inf and up[1] == 0.5 and one == np.inf

@@ -39,6 +39,7 @@ _T_ZERO = 4 * T_TOL   # and so is one that its own rate takes this long [s] to r
 _TINY = 1e-280     # a transient this small next to the polynomial part has decayed away
 _DECADES_12 = math.log(1e12)   # time constants until a transient is 1e-12 of itself
 _SMALLEST = 5e-324             # a floor that cannot underflow to 0
+_FAR = 1e300                   # s, later than any step
 _LONG = 1e30                   # s, a grid step longer than any step
 _ROOT_BRACKET = 1e-9           # s, each side of a polynomial root re-bracketed on g itself
 _REFINE_MOST = 200             # Illinois steps at most (some 20 reach T_TOL)
@@ -500,13 +501,25 @@ def horizon(fast, G, gf, T, xp):
 
 
 @rule
+def _far_quotient(a, b, xp):
+    """
+    Divide a root's time [s] out as ``a / b``: inf where it is beyond _FAR (or b = 0).
+
+    Such a root is past any step, and the quotient of a coefficient that has decayed to
+    almost nothing would overflow.
+    """
+    near = abs(a) / _FAR < abs(b)
+    return xp.where(near, a / xp.where(near, b, 1.0), math.inf)
+
+
+@rule
 def _roots_up(G, disc, t0, T, armed, xp):
     """:func:`upcross` of a parabola (G2 != 0) with real roots: the pair qq / G2, G0 / qq."""
     G0, G1, G2 = G
     G2 = xp.where(G2 != 0.0, G2, 1.0)            # rows of lines, where this is not used
     qq = -0.5 * (G1 + xp.copysign(xp.sqrt(xp.maximum(disc, 0.0)), G1))
-    r1 = qq / G2
-    r2 = xp.where(qq != 0.0, G0 / xp.where(qq != 0.0, qq, 1.0), math.inf)
+    r1 = _far_quotient(qq, G2, xp)
+    r2 = _far_quotient(G0, qq, xp)
     r1, r2 = xp.minimum(r1, r2), xp.maximum(r1, r2)
     touch = (disc == 0.0) & (G2 < 0.0) & armed
     # the first root in (t0, T] that rises (min: no inf * 0 where there is none)
@@ -527,7 +540,7 @@ def upcross(G, t0, T, armed, xp):
     """
     G0, G1, G2 = G
     rising = G1 > 0.0
-    r = -G0 / xp.where(rising, G1, 1.0)          # a line's root, where it rises
+    r = _far_quotient(-G0, xp.where(rising, G1, 1.0), xp)    # a line's root, where it rises
     disc = G1 * G1 - 4.0 * G2 * G0
     return xp.where(G2 == 0.0, xp.where(rising & (r > t0) & (r <= T), r, math.inf),
                     xp.where(disc >= 0.0, _roots_up(G, disc, t0, T, armed, xp), math.inf))
