@@ -233,3 +233,15 @@ def test_batch_engagements_do_not_see_the_taper():
     a = batch.run(p, xi0, p.dw0, p.F_act)
     b = batch.run(p.replace(back_taper=5.0 * DEG), xi0, p.dw0, p.F_act)
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_shipped_config_holds_600_N_and_lets_700_N_pull_out():
+    # config/back_taper.yaml and the README: 200 N m through 3 deg flanks, mu_flank 0.1
+    p = case_params('back_taper')
+    assert torque(p) == pytest.approx(200.0)
+    assert teeth.pull_in(p, 200.0) == pytest.approx(221.6, abs=0.1)
+    assert teeth.pull_out(p, 200.0) == pytest.approx(647.8, abs=0.1)
+    held, trans, _ = report.simulate(p)
+    assert held.outcome() == 'engaged' and trans == []
+    out, trans, _ = report.simulate(p.replace(F_act=-700.0))
+    assert [t.guard for t in trans] == [11] and trans[0].t == pytest.approx(0.0357, abs=1e-4)
