@@ -9,7 +9,7 @@ from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, run_ticked
+from test_invariants import _same, _work, run_ticked, violations
 
 
 def engaged_start(beta_deg=3.0, mu_flank=0.0, T_s=100.0, T_g=-20.0, **over):
@@ -245,3 +245,41 @@ def test_shipped_config_holds_600_N_and_lets_700_N_pull_out():
     assert held.outcome() == 'engaged' and trans == []
     out, trans, _ = report.simulate(p.replace(F_act=-700.0))
     assert [t.guard for t in trans] == [11] and trans[0].t == pytest.approx(0.0357, abs=1e-4)
+
+
+def _pull_then_let_go(rng, d):
+    """Return an engaged start pulled part way out, then let go: ``(p, [Inputs per tick])``."""
+    p = d.p.replace(start_engaged=True)
+    T_s, T_g = float(rng.uniform(-300.0, 300.0)), float(rng.uniform(-50.0, 50.0))
+    F_out = teeth.pull_out(p, abs(p.J_red * ha.inputs(p, 0.0, T_s, T_g).a_rel))
+    n = int(rng.integers(1, 15))
+    pull = ha.inputs(p, -float(rng.uniform(1.2, 4.0)) * F_out - 1.0, T_s, T_g)
+    rest = ha.inputs(p, float(rng.uniform(-0.9 * F_out, 300.0)), T_s, T_g)
+    return p, [pull] * n + [rest] * (40 - n)
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_pulled_and_let_go_the_invariants_hold_and_the_step_does_not_matter(seed):
+    # a sleeve pulled part way out and let go: stuck half-way, pulled back in and relocked
+    # on the front stop, or pulled out after all; each tick also stepped in random pieces
+    rng = np.random.default_rng(seed + 9_000)
+    back = 0
+    for d in _taper_draws(seed + 50, 150):
+        p, us = _pull_then_let_go(rng, d)
+        a, b = Simulator(p), Simulator(p)
+        E0, W, prev = ha.energy(a.state, p), 0.0, a.state
+        for u in us:
+            ta = a.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
+            t_end, tb = b.state.t + TICK, []
+            while b.state.t < t_end:
+                dt = min(t_end - b.state.t, float(rng.choice([1e-5, 3.7e-5, 2.5e-4])))
+                tb += b.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
+            assert _same(ta, tb), (p, [t.guard for t in ta], [t.guard for t in tb])
+            for s in [t.state for t in ta] + [a.state]:
+                W += _work(prev, s, p, u)
+                if prev.loc == L4 and s.loc == L4 and s.t > prev.t:
+                    assert off_flank(prev, s, p, u) <= 1e-12 + 1e-9 * abs(s.xi - prev.xi), p
+                prev = s
+                assert not violations(s, p, E0, W, u), (violations(s, p, E0, W, u), p)
+        back += a.state.loc == L4 and a.state.x == p.x_f
+    assert back > 10                                # relocked on the front stop
