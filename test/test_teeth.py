@@ -86,6 +86,26 @@ def test_every_engaged_jump_leaves_xi_riding_on_x(monkeypatch):
         assert s.dw == pytest.approx(slope * s.v, abs=1e-15)
 
 
+@pytest.mark.parametrize('beta', [3.0, 30.0])
+def test_a_torque_reversal_sets_the_slide_onto_the_other_flank(beta):
+    # plastic: the velocity loses its normal part on the newly loaded flank, no energy gained
+    p = engaged_start(beta, 0.1, m=0.3)
+    F = -3.0 * teeth.pull_out(p, torque(p))
+    sim, _ = ticks(p, F, 3)
+    s = sim.state
+    assert s.v < 0.0 and s.dw != 0.0
+    rev = p.replace(T_s=-p.T_s, T_g=-p.T_g)
+    u = ha.inputs(rev, F, rev.T_s, rev.T_g)
+    on = ha.settle(s, rev, u)
+    slope = math.copysign(1.0, u.a_rel) * math.tan(p.back_taper) / p.r
+    assert on.dw == pytest.approx(slope * on.v, rel=1e-12)
+    assert ha.energy(on, p) < ha.energy(s, p)
+    assert ha.settle(on, rev, u) == on                       # once on it, nothing changes
+    prev = sim.state
+    sim, _ = ticks(rev, F, 2, sim)
+    assert off_flank(prev, sim.state, rev, u) <= 1e-12 * abs(sim.state.xi - prev.xi) + 1e-15
+
+
 def test_pull_in_force_is_T_over_r_tan_beta():
     p = engaged_start(4.0, 0.0)
     assert teeth.pull_in(p, torque(p)) == pytest.approx(teeth.pull_out(p, torque(p)))
@@ -254,7 +274,8 @@ def _pull_then_let_go(rng, d):
     F_out = teeth.pull_out(p, abs(p.J_red * ha.inputs(p, 0.0, T_s, T_g).a_rel))
     n = int(rng.integers(1, 15))
     pull = ha.inputs(p, -float(rng.uniform(1.2, 4.0)) * F_out - 1.0, T_s, T_g)
-    rest = ha.inputs(p, float(rng.uniform(-0.9 * F_out, 300.0)), T_s, T_g)
+    flip = -1.0 if rng.random() < 0.3 else 1.0      # the torque reversed: the other flank
+    rest = ha.inputs(p, float(rng.uniform(-0.9 * F_out, 300.0)), flip * T_s, flip * T_g)
     return p, [pull] * n + [rest] * (40 - n)
 
 

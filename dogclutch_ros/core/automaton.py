@@ -188,12 +188,15 @@ def settle(s, p, u):
     Return the state as the inputs ``u`` of a new step find it (one state, not a batch).
 
     Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them,
-    and so does a sleeve at rest (v = 0) under flank friction.
+    and so does a sleeve at rest (v = 0) under flank friction; a sleeve sliding on a tapered
+    flank is set onto the flank they load (teeth.onto_flank).
     """
     if s.loc == L2 and s.ax_on and s.dw == 0.0:
         return s._replace(side=rest_side(s, p, u))
     if s.v == 0.0 and flank_friction(s, p):
         return s._replace(sx=axial_rest(s, p, u))
+    if s.loc == L4 and teeth.tapered(p):          # a torque reversal loads the other flank
+        return teeth.onto_flank(s, p, u.a_rel)
     return s
 
 

@@ -100,6 +100,24 @@ def rest_slip(p, a_rel, F, xp=SCALAR):
     return w(out, -1, w(into, 1, 0))
 
 
+def onto_flank(s, p, a_rel):
+    """
+    Return the engaged state ``s`` with its slide set onto the flank ``a_rel`` loads.
+
+    A torque that changes sign (or starts) while the sleeve slides loads the other flank:
+    the velocity ``(x_s', r xi')`` loses its normal part in the metric of M (a plastic
+    impact onto the new flank: no energy gained), so ``xi' = sg tan(beta) x_s' / r`` holds
+    again.  A slide already on the loaded flank, or no loaded flank, is left as it is.
+    """
+    sg = 1.0 if a_rel > 0.0 else (-1.0 if a_rel < 0.0 else 0.0)
+    c, sn = math.cos(p.back_taper), math.sin(p.back_taper)
+    nq = sn * s.v - sg * c * p.r * s.dw                   # n . q' [m/s]
+    if sg == 0.0 or abs(nq) <= 1e-12 * (sn * abs(s.v) + c * p.r * abs(s.dw)):
+        return s
+    k = nq / mobility(p).w0                               # the impulse per unit mass
+    return s._replace(v=s.v - sn * k / p.m, dw=s.dw + sg * c * p.r * k / p.J_red)
+
+
 def pull_in(p, T):
     """Axial force [N] the torque T [N m] through the tapered teeth pulls the sleeve in with."""
     return abs(T) / p.r * math.tan(p.back_taper)
