@@ -66,10 +66,26 @@ def test_zero_flank_friction_is_the_model_before_it(name, jumps):
     assert not [j for j in jumps if j[1] in FRICTION_TAGS]
 
 
-def test_mu_flank_zero_keeps_the_papers_lock_whatever_the_pull():
-    # Inv(l4): x_s = x0 + h_t; the paper has no flank friction and no way out of l4
+def test_mu_flank_zero_holds_a_push_and_no_pull(jumps):
+    # the paper's cases push once engaged (hold_force > 0): Inv(l4), x_s = x0 + h_t
     p, sim = engaged(mu_flank=0.0)
-    sim.advance(0.1, -5000.0, T_s=100.0)
+    del jumps[:]
+    assert not sim.advance(0.1, 20.0, T_s=100.0)
+    assert sim.state.loc == L4 and sim.state.x == p.x_f and sim.state.v == 0.0
+    assert not [j for j in jumps if j[1] in FRICTION_TAGS]
+    # frictionless flanks hold no pull, whatever the torque: m x'' = F over h_t, out at x0
+    F, t_eng = -50.0, sim.state.t
+    tr = []
+    while not tr and sim.state.t < t_eng + 1.0:
+        tr = sim.advance(1e-3, F, T_s=100.0)
+    assert [(t.src, t.dst, t.guard) for t in tr] == [(L4, ha.L1, ha.G11)]
+    assert tr[0].t - t_eng == pytest.approx(math.sqrt(2.0 * p.h_t * p.m / -F), rel=1e-9)
+    assert tr[0].state.x == pytest.approx(p.x0) and tr[0].state.dw == 0.0
+
+
+def test_the_printed_law_keeps_the_papers_lock_whatever_the_pull():
+    p, sim = engaged(mu_flank=0.0, contact='printed')
+    assert not sim.advance(0.1, -5000.0, T_s=100.0)
     assert sim.state.loc == L4 and sim.state.x == p.x_f
 
 

@@ -182,10 +182,19 @@ def test_full_shift_from_neutral_skips_the_pull_out():
     assert sim.outcome() == 'engaged'
 
 
-def test_full_shift_out_of_the_papers_lock_is_refused():
-    p = case_params('default', start_engaged=True)
-    with pytest.raises(ParameterError, match="needs 'mu_flank' > 0"):
+def test_full_shift_out_of_the_printed_lock_is_refused():
+    p = case_params('default', start_engaged=True, contact='printed')
+    with pytest.raises(ParameterError, match="needs 'contact' unilateral"):
         ShiftLaw('full_shift', plant_of(p))
+
+
+def test_full_shift_runs_on_the_default_without_flank_friction():
+    # frictionless flanks hold no pull: the pull-out starts at once, no unloading needed
+    sim, law, tr, _ = shift('full_shift', 'default', start_engaged=True)
+    assert sim.p.mu_flank == 0.0
+    assert [ph.name for ph in law.phases] == FULL and law.done(sim.state.loc)
+    assert [t.guard for t in tr] == [ha.G11, 10] and sim.outcome() == 'engaged'
+    assert sim.tally.face_impacts == 0 and sim.tally.side_impacts == 0
 
 
 def test_laws_are_deterministic_and_respect_their_limits():

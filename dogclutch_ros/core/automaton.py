@@ -200,13 +200,21 @@ def flank_friction(s, p, xp=SCALAR):
     """
     Where flank friction acts on the sleeve: the flank spring presses (l3) or engaged (l4).
 
-    Only with ``mu_flank > 0`` and the unilateral law (a printed flank spring can pull, so
-    ``|T_c|`` would switch with its sign).  While an end stop presses it takes the axial
-    load and the friction is left out (docs/model.md, flank friction).
+    Only with the unilateral law (a printed flank spring can pull, so ``|T_c|`` would switch
+    with its sign); in l3 only with ``mu_flank > 0``.  Engaged it acts with ``mu_flank = 0``
+    too, as a limit of 0: frictionless flanks hold no pull, so a pull slides the sleeve out
+    (docs/model.md, decision 9).  While an end stop presses it takes the axial load and the
+    friction is left out (docs/model.md, flank friction).
     """
-    if not (p.mu_flank > 0.0 and p.unilateral):
+    if not sliding(p):
         return False
-    return ((s.loc == L3) & s.rel_on & xp.not_(s.ax_on)) | (s.loc == L4)
+    l3 = (s.loc == L3) & s.rel_on & xp.not_(s.ax_on) if p.mu_flank > 0.0 else False
+    return l3 | (s.loc == L4)
+
+
+def sliding(p):
+    """Whether the engaged sleeve can slide back (unilateral law): axial friction is modelled."""
+    return p.unilateral
 
 
 def flank_normal(s, p, u, xp=SCALAR):
@@ -354,7 +362,7 @@ def channels(s, p, u, xp=SCALAR):
                    w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
                    w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
                    w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
-    if p.mu_flank > 0.0 and p.unilateral:
+    if sliding(p):
         fr = flank_friction(s, p, xp)
         sx = axial_sign(s, xp)
         slide = fr & (sx != 0.0)
@@ -377,7 +385,7 @@ SLOT_CHANNEL = (0, 0, 0, 0, 0, 1, 1, 1)
 (BOUNDARY, X0_UP, G45, G8, G9, XF_PRESS, XI_PRESS, AX_CONTACT, AX_RELEASE, AX_EXIT,
  FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE, SLIP, AX_STICK, AX_SLIP, REVERSE,
  L4_STOP, PULL_OUT) = range(1, 23)
-G11 = 11           # l4 -> l1: pulled out under flank friction (not in Table 2)
+G11 = 11           # l4 -> l1: pulled out (not in Table 2; docs/model.md, decision 9)
 V_STICK = 1e-12    # m/s: sliding sticks once v has come this far through 0 (docs/model.md)
 
 
@@ -464,7 +472,7 @@ def witnesses(s, p, u, xp=SCALAR):
                      w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
-    if not (p.mu_flank > 0.0 and uni):
+    if not sliding(p):
         return _NONE, up, down, spring, leave, upper, second, _NONE
     fr = flank_friction(s, p, xp)
     l4f = fr & (loc == L4)
@@ -595,8 +603,9 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
               w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
                   g7, 7, w(leave_flank, 9, 0))))))))
-    if p.mu_flank > 0.0 and uni:
-        starts = eng | side | g45 | (tag == REL_CONTACT) | ax_release
+    if sliding(p):
+        # without flank friction only the lock (g10) starts the engaged sleeve's friction
+        starts = eng | ((side | g45 | (tag == REL_CONTACT) | ax_release) & (p.mu_flank > 0.0))
         return _axial_jump(s, new, guard, tag, starts, p, u, xp)
     return new, guard
 

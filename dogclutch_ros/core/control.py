@@ -180,7 +180,7 @@ def shift_config(values=None):
 
 
 PLANT_NAMES = ('x0', 'x_fed', 'h_t', 'x_s_i', 'Phi_b', 'phi', 'm', 'J_s', 'J_g', 'T_s', 'T_g',
-               'mu_flank', 'start_engaged')
+               'mu_flank', 'start_engaged', 'contact')
 
 
 def plant_of(p, tick=1e-3):
@@ -211,6 +211,24 @@ class Phase(NamedTuple):
     t1: float | None
 
 
+def phase_times(phases):
+    """Duration [s] of each finished :class:`Phase`, name -> s (entered twice: added up)."""
+    out = {}
+    for ph in phases:
+        if ph.t0 is not None and ph.t1 is not None:
+            out[ph.name] = out.get(ph.name, 0.0) + ph.t1 - ph.t0
+    return out
+
+
+def announced(marks):
+    """
+    Phases of ``(t [s], name)`` announcements in order (shift_phase): each ends at the next.
+
+    The last ('done' once the law has finished) is a mark, not a phase.
+    """
+    return [Phase(n, t0, t1) for (t0, n), (t1, _) in zip(marks, marks[1:])]
+
+
 ZERO_DW = 1e-9       # rad/s: a measured dw this small is the face stuck (rounding of w_g - w_s)
 REST_V = 1e-3        # m/s: a sleeve this slow counts as at rest for planning the push
 
@@ -236,9 +254,9 @@ class ShiftLaw:
         if c.sync_tau < P['tick']:
             raise ParameterError(f"parameter 'sync_tau' = {c.sync_tau:g} s is out of range: "
                                  f"must be >= the tick {P['tick']:g} s")
-        if mode == 'full_shift' and P['start_engaged'] and P['mu_flank'] == 0.0:
-            raise ParameterError("full_shift from start_engaged needs 'mu_flank' > 0: with 0 "
-                                 "the paper's l4 lock holds whatever the pull "
+        if mode == 'full_shift' and P['start_engaged'] and P['contact'] != 'unilateral':
+            raise ParameterError("full_shift from start_engaged needs 'contact' unilateral: "
+                                 "with 'printed' the paper's l4 lock holds whatever the pull "
                                  '(docs/model.md, disengagement)')
         # the motor's authority over dw (a_rel = T_g / J_g - T_s / J_s) less the load's
         # share: 80 % of it plans the approach, the rest is margin for contact torques
@@ -271,11 +289,7 @@ class ShiftLaw:
 
     def phase_times(self):
         """Duration [s] of each finished phase, name -> s (a phase entered twice adds up)."""
-        out = {}
-        for ph in self.phases:
-            if ph.t0 is not None and ph.t1 is not None:
-                out[ph.name] = out.get(ph.name, 0.0) + ph.t1 - ph.t0
-        return out
+        return phase_times(self.phases)
 
     def done(self, loc):
         """Whether the sequence has finished (engaged; full_shift: also reloaded)."""

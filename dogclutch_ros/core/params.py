@@ -73,8 +73,8 @@ SPECS = (
     _s('mu', 0.1, '-', 1, 0.0, 2.0, False, 'face friction coefficient mu (Eq. 26-27)'),
     _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
        'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
-       'sleeve in side contact and engaged, with sticking (0: the paper, l4 locked at '
-       'x0 + h_t)'),
+       'sleeve in side contact and engaged, with sticking (0: the paper; engaged, a push '
+       'is held at x0 + h_t and any pull slides the sleeve out)'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -127,7 +127,8 @@ NODE_SPECS = (
        'diagnostic) until ~/reset, so the node stays responsive'),
     _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False,
-       'stop the node once it engages (g10 into l4; not an engaged start)'),
+       'stop the node once it engages (g10 into l4; not an engaged start); while a shift '
+       "law announces its phases (shift_phase), engaged one tick after its 'done'"),
     _s('start_paused', False, '-', 1, None, None, False,
        'start paused; ~/pause false starts the engagement (lets peers connect first)',
        read_only=True),
