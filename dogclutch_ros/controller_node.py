@@ -13,6 +13,7 @@ switches the law to the hold force.
 import math
 import sys
 
+from builtin_interfaces.msg import Time
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -24,7 +25,7 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.validate_namespace import validate_namespace
 from rclpy.validate_node_name import validate_node_name
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Header
 from std_srvs.srv import SetBool
 
 from . import interface as ifc, ros_args
@@ -119,6 +120,8 @@ class ControllerNode(Node):
             self.law = ShiftLaw(g['mode'], plant, shift_config(
                 {s.name: g[s.name] for s in SHIFT_SPECS}), latency=g['latency'])
             self._reported = False
+            self._announced = 0                  # phases published on shift_phase so far
+            self._phase_pub = ifc.SHIFT_PHASE.publisher(self)
         else:
             self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
                                 ramp_limit=g['ramp_limit'],
@@ -235,11 +238,19 @@ class ControllerNode(Node):
         if not self.shift:
             return [AXIAL], [float(self.law.force(*obs))]
         out = self.law.command(*obs)      # gear left out: the plant's load T_g holds
+        self._announce()
         if self.law.done(self.loc) and not self._reported:
             self._reported = True
+            self._phase_pub.publish(_header(self.law.phases[-1].t1, 'done'))
             self.get_logger().info('shift phases [s]: ' + ', '.join(
                 f'{k} {v:.4f}' for k, v in self.law.phase_times().items()))
         return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)]
+
+    def _announce(self):
+        """Publish each phase the law entered since the last command (before the command)."""
+        for ph in self.law.phases[self._announced:]:
+            self._phase_pub.publish(_header(ph.t0, ph.name))
+        self._announced = len(self.law.phases)
 
     def _on_timer(self):
         if self.state is None:
@@ -254,6 +265,12 @@ class ControllerNode(Node):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
         names, efforts = self._command(s)
         self.pub.publish(JointState(header=s.header, name=names, effort=efforts))
+
+
+def _header(t, name):
+    """Return the shift_phase message: ``name`` began at sim time ``t`` [s]."""
+    ns = int(round(t * 1e9))
+    return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id=name)
 
 
 def main(args=None):

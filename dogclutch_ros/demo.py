@@ -2,7 +2,8 @@
 ``dogclutch demo``: the main job.
 
 sim_node and controller_node run as two processes over DDS, recording a bag; when the plant
-stops (engaged or t_end) the replay summary is printed and the plot written.
+stops (engaged, a shift law's last phase done, or t_end) the replay summary is printed and
+the plot written.
 """
 import os
 import signal
@@ -26,6 +27,20 @@ def bag_path(out, mode):
     return os.path.join(out, f'run-{time.strftime("%Y%m%d-%H%M%S")}-{mode}')
 
 
+def model(params, mode):
+    """
+    Model values of a run's file; ``(values, start_engaged added)``.
+
+    A full shift starts in the old gear: with ``full_shift`` a file that does not set
+    ``start_engaged`` starts engaged (l4).
+    """
+    vals = load_file(params)
+    added = mode == 'full_shift' and 'start_engaged' not in vals
+    if added:
+        vals['start_engaged'] = True
+    return vals, added
+
+
 def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     """
     Check the inputs of a run recording to ``bag``; return (params, sim args, controller args).
@@ -36,14 +51,19 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     """
     if mode not in MODES:
         raise ParameterError(f'--mode {mode!r} is not one of {", ".join(MODES)}')
-    p = from_values(load_file(params))
+    vals, engaged = model(params, mode)
+    p = from_values(vals)
     if os.path.lexists(bag):
         raise BagError(f'recording {bag} already exists; refusing to overwrite it')
     os.makedirs(os.path.dirname(bag) or '.', exist_ok=True)
     lock = ['-p', 'lockstep:=true'] if lockstep else []
     rtf = [] if real_time_factor is None else ['-p', f'real_time_factor:={real_time_factor!r}']
+    start = ['-p', 'start_engaged:=true'] if engaged else []
+    if engaged:
+        print(f'dogclutch: full_shift starts engaged (start_engaged: true; '
+              f'{os.path.basename(params)} does not set it)')
     sim = ['--params-file', params, '-p', 'start_paused:=true', '-p', 'exit_on_engaged:=true',
-           '-p', f'record:={bag}', *lock, *rtf]
+           '-p', f'record:={bag}', *start, *lock, *rtf]
     # rcl ranks a file's node section above a -p rule (which is /**): the mode goes in a
     # later file of its own, or `/**/controller_node: mode` of the file would win
     mode_file = bag + '.controller.yaml'
@@ -54,7 +74,7 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
 
 def finish(bag, params, mode, p=None):
     """Print the summary of the recording ``bag`` and write its plot; return the exit code."""
-    p = from_values(load_file(params)) if p is None else p
+    p = from_values(model(params, mode)[0]) if p is None else p
     summ, rows, reader = replay.load(bag, p)
     png, figures = bag + '.png', bag + '.figures.csv'
     report.write_plot(png, rows, p, title=os.path.basename(bag), spans=reader.spans)

@@ -94,12 +94,16 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray')
 ACTUATOR_FORCE = Topic('actuator_force', 'std_msgs/msg/Float64')
 JOINT_COMMANDS = Topic('joint_commands', 'sensor_msgs/msg/JointState')
+# controller_node's shift law (speed_sync, recover, full_shift), one message per phase
+# entered: stamp [s, sim time] when it began, frame_id its name; 'done' when the law is
+SHIFT_PHASE = Topic('shift_phase', 'std_msgs/msg/Header', EVENTS)
 
 STATE = (JOINT_STATES, XI_WRAPPED, DW, CONTACT_FORCE, CONTACT_TORQUE, CONTACT_FORCE_PEAK,
          CONTACT_TORQUE_PEAK)                       # published every tick
 CHANGES = (LOCATION, GUARD, STAGE)                  # published when they change
 COMMANDS = (ACTUATOR_FORCE, JOINT_COMMANDS)         # sim_node's inputs
-TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + (CLOCK, DIAGNOSTICS)}
+REPORTS = (SHIFT_PHASE,)                            # the controller's, recorded by sim_node
+TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + REPORTS + (CLOCK, DIAGNOSTICS)}
 
 
 def recorded(name):

@@ -143,8 +143,10 @@ class ShiftQuality:
         self.p = p
         self.contacts = []
         self.spans = []                  # (t_start, t_end, phase), for the plot
-        self.loc, self.stage_now, self.flank_met = L1, 1, False
-        self._t_phase, self._phase = 0.0, 'travel'
+        # an engaged start (start_engaged) is l4, stage 4, until its pull-out (g11)
+        self.loc = L1 if start is None else start.loc
+        self.stage_now, self.flank_met = 4 if self.loc == L4 else 1, False
+        self._t_phase, self._phase = 0.0, self._phase_now()
         self.time = dict.fromkeys(PHASES, 0.0)
         self._open = None
         self._jumps = []                 # jumps since the last step (replay: speeds unknown)

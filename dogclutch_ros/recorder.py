@@ -42,15 +42,19 @@ class Recorder:
             self._error_logged = True               # once: the node simulates on
             self._node.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
 
-    def close(self, summary, flush=()):
+    def close(self, summary, flush=(), more=None):
         """
         Finish the bag and write ``summary`` beside it as summary.json.
+
+        ``more(path)``, if given, adds entries read from the finished bag at ``path``.
 
         Then wait (up to 1 s each) until reliable subscribers of the topics ``flush`` have
         the last messages, so a peer gets the final location however fast the node exits.
         """
         if self.bag is not None:
             self.bag.close()
+            if more is not None:
+                summary = {**summary, **more(self.bag.path)}
             path = os.path.join(self.bag.path, 'summary.json')
             try:
                 with open(path, 'w') as f:

@@ -1,5 +1,6 @@
 """``dogclutch replay BAG``: summary, CSV, plot and live playback of a sim_node recording."""
 import bisect
+import dataclasses
 import json
 import math
 import os
@@ -11,7 +12,7 @@ from .bag import BagError
 from .bag_read import BagReader, read_messages
 from .interface import GEAR, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
 
-READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,)   # what a summary is made of
+READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,) + ifc.REPORTS   # a summary's parts
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
 
 
@@ -19,13 +20,15 @@ def load(path, params=None):
     """
     Read a bag: return (summary, rows, reader); the reader says what damage it found.
 
-    The summary holds the shift-quality figures (``figures``, :mod:`.quality`); those that
-    need masses and inertias are None without ``params`` (the Params the bag was recorded
-    with), and ``spans`` (the phases, for the plot) is set on the reader.  Raise BagError on
-    bad input, and when damage leaves nothing to summarise.
+    The summary holds the shift-quality figures (``figures``, :mod:`.quality`: those that
+    need masses and inertias are None without ``params``, the Params the bag was recorded
+    with) and the time [s] of each finished phase of a shift law (``shift_phases_s``, from
+    shift_phase; empty without one); ``spans`` (the phases, for the plot) is set on the
+    reader.  Raise BagError on bad input, and when damage leaves nothing to summarise.
     """
     from . import quality
     from .core import automaton as ha
+    from .core.control import announced, phase_times
     bag = BagReader(path)
     summ = report.StreamSummary()
     start = None if params is None else quality.sample_of(ha.initial_state(params), params)
@@ -35,6 +38,7 @@ def load(path, params=None):
     pending = None
     # shaft torques commanded over joint_commands: (t, T_s, T_g), each held from its tick
     torques = [(-1.0, *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))]
+    marks = []           # (t [s], name) of the shift law's phases, by their stamps
 
     def held(t_end):
         """T_s, T_g [N m] over the tick ending at t_end: the last command before it."""
@@ -72,6 +76,12 @@ def load(path, params=None):
         if typ != key.type_name:
             wrong = wrong or f'topic {topic} has type {typ}, expected {key.type_name}'
             continue
+        if key == ifc.LOCATION and key not in seen and not rows and params is not None and \
+                msg.data == ha.L4 and not params.start_engaged:
+            # the plant announced an engaged start (dogclutch demo's full_shift adds it)
+            params = dataclasses.replace(params, start_engaged=True)
+            figures = quality.ShiftQuality(params, quality.sample_of(ha.initial_state(params),
+                                                                     params))
         seen[key] = True
         t = t_ns * 1e-9
         if key in state:
@@ -92,6 +102,8 @@ def load(path, params=None):
             T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
             if math.isfinite(T_s) and math.isfinite(T_g):     # sim_node refuses the others
                 torques.append((t, T_s, T_g))
+        elif key == ifc.SHIFT_PHASE:
+            marks.append((msg.stamp.sec + msg.stamp.nanosec * 1e-9, msg.frame_id))
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
@@ -117,7 +129,8 @@ def load(path, params=None):
         raise BagError(f'{path} has no {", ".join(missing)} messages: not a sim_node '
                        f'recording ({bag.count} messages read)')
     bag.spans = figures.spans
-    return {**summ.result(), 'figures': figures.result()}, rows, bag
+    return {**summ.result(), 'figures': figures.result(),
+            'shift_phases_s': phase_times(announced(marks))}, rows, bag
 
 
 def integrity(bag):

@@ -115,7 +115,14 @@ def human(summ, name=''):
         f'peak side torque {summ["peak_side_torque_Nm"] / 1e3:.2f} kN m',
         '  time in ' + ', '.join(f'{k} {v:.4f} s' for k, v in tl.items()),
         f'  transitions ({len(summ["transitions"])}): {guards or "none"}',
-    ] + figures_text(summ.get('figures')))
+    ] + figures_text(summ.get('figures')) + shift_text(summ.get('shift_phases_s')))
+
+
+def shift_text(phases):
+    """Return the line for people of a shift law's phase times [s] (none without a law)."""
+    if not phases:
+        return []
+    return ['  shift: ' + ', '.join(f'{k} {v:.4f} s' for k, v in phases.items())]
 
 
 def _num(v, fmt):

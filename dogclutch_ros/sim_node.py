@@ -78,11 +78,13 @@ class SimNode(Node):
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
-                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS)
+                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS)
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
         self._clock_pub = ifc.CLOCK.publisher(self) if self.cfg['publish_clock'] else None
+        self._law_done = None         # a shift law's phases announced: t [s] of its 'done'
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
-                      (ifc.JOINT_COMMANDS, self._on_joint_command)):
+                      (ifc.JOINT_COMMANDS, self._on_joint_command),
+                      (ifc.SHIFT_PHASE, self._on_shift_phase)):
             t.subscription(self, cb)
         self.create_service(Trigger, '~/' + ifc.RESET.name, self._on_reset)
         self.create_service(SetBool, '~/' + ifc.PAUSE.name, self._on_pause)
@@ -136,7 +138,7 @@ class SimNode(Node):
         t = self.sim.state.t
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']
-        self._guard, self._cmd = 0, None
+        self._guard, self._cmd, self._law_done = 0, None, None
         if self._gate is not None:
             self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
@@ -177,6 +179,27 @@ class SimNode(Node):
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
             self._lockstep()
+
+    def _on_shift_phase(self, msg):
+        """shift_phase: recorded; with exit_on_engaged the run ends at the law's 'done'."""
+        self.out.record(ifc.SHIFT_PHASE, msg, self.sim.state.t)
+        st = msg.stamp
+        self._law_done = st.sec + st.nanosec * 1e-9 if msg.frame_id == 'done' else math.inf
+        if self._exit_now(self.sim.state, False) and not self.done.done():
+            self.done.set_result(True)
+
+    def _exit_now(self, s, engaged):
+        """
+        Whether exit_on_engaged ends the run now: at g10 (``engaged`` in this tick).
+
+        While a shift law runs, engaged one tick after its 'done', so that its last command
+        (the reload) is stepped and recorded.
+        """
+        if not self.cfg['exit_on_engaged'] or s.loc != ha.L4:
+            return False
+        if self._law_done is None:
+            return engaged
+        return s.t >= self._law_done + self.dt - 1e-9
 
     def _accept(self, make):
         """Hold the Command ``make(held, t)`` builds; a refused one is counted and logged."""
@@ -294,8 +317,7 @@ class SimNode(Node):
         if work > self.pacer.budget:
             st['overruns'] += 1                          # the tick's work exceeded its period
         t_end = self.cfg['t_end']
-        if (t_end > 0 and s.t >= t_end - 1e-12) or \
-                (self.cfg['exit_on_engaged'] and engaged and s.loc == ha.L4):
+        if (t_end > 0 and s.t >= t_end - 1e-12) or self._exit_now(s, engaged):
             self.done.set_result(True)
 
     # --- output ----------------------------------------------------------------------------
@@ -386,7 +408,17 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         # a signal wants out now: no waiting for acknowledgements
         flush = ifc.CHANGES if self.context.ok() and not self._stop_requested else ()
-        self.out.close(self.summary.result(), flush)
+        self.out.close(self.summary.result(), flush, self._replayed)
+
+    def _replayed(self, path):
+        """Return the figures and shift phases of the recording as replay reads them."""
+        from . import replay
+        try:
+            summ = replay.load(path, self.p)[0]
+        except BagError as e:                    # a damaged recording: no figures of it
+            self.get_logger().error(f'no shift-quality figures in summary.json: {e}')
+            return {'figures': None, 'shift_phases_s': {}}
+        return {k: summ[k] for k in ('figures', 'shift_phases_s')}
 
 
 def spin(node):

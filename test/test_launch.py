@@ -89,6 +89,43 @@ def test_launch_plan_runs_the_demo_and_ends_with_its_summary(tmp_path):
     assert 'engaged at' in summary.stdout and '  plot BAG.png' in lines(summary.stdout, run.bag)
 
 
+def test_launch_plan_runs_the_full_shift_as_the_demo_does(tmp_path, capsys):
+    # mode:=full_shift on the default: engaged at the start, as dogclutch demo starts it
+    run = launch_demo.plan(PARAMS, 'full_shift', str(tmp_path / 'run1'), 'true', '0')
+    assert 'full_shift starts engaged' in capsys.readouterr().out
+    assert run.sim[run.sim.index('start_engaged:=true') - 1] == '-p'
+    sim = node('sim_node', run.sim, str(tmp_path))
+    ctl = node('controller_node', run.controller, str(tmp_path))
+    try:
+        assert launch_demo.check_exit('sim_node', sim.wait(120), shutting_down=False)
+        summary = subprocess.run(run.summary, capture_output=True, text=True, timeout=120,
+                                 cwd=rosutil.ROOT)
+        assert summary.returncode == 0, summary.stdout + summary.stderr
+    finally:
+        ctl.stop(signal.SIGINT)
+        sim.stop()
+    clean(sim, ctl)
+    # the summary step reads the bag with the same engaged start: out (g11), in (g10), every
+    # phase of the law down to the reload, and the figures with the initial l4 as engaged
+    out = summary.stdout
+    assert 'transitions (2): g11 g10' in out and 'engaged at' in out
+    shift = next(ln for ln in out.splitlines() if ln.startswith('  shift: '))
+    assert [part.split()[0] for part in shift[9:].split(', ')] == [
+        'unload', 'pull_out', 'neutral', 'sync', 'push', 'land', 'reload']
+    engaged = next(ln for ln in out.splitlines() if ln.startswith('  phases: '))
+    assert float(engaged.split('engaged ')[1].split()[0]) > 0.02     # 20 ms before g11
+
+
+@pytest.mark.parametrize('params,mode,added', [
+    ('default.yaml', 'full_shift', True), ('shift.yaml', 'full_shift', False),
+    ('default.yaml', 'constant', False), ('default.yaml', 'speed_sync', False)])
+def test_full_shift_starts_engaged_unless_the_file_says(tmp_path, capsys, params, mode, added):
+    path = os.path.join(rosutil.ROOT, 'config', params)
+    run = launch_demo.plan(path, mode, str(tmp_path / 'run1'), 'true', '')
+    assert ('start_engaged:=true' in run.sim) == added
+    assert ('starts engaged' in capsys.readouterr().out) == added
+
+
 def test_a_second_launch_with_the_same_record_fails_before_starting_anything(tmp_path):
     rec = str(tmp_path / 'run1')
     first = launch_demo.plan(PARAMS, 'constant', rec, 'false', '')

@@ -230,3 +230,58 @@ def test_full_shift_demo_pulls_out_and_engages_again(tmp_path):
     offline = closed_loop(Simulator(p), ShiftLaw('full_shift', plant_of(p), shift_config()), 2.0)
     cut = next(i for i, t in enumerate(offline) if t.guard == 10) + 1
     assert [t['guard'] for t in summ['transitions']] == [t.guard for t in offline[:cut]]
+
+
+FULL = ['unload', 'pull_out', 'neutral', 'sync', 'push', 'land', 'reload']
+
+
+def offline_shift(name, **over):
+    """Run the full shift of config/<name>.yaml offline: return (law, transitions)."""
+    p = case_params(name, **over)
+    law = ShiftLaw('full_shift', plant_of(p), shift_config())
+    return law, closed_loop(Simulator(p), law, 2.0)
+
+
+def test_full_shift_demo_on_the_default_starts_engaged_and_reports_its_phases(tmp_path):
+    r = subprocess.run([EXE, 'demo', '--mode', 'full_shift', '--lockstep',
+                        '--real-time-factor', '0', '--out', str(tmp_path), '--timeout', '120'],
+                       capture_output=True, text=True, timeout=170, cwd=rosutil.ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
+    said = [ln for ln in r.stdout.splitlines() if 'starts engaged' in ln]
+    assert said == ['dogclutch: full_shift starts engaged (start_engaged: true; default.yaml '
+                    'does not set it)']
+    shift_line = next(ln for ln in r.stdout.splitlines() if ln.startswith('  shift: '))
+    assert [part.split()[0] for part in shift_line[9:].split(', ')] == FULL
+    assert '  phases: travel' in r.stdout and 'dissipated' in r.stdout
+    bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
+               if os.path.isdir(os.path.join(tmp_path, d)))
+    with open(os.path.join(bag, 'summary.json')) as f:
+        node = json.load(f)
+    summ = replay_json(bag, 'config/default.yaml')
+    # mu_flank 0: out (g11) and in again (g10), the transitions of the offline shift
+    law, offline = offline_shift('default', start_engaged=True)
+    assert [t['guard'] for t in summ['transitions']] == [t.guard for t in offline] == [11, 10]
+    assert summ['outcome'] == 'engaged'
+    # every phase recorded, each as long as offline to a tick (the location topic may lag)
+    assert list(summ['shift_phases_s']) == FULL
+    for name, t in law.phase_times().items():
+        assert summ['shift_phases_s'][name] == pytest.approx(t, abs=1.5e-3), name
+    # sim_node's summary.json: the replay's figures and phases
+    assert node['figures'] == summ['figures'] and node['shift_phases_s'] == summ['shift_phases_s']
+    assert node['figures']['t_engaged_s'] > 0.0 and node['figures']['face_impacts'] == 0
+
+
+def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
+    bag = demo_bag(tmp_path, 'config/shift.yaml', 'full_shift')
+    summ = replay_json(bag, 'config/shift.yaml')
+    t_eng = summ['t_engaged']
+    reload = summ['shift_phases_s']['reload']
+    assert reload > 0.0                                   # 20 N m at 20000 N m/s: a tick
+    # stopped a tick after the law's 'done': its last command (the drive torque) was stepped
+    marks = [(m.stamp.sec + m.stamp.nanosec * 1e-9, m.frame_id)
+             for topic, _, _, m in read_messages(bag) if topic == '/shift_phase']
+    assert [n for _, n in marks] == FULL + ['done']
+    assert summ['t_end'] == pytest.approx(marks[-1][0] + 1e-3, abs=1e-9)
+    assert summ['t_end'] >= t_eng + reload
+    last = [m for topic, _, _, m in read_messages(bag) if topic == '/joint_commands'][-1]
+    assert dict(zip(last.name, last.effort))['sleeve'] == case_params('shift').T_s

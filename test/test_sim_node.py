@@ -4,6 +4,7 @@ import os
 import signal
 
 from conftest import case_params
+from dogclutch_ros import quality
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
 from dogclutch_ros.interface import I_AXIAL, JOINTS
@@ -172,8 +173,13 @@ def test_reset_refused_while_recording_and_replay_agrees(probe, procs, tmp_path)
     assert rep.returncode == 0, rep.stderr
     got = json.loads(rep.stdout)
     assert (got.pop('integrity'), got.pop('lost'), got.pop('damage')) == ('ok', [], [])
-    got.pop('figures')                                     # replay's own (test_quality.py)
-    assert got == json.loads((bag / 'summary.json').read_text())
+    # the node's figures are replay's with its parameters (test_lockstep); without them
+    # replay knows no masses (None), but the counts and times are the same
+    node = json.loads((bag / 'summary.json').read_text())
+    fig, node_fig = got.pop('figures'), node.pop('figures')
+    known = [k for k in quality.FIELDS if fig[k] is not None and k != 'energy_dissipated_J']
+    assert known and {k: fig[k] for k in known} == {k: node_fig[k] for k in known}
+    assert got == node
 
 
 @pytest.mark.parametrize('rate', [10000.0, 20000.0])
