@@ -59,6 +59,10 @@ def _parser():
     w.add_argument('--scheduler', help='Dask scheduler address (tcp://host:8786)')
     w.add_argument('--engine', default='batch', choices=('batch', 'scalar'),
                    help='batch: numpy across engagements (default); scalar: one at a time')
+    w.add_argument('--mode', default='constant',
+                   help='controller of each engagement: constant, synchronized, speed_sync, '
+                   'recover or full_shift (constant: the '
+                   'batch; the others the closed loop of the law)')
     w.add_argument('--json', action='store_true', help='print the results as JSON')
     b = sub.add_parser('bag-repair', help='complete a recording cut short by a crash (SIGKILL, '
                        'power loss) so that any MCAP or rosbag2 reader opens it')
@@ -161,7 +165,7 @@ def sweep(args):
             if text is not None]
     axes = sorted(axes, key=lambda a: a.name != 'dw0_rpm') + [sw.vary(v) for v in args.vary]
     res = sw.run(p, axes, args.samples, workers=args.workers, scheduler=args.scheduler,
-                 engine=args.engine, figures=not args.no_figures)
+                 engine=args.engine, figures=not args.no_figures, mode=args.mode)
     os.makedirs(args.out, exist_ok=True)
     sw.write_csv(os.path.join(args.out, 'sweep.csv'), res, axes)
     plots = sw.write_plots(args.out, res, axes)

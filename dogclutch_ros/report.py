@@ -68,6 +68,30 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     return sim, trans, rows
 
 
+def simulate_law(p, mode, cfg=None, t_end=None):
+    """
+    Run controller mode ``mode`` in closed loop (core.control.closed_loop); return the sim.
+
+    ``cfg`` the ShiftConfig of a shift law (default: SHIFT_SPECS' defaults); the force laws
+    take the plant's F_act.  Tick by tick at sim_node's rate, to the law's end or t_end
+    [s]; the figures (:mod:`.quality`) are in ``simulator.figures`` as :func:`simulate`
+    gives them.
+    """
+    from .core.control import closed_loop, ForceLaw, plant_of, SHIFT_MODES, ShiftLaw
+    t_end = p.t_end if t_end is None else t_end
+    sim = quality.SegmentSimulator(p)
+    figures = quality.ShiftQuality(p, quality.sample_of(sim.state, p))
+    plant = plant_of(p, quality.TICK)
+    law = ShiftLaw(mode, plant, cfg) if mode in SHIFT_MODES else \
+        ForceLaw(mode, F=p.F_act, plant=plant, tick=quality.TICK)
+    sim.transitions = closed_loop(
+        sim, law, t_end, quality.TICK,
+        lambda dt, F, T_s, T_g: quality.advance(sim, figures, dt, F, T_s, T_g, True, False))
+    sim.figures = figures.result()
+    sim.law = law
+    return sim
+
+
 def _grid(t_end, dt_out):
     """Step ends ``(t, on a tick, a row)`` up to t_end [s]: the ticks and every dt_out."""
     ends = {}                            # by time in ps: a row on a tick is one step

@@ -13,6 +13,11 @@ are split into chunks; a chunk is one batch (or, with ``engine='scalar'``, a loo
 simulator), run on local processes or a Dask cluster.  The shift-quality figures
 (:mod:`dogclutch_ros.quality`) of each engagement come from the exact tick-by-tick run of
 ``dogclutch simulate`` (the batch has no ticks); a grid point gives their means.
+
+With a controller ``mode`` other than ``constant`` (``--mode speed_sync``, say) each
+engagement is the scalar closed loop of that law (core.control.closed_loop, tick by tick, as
+in lockstep): the batch cannot run a law.  Its parameters (core.control.SHIFT_SPECS, e.g.
+``sync_dw_rpm``) may be varied too; the table has the same columns.
 """
 import csv
 import itertools
@@ -27,11 +32,12 @@ import numpy as np
 
 from . import quality, report
 from .core import batch
-from .core.control import arrival, free_window
+from .core.control import arrival, free_window, shift_config, SHIFT_MODES, SHIFT_SPEC
 from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
 from .core.simulator import OUTCOMES
 
 ENGINES = ('batch', 'scalar')
+MODES = ('constant', 'synchronized') + SHIFT_MODES   # the laws a sweep can run (no profile)
 PER_ENGAGEMENT = ('dw0_rpm', 'F_act')     # what the batch takes per member
 
 STATS = ('samples', 'p_engaged_free', 'p_engaged', 'p_blocked', 't_engage_median',
@@ -83,10 +89,21 @@ def axis(name, text, option=None):
     ``option`` names the option in messages (default ``--vary NAME``).
     """
     option = option or f'--vary {name}'
+    if name in SHIFT_SPEC:                     # a shift law's (needs a shift --mode)
+        values = grid(text, option)
+        for v in values:
+            try:
+                check_value(name, v, SHIFT_SPEC)
+            except ParameterError as e:
+                raise ParameterError(f'{option}: {e}') from None
+        if len(set(values)) < len(values):
+            raise ParameterError(f'{option} {text!r} repeats a value')
+        return Axis(name, tuple(values))
     spec = SPEC.get(name)
     if spec is None:
         raise ParameterError(f"{option}: unknown parameter '{name}' (known: "
-                             f"{', '.join(n for n in SPEC if _numeric(n))})")
+                             f"{', '.join(n for n in SPEC if _numeric(n))}; with a shift "
+                             f"--mode also {', '.join(SHIFT_SPEC)})")
     if not _numeric(name):
         raise ParameterError(f"{option}: parameter '{name}' is not a number "
                              f'({spec.range_text}): it cannot be swept')
@@ -121,13 +138,18 @@ def _numeric(name):
 
 
 class Point(NamedTuple):
-    """A grid point: the varied values (file units), its group's Params, its dw and F."""
+    """
+    A grid point: the varied values (file units), its group's Params, its dw and F.
+
+    ``ctl``: the varied shift-law values of the point, ``((name, value), ...)``.
+    """
 
     values: dict
     p: object
     dw_rpm: float
     F_act: float
     group: tuple
+    ctl: tuple = ()
 
 
 def points(p, axes):
@@ -146,14 +168,16 @@ def points(p, axes):
     for combo in itertools.product(*(a.values for a in axes)):
         values = dict(zip(names, combo))
         shared = tuple((n, v) for n, v in values.items() if n not in PER_ENGAGEMENT)
+        model = {n: v for n, v in shared if n not in SHIFT_SPEC}
         if shared not in groups:
             try:
-                groups[shared] = from_values({**to_values(p), **dict(shared)})
+                groups[shared] = from_values({**to_values(p), **model})
             except ParameterError as e:
                 raise ParameterError(f"grid point {', '.join(f'{n}={v:g}' for n, v in shared)}"
                                      f': {e}') from None
         out.append(Point(values, groups[shared], values.get('dw0_rpm', p.dw0 / RPM),
-                         values.get('F_act', p.F_act), shared))
+                         values.get('F_act', p.F_act), shared,
+                         tuple((n, v) for n, v in shared if n in SHIFT_SPEC)))
     return out
 
 
@@ -170,17 +194,37 @@ def engagement(p, figures=True):
         sim.state.t if out == OUTCOMES[0] else None, fig
 
 
-def run_chunk(p, items, K, engine='batch', figures=True):
+def law_engagement(p, mode, ctl=(), figures=True):
+    """
+    Run one engagement of controller ``mode`` in closed loop (``ctl``: shift-law values).
+
+    Returns what :func:`engagement` does; t_engaged is the time of the (last) g10.
+    """
+    sim = report.simulate_law(p, mode, shift_config(dict(ctl)) if mode in SHIFT_MODES
+                              else None)
+    out = sim.outcome()
+    t = next((tr.t for tr in reversed(sim.transitions) if tr.guard == 10), None)
+    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
+    return out, sim.tally.face_impacts, sim.tally.side_impacts, \
+        t if out == OUTCOMES[0] else None, fig
+
+
+def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()):
     """
     Engagements ``items`` = [(dw_rpm, F, j), ...], j of K (picklable unit of work).
 
     Returns :class:`Engagement` rows.  With ``figures`` each engagement is also run tick by
     tick for its shift-quality figures (the batch runs event to event: it has no ticks).
+    A ``mode`` other than constant runs each as that law's closed loop (``ctl``: its varied
+    values), whatever the engine.
     """
     dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
     xi0 = (j + 0.5) * p.phi / K
     members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
+    if mode != 'constant':
+        return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
+                for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     if engine == 'scalar':
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
@@ -246,9 +290,9 @@ def chunks(pts, K, size):
     """
     by_group = {}
     for pt in pts:
-        by_group.setdefault(pt.group, (pt.p, []))[1].extend(
+        by_group.setdefault(pt.group, (pt.p, pt.ctl, []))[2].extend(
             (pt.dw_rpm, pt.F_act, j) for j in range(K))
-    return [(g, q, items[i:i + size]) for g, (q, items) in by_group.items()
+    return [(g, q, ctl, items[i:i + size]) for g, (q, ctl, items) in by_group.items()
             for i in range(0, len(items), size)]
 
 
@@ -265,23 +309,32 @@ def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='eng
 
 
 def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
-        engine='batch', figures=True):
+        engine='batch', figures=True, mode='constant'):
     """
     Run the sweep over ``axes`` (:class:`Axis`); return the per-point result dicts.
 
     Grid order, the first axis outermost.  ``chunk``: engagements per unit of work (default:
     a quarter of each worker's share, at most 16384: a batch runs faster the wider it is,
     and the progress bar still moves).  ``figures``: the shift-quality figures (a tick-by-tick
-    run of each engagement, the slower part).
+    run of each engagement, the slower part).  ``mode``: the controller (module doc).
     """
     if engine not in ENGINES:
         raise ParameterError(f'engine {engine!r} must be one of {", ".join(ENGINES)}')
+    if mode not in MODES:
+        raise ParameterError(f'--mode {mode!r} is not one of {", ".join(MODES)}')
+    law = [a.name for a in axes if a.name in SHIFT_SPEC]
+    if law and mode not in SHIFT_MODES:
+        raise ParameterError(f'--vary {law[0]} is a shift law parameter: it needs --mode '
+                             f'{", ".join(SHIFT_MODES)} (not {mode})')
+    if law:
+        for pt in points(p, [a for a in axes if a.name in SHIFT_SPEC]):
+            shift_config(dict(pt.ctl))           # its cross-checks, before any work
     pts = points(p, axes)
     total = len(pts) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(pts, K, size)
     by_point, done, t0 = {}, 0, time.monotonic()
-    for group, rows in _execute(K, tasks, workers, scheduler, engine, figures):
+    for group, rows in _execute(K, tasks, workers, scheduler, engine, figures, mode):
         for r in rows:
             by_point.setdefault((group, r.dw_rpm, r.F_act), []).append(r)
         done += len(rows)
@@ -290,23 +343,24 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
     return [aggregate(pt, by_point[(pt.group, pt.dw_rpm, pt.F_act)]) for pt in pts]
 
 
-def _execute(K, tasks, workers, scheduler, engine, figures):
+def _execute(K, tasks, workers, scheduler, engine, figures, mode='constant'):
     """Yield ``(group, rows)`` of each unit of work as it completes."""
     if scheduler is not None:
         from dask.distributed import as_completed, Client
         client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-        futs = {client.submit(run_chunk, q, items, K, engine, figures, pure=False): g
-                for g, q, items in tasks}
+        futs = {client.submit(run_chunk, q, items, K, engine, figures, mode, ctl,
+                              pure=False): g for g, q, ctl, items in tasks}
         for fut in as_completed(futs):
             yield futs[fut], fut.result()
         return
     if workers == 1:
-        for g, q, items in tasks:
-            yield g, run_chunk(q, items, K, engine, figures)
+        for g, q, ctl, items in tasks:
+            yield g, run_chunk(q, items, K, engine, figures, mode, ctl)
         return
     from concurrent.futures import as_completed, ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(run_chunk, q, items, K, engine, figures): g for g, q, items in tasks}
+        futs = {ex.submit(run_chunk, q, items, K, engine, figures, mode, ctl): g
+                for g, q, ctl, items in tasks}
         for fut in as_completed(futs):
             yield futs[fut], fut.result()
 
@@ -330,7 +384,7 @@ def _key(name):
 
 
 def _label(name):
-    return LABELS.get(name, f'{name} [{SPEC[name].unit}]')
+    return LABELS.get(name, f'{name} [{(SPEC.get(name) or SHIFT_SPEC[name]).unit}]')
 
 
 def write_plots(out, results, axes):

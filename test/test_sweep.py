@@ -6,7 +6,8 @@ import sys
 
 from conftest import case_params, CONFIG
 from dogclutch_ros import sweep
-from dogclutch_ros.core import ParameterError
+from dogclutch_ros.core import ParameterError, Simulator
+from dogclutch_ros.core.control import closed_loop, plant_of, shift_config, ShiftLaw
 import pytest
 
 EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
@@ -192,6 +193,11 @@ def test_more_than_two_axes_give_a_table(tmp_path):
     (('--vary', 'F_act=100:200:2', '--force', '100'), ("'F_act' is varied twice",)),
     (('--vary', 'z=10:40:2', '--vary', 'Phi_b_deg=5:10:2'),
      ('grid point z=40, Phi_b_deg=10', 'pitch')),
+    (('--vary', 'sync_dw_rpm=10:50:3'), ('shift law parameter', '--mode speed_sync')),
+    (('--vary', 'sync_dw_rpm=-10:50:3', '--mode', 'speed_sync'),
+     ("'sync_dw_rpm' = -10", 'out of range')),
+    (('--vary', 'sync_dw_rpm=1:3:3', '--mode', 'speed_sync'), ('sync_tol_rpm', 'sync_dw_rpm')),
+    (('--mode', 'profile'), ("--mode 'profile' is not one of",)),
 ])
 def test_bad_vary_specs_are_one_line_and_exit_2(tmp_path, args, words):
     r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
@@ -200,3 +206,33 @@ def test_bad_vary_specs_are_one_line_and_exit_2(tmp_path, args, words):
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert all(w in r.stderr for w in words), r.stderr
     assert not (tmp_path / 'o').exists()                 # refused before any work
+
+
+def test_a_shift_law_parameter_is_swept_in_closed_loop(tmp_path):
+    # each point is the scalar closed loop of the law with that parameter: one table, the
+    # same columns (and figures) as a constant push
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
+                        '--mode', 'speed_sync', '--vary', 'sync_dw_rpm=10:50:3', '--samples',
+                        '3', '--workers', '1', '--out', str(tmp_path), '--json'],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert [row['sync_dw_rpm'] for row in res] == [10.0, 30.0, 50.0]
+    header = (tmp_path / 'sweep.csv').read_text().splitlines()[0].split(',')
+    assert header == list(sweep.FIELDS[:2]) + ['sync_dw_rpm'] + list(sweep.FIELDS[2:])
+    p = case_params('default')
+    for row in res:
+        times, faces = [], 0
+        for j in range(3):
+            q = p.replace(xi0=(j + 0.5) * p.phi / 3)
+            sim = Simulator(q)
+            law = ShiftLaw('speed_sync', plant_of(q), shift_config(
+                {'sync_dw_rpm': row['sync_dw_rpm']}))
+            tr = closed_loop(sim, law, q.t_end)
+            assert sim.outcome() == 'engaged'
+            times.append(tr[-1].t)
+            faces += sim.tally.face_impacts
+        assert row['p_engaged'] == 1.0 and row['face_impacts_mean'] == faces / 3
+        assert row['t_engage_median'] == pytest.approx(sorted(times)[1], abs=1e-12)
+        assert row['face_impacts'] == 0.0 and row['energy_dissipated_J'] > 0.0
+    assert len({row['t_engage_median'] for row in res}) > 1        # the target matters

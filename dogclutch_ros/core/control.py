@@ -490,15 +490,17 @@ class ShiftLaw:
         return self.cfg.hold_force, self.T_drive
 
 
-def closed_loop(sim, law, t_end, dt=1e-3):
+def closed_loop(sim, law, t_end, dt=1e-3, advance=None):
     """
     Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do.
 
     A force law (``force``) commands F_act; the torques are the plant's T_s, T_g (sim_node's
     inputs while a command names no torque).  A shift law (``command``, :class:`ShiftLaw`)
     also commands T_s; T_g stays the plant's load.  Stops at ``t_end`` [s] or when the law
-    is done.  Returns the transitions.
+    is done.  Returns the transitions.  ``advance(dt, F, T_s, T_g)`` steps the plant
+    (default ``sim.advance``; quality.advance also feeds the shift-quality figures).
     """
+    step = advance or (lambda dt_, F, T_s, T_g: sim.advance(dt_, F, T_s=T_s, T_g=T_g))
     p = sim.p
     trans = []
     shift = hasattr(law, 'command')
@@ -513,5 +515,5 @@ def closed_loop(sim, law, t_end, dt=1e-3):
             F, T_s = law.force(*obs), p.T_s
         if law.done(s.loc):
             break
-        trans += sim.advance(dt, F, T_s=T_s, T_g=p.T_g)
+        trans += step(dt, F, T_s, p.T_g)
     return trans
