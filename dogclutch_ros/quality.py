@@ -91,8 +91,14 @@ def sample_of(s, p):
 
 
 def kinetic(p, x, v, theta_s, omega_s, theta_g, omega_g):
-    """Kinetic energy [J] of sleeve and shafts: a recording's state has no spring state."""
-    return 0.5 * (p.m * v * v + p.J_s * omega_s * omega_s + p.J_g * omega_g * omega_g)
+    """
+    Kinetic energy [J] of sleeve and shafts: a recording's state has no spring state.
+
+    A gear held at constant speed (``output: constant_speed``) is left out, as in
+    ``automaton.energy``: its energy is infinite and constant.
+    """
+    gear = 0.0 if p.held else p.J_g * omega_g * omega_g
+    return 0.5 * (p.m * v * v + p.J_s * omega_s * omega_s + gear)
 
 
 @dataclass
@@ -154,6 +160,17 @@ class ShiftQuality:
         self._work = 0.0                 # J, of F_act, T_s, T_g since the first sample
         self._ticks = []                 # (t, omega_g) of the last three ticks before l4
         self.jerk = 0.0
+
+    def _gear_work(self, prev, s, T_s, T_g):
+        """
+        Work [J] on the gear side over a step: T_g dtheta_g, or by a held gear.
+
+        A gear held at omega_g passes the contact torque T_cs = J_s dw_s' - T_s to the sleeve
+        and delivers omega_g int T_cs dt = omega_g (J_s (w_s1 - w_s0) - T_s dt).
+        """
+        if self.p is None or not self.p.held:
+            return T_g * (s.theta_g - prev.theta_g)
+        return s.omega_g * (self.p.J_s * (s.omega_s - prev.omega_s) - T_s * (s.t - prev.t))
 
     # --- phases ------------------------------------------------------------------------------
     def _phase_now(self):
@@ -248,7 +265,7 @@ class ShiftQuality:
         self._jumps = []
         if None not in (prev.x, prev.theta_s, s.x, s.theta_s):
             self._work += F * (s.x - prev.x) + T_s * (s.theta_s - prev.theta_s) + \
-                T_g * (s.theta_g - prev.theta_g)
+                self._gear_work(prev, s, T_s, T_g)
         self._last = s
         if tick and s.loc != L4:
             self._ticks = (self._ticks + [(s.t, s.omega_g)])[-3:]

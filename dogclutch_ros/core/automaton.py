@@ -72,7 +72,14 @@ class Inputs(NamedTuple):
 
 
 def inputs(p, F, T_s=0.0, T_g=0.0):
-    """Return :class:`Inputs` of force F [N] and torques T_s, T_g [N m]."""
+    """
+    Return :class:`Inputs` of force F [N] and torques T_s, T_g [N m].
+
+    With the gear held at constant speed (``p.held``, J_g -> infinity) T_g does nothing:
+    ``a_rel = -T_s / J_s`` and the common channel (the gear) does not accelerate.
+    """
+    if p.held:
+        return Inputs(F, T_s, T_g, -T_s / p.J_s, 0.0)
     return Inputs(F, T_s, T_g, T_g / p.J_g - T_s / p.J_s, (T_s + T_g) / (p.J_s + p.J_g))
 
 
@@ -90,21 +97,27 @@ def initial_state(p, xi0=None, dw0=None):
     w_s = p.omega_s0
     w_g = w_s + dw0
     J = p.J_s + p.J_g
-    w_c = (p.J_s * w_s + p.J_g * w_g) / J
+    # held gear (J_g -> infinity): th_c and w_c are the gear's
+    w_c = w_g if p.held else (p.J_s * w_s + p.J_g * w_g) / J
+
+    def th_c(xi):
+        return xi if p.held else (p.J_g * xi) / J
     if p.start_engaged:
         # locked as g10 locks: the common speed keeps the momentum, dw = 0; the sleeve
         # tooth must sit in a gap (arithmetic only, so a batch's arrays pass too)
         w = xi0 % p.phi
         outside = w > p.Phi_b
         xi = xi0 + (0.5 * p.Phi_b - w) * outside
-        return State(0.0, p.x_f, 0.0, xi, 0.0 * dw0, (p.J_g * xi) / J, w_c + 0.0 * dw0, L4)
+        return State(0.0, p.x_f, 0.0, xi, 0.0 * dw0, th_c(xi), w_c + 0.0 * dw0, L4)
     return State(0.0, p.x_s_i, p.v_s0, xi0, dw0,
-                 (p.J_g * xi0) / J,              # theta_s = 0, theta_g = xi0
+                 th_c(xi0),                      # theta_s = 0, theta_g = xi0
                  w_c)
 
 
 def sleeve_gear(s, p):
     """``(theta_s, omega_s, theta_g, omega_g)`` [rad, rad/s] of a state."""
+    if p.held:                                   # the common channel is the gear
+        return s.th_c - s.xi, s.w_c - s.dw, s.th_c, s.w_c
     J = p.J_s + p.J_g
     return (s.th_c - p.J_g / J * s.xi, s.w_c - p.J_g / J * s.dw,
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
@@ -639,7 +652,8 @@ def energy(s, p):
     stored until the parts leave the contact zone, where it is dissipated.
     """
     _, w_s, _, w_g = sleeve_gear(s, p)
-    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + p.J_g * w_g ** 2)
+    # a held gear's (infinite, constant) kinetic energy is left out: it is a source
+    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + (0.0 if p.held else p.J_g * w_g ** 2))
     if s.loc == L4:
         return e
     if s.ax_on:

@@ -192,6 +192,8 @@ def plant_of(p, tick=1e-3):
     same names from sim_node's parameters.
     """
     out = {n: getattr(p, n) for n in PLANT_NAMES}
+    if p.held:                   # constant-speed output: infinite load inertia, T_g unused
+        out['J_g'], out['T_g'] = math.inf, 0.0
     out['tick'] = tick
     return out
 

@@ -97,6 +97,10 @@ SPECS = (
        'contact; springs never pull; passive) or printed (Eq. 19, 21 and Table 2 as '
        'printed: bilateral, face spring from x0, face impact until x_fed is covered)',
        ('unilateral', 'printed')),
+    _s('output', 'drag', '-', 1, None, None, False,
+       'gear side: drag (the gear of inertia J_g under T_g) or constant_speed (infinite load '
+       'inertia: omega_g stays at omega_s0_rpm + dw0_rpm, an input; J_g and T_g unused)',
+       ('drag', 'constant_speed')),
     _s('face_friction', 'coulomb', '-', 1, None, None, False,
        'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
        ('coulomb', 'printed')),
@@ -176,6 +180,7 @@ class Params:
     start_engaged: bool
     omega_tol: float
     contact: str
+    output: str
     face_friction: str
     t_end: float
 
@@ -192,7 +197,12 @@ class Params:
     @cached_property
     def J_red(self):
         """Reduced inertia J_s J_g / (J_s + J_g) [kg m^2] of the relative rotation."""
-        return self.J_s * self.J_g / (self.J_s + self.J_g)
+        return self.J_s if self.held else self.J_s * self.J_g / (self.J_s + self.J_g)
+
+    @cached_property
+    def held(self):
+        """Whether the gear is held at constant speed (output: constant_speed, J_g -> inf)."""
+        return self.output == 'constant_speed'
 
     @cached_property
     def unilateral(self):
