@@ -7,7 +7,8 @@ Each run is a law in closed loop with the plant (core.control.closed_loop: one c
 xi0 spread evenly over one pitch, at several mismatch speeds dw0 and gear-side loads T_g.
 The shift laws use their default parameters (core.control.SHIFT_SPECS: F 150 N,
 max_torque 1000 N m, sync_dw_rpm 20).  A second table runs full_shift out of an engaged
-start under load (config/realistic.yaml, mu_flank 0.1) and gives each phase's time.
+start (config/default.yaml without flank friction, config/realistic.yaml with mu_flank 0.1)
+under load and gives each phase's time.
 """
 import argparse
 import os
@@ -72,17 +73,18 @@ def strategies(n, loads, dws):
 
 def full_shift(n):
     print()
-    print('full_shift out of an engaged start (config/realistic.yaml: mu_flank 0.1; '
-          'start_engaged), xi0 over one pitch: median phase time [ms]')
+    print('full_shift out of an engaged start (start_engaged; config/default.yaml: no flank '
+          'friction, realistic.yaml: mu_flank 0.1), xi0 over one pitch: median phase time [ms]')
     print()
     names = ('unload', 'pull_out', 'neutral', 'sync', 'push', 'land', 'reload')
-    print('| T_s drive, T_g load [N m] | engaged | face / side impacts | ' + ' | '.join(names)
-          + ' | total |')
-    print('|---|---|---|' + '---|' * (len(names) + 1))
-    for T_s, T_g in ((20.0, -2.0), (500.0, -50.0)):
+    print('| file | T_s drive, T_g load [N m] | engaged | face / side impacts | '
+          + ' | '.join(names) + ' | total |')
+    print('|---|---|---|---|' + '---|' * (len(names) + 1))
+    for name, T_s, T_g in (('default', 0.0, 0.0), ('default', 20.0, -2.0),
+                           ('realistic', 20.0, -2.0), ('realistic', 500.0, -50.0)):
         eng, imp, per = 0, 0, {k: [] for k in names + ('total',)}
         for i in range(n):
-            p = case_params('realistic', start_engaged=True, T_s=T_s, T_g=T_g,
+            p = case_params(name, start_engaged=True, T_s=T_s, T_g=T_g,
                             xi0_deg=36.0 * i / n, t_end=T_END)
             out, f, s, t, law = one('full_shift', p)
             eng += out == 'engaged' and law.done(4)
@@ -92,7 +94,7 @@ def full_shift(n):
             per['total'].append(t * 1e3)
         cells = ' | '.join(f'{statistics.median(per[k]):.1f}' if per[k] else '-'
                            for k in names + ('total',))
-        print(f'| {T_s:g}, {T_g:g} | {eng} / {n} | {imp} | {cells} |')
+        print(f'| {name} | {T_s:g}, {T_g:g} | {eng} / {n} | {imp} | {cells} |')
 
 
 def main():
