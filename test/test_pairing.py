@@ -24,7 +24,7 @@ def demo(tmp_path, params, mode, *more):
     assert r.returncode == 0, r.stdout + r.stderr
     bag = next(os.path.join(tmp_path, d) for d in os.listdir(tmp_path)
                if d.endswith(mode) and os.path.isdir(os.path.join(tmp_path, d)))
-    rep = dogclutch('replay', bag, '--json')
+    rep = dogclutch('replay', bag, '--params', params, '--json')
     assert rep.returncode == 0, rep.stderr
     return bag, json.loads(rep.stdout), r.stdout
 
@@ -36,9 +36,8 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     # arrival meets a face depends on DDS timing; engaging does not.
     assert summ['outcome'] == 'engaged' and summ['transitions'][-1]['guard'] == 10
     assert (summ.pop('integrity'), summ.pop('lost'), summ.pop('damage')) == ('ok', [], [])
-    summ.pop('figures')                                    # replay's own (test_quality.py)
     with open(os.path.join(bag, 'summary.json')) as f:
-        assert json.load(f) == summ                        # what the node saw live
+        assert json.load(f) == summ                        # what the node wrote, figures too
     from dogclutch_ros.bag_read import read_messages
     times = [t for _, _, t, _ in read_messages(bag, raw=True)]
     assert times == sorted(times)                          # recorded in time order
