@@ -262,10 +262,10 @@ def test_full_shift_demo_on_the_default_starts_engaged_and_reports_its_phases(tm
     law, offline = offline_shift('default', start_engaged=True)
     assert [t['guard'] for t in summ['transitions']] == [t.guard for t in offline] == [11, 10]
     assert summ['outcome'] == 'engaged'
-    # every phase recorded, each as long as offline to a tick (the location topic may lag)
+    # every phase recorded, each as long as offline (the law sees the lock in joint_states)
     assert list(summ['shift_phases_s']) == FULL
     for name, t in law.phase_times().items():
-        assert summ['shift_phases_s'][name] == pytest.approx(t, abs=1.5e-3), name
+        assert summ['shift_phases_s'][name] == pytest.approx(t, abs=1e-9), name
     # sim_node's summary.json: the replay's figures and phases
     assert node['figures'] == summ['figures'] and node['shift_phases_s'] == summ['shift_phases_s']
     assert node['figures']['t_engaged_s'] > 0.0 and node['figures']['face_impacts'] == 0

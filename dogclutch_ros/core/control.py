@@ -397,7 +397,7 @@ class ShiftLaw:
                     return self._step(t, x, v, xi_w, dw, loc)
             return 0.0, T
         if ph == 'push':
-            if loc == L4:
+            if self._locked(x, dw, loc):
                 return self._engaged(t)
             if self.mode != 'speed_sync' and loc == L2 and abs(dw) <= ZERO_DW:
                 self.stuck_since = t if self.stuck_since is None else self.stuck_since
@@ -428,7 +428,7 @@ class ShiftLaw:
         if ph == 'land':
             # in the gap: the motor takes dw to 0 before the final stop, so g10 (|dw| <=
             # omega_tol) holds on arrival instead of after side impacts
-            if loc == L4:
+            if self._locked(x, dw, loc):
                 return self._engaged(t)
             F = self.push_F if self.push_F is not None else c.F
             return F, self.speed_loop(dw, 0.0)
@@ -440,6 +440,15 @@ class ShiftLaw:
                 return c.hold_force, self.T_drive
             return c.hold_force, self.T_last + math.copysign(step, self.T_drive - self.T_last)
         return c.hold_force, self.T_drive              # finished
+
+    def _locked(self, x, dw, loc):
+        """
+        Engaged: l4, or the lock seen in the state itself (x_s at x0 + h_t, dw exactly 0).
+
+        g10 sets both exactly; over DDS the location topic is not ordered with joint_states,
+        so the state tells the engagement in the same tick, as offline.
+        """
+        return loc == L4 or (x >= self.P['x0'] + self.P['h_t'] and dw == 0.0)
 
     def _sync_torque(self, x, xi_w, dw):
         """Speed and phase loop: dw to the signed target, arriving when the phase is right."""
