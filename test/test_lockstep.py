@@ -285,3 +285,19 @@ def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
     assert summ['t_end'] >= t_eng + reload
     last = [m for topic, _, _, m in read_messages(bag) if topic == '/joint_commands'][-1]
     assert dict(zip(last.name, last.effort))['sleeve'] == case_params('shift').T_s
+
+
+def test_a_constant_speed_output_over_dds_keeps_the_gear_speed(tmp_path):
+    # output: constant_speed in the plant's file: every joint_states has the gear at its
+    # initial speed, and speed_sync (which sees J_g = inf) engages without an impact
+    src = open(os.path.join(rosutil.ROOT, 'config', 'default.yaml')).read()
+    params = tmp_path / 'held.yaml'
+    params.write_text(src.replace('    contact: unilateral\n',
+                                  '    contact: unilateral\n    output: constant_speed\n'))
+    bag = demo_bag(tmp_path / 'out', str(params), 'speed_sync')
+    p = case_params('default', output='constant_speed')
+    w_g = [m.velocity[I_GEAR] for topic, _, _, m in read_messages(bag)
+           if topic == '/joint_states']
+    assert len(w_g) > 10 and set(w_g) == {p.omega_s0 + p.dw0}
+    summ = replay_json(bag, str(params))
+    assert summ['outcome'] == 'engaged' and summ['face_impacts'] == summ['side_impacts'] == 0
