@@ -144,7 +144,7 @@ def test_slide_rides_the_flank_and_the_energy_balance_closes(beta, mu):
 def test_flat_teeth_take_the_flat_path():
     p = engaged_start(0.0, 0.1)
     assert not teeth.tapered(p) and ha.sliding(p)
-    assert not ha.sliding(engaged_start(0.0, 0.0))
+    assert ha.sliding(engaged_start(0.0, 0.0))    # flat and frictionless: no pull held (9)
     assert ha.sliding(engaged_start(2.0, 0.0)) and teeth.tapered(engaged_start(2.0, 0.0))
 
 

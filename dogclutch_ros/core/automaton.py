@@ -73,7 +73,14 @@ class Inputs(NamedTuple):
 
 
 def inputs(p, F, T_s=0.0, T_g=0.0):
-    """Return :class:`Inputs` of force F [N] and torques T_s, T_g [N m]."""
+    """
+    Return :class:`Inputs` of force F [N] and torques T_s, T_g [N m].
+
+    With the gear held at constant speed (``p.held``, J_g -> infinity) T_g does nothing:
+    ``a_rel = -T_s / J_s`` and the common channel (the gear) does not accelerate.
+    """
+    if p.held:
+        return Inputs(F, T_s, T_g, -T_s / p.J_s, 0.0)
     return Inputs(F, T_s, T_g, T_g / p.J_g - T_s / p.J_s, (T_s + T_g) / (p.J_s + p.J_g))
 
 
@@ -91,21 +98,27 @@ def initial_state(p, xi0=None, dw0=None):
     w_s = p.omega_s0
     w_g = w_s + dw0
     J = p.J_s + p.J_g
-    w_c = (p.J_s * w_s + p.J_g * w_g) / J
+    # held gear (J_g -> infinity): th_c and w_c are the gear's
+    w_c = w_g if p.held else (p.J_s * w_s + p.J_g * w_g) / J
+
+    def th_c(xi):
+        return xi if p.held else (p.J_g * xi) / J
     if p.start_engaged:
         # locked as g10 locks: the common speed keeps the momentum, dw = 0; the sleeve
         # tooth must sit in a gap (arithmetic only, so a batch's arrays pass too)
         w = xi0 % p.phi
         outside = w > p.Phi_b
         xi = xi0 + (0.5 * p.Phi_b - w) * outside
-        return State(0.0, p.x_f, 0.0, xi, 0.0 * dw0, (p.J_g * xi) / J, w_c + 0.0 * dw0, L4)
+        return State(0.0, p.x_f, 0.0, xi, 0.0 * dw0, th_c(xi), w_c + 0.0 * dw0, L4)
     return State(0.0, p.x_s_i, p.v_s0, xi0, dw0,
-                 (p.J_g * xi0) / J,              # theta_s = 0, theta_g = xi0
+                 th_c(xi0),                      # theta_s = 0, theta_g = xi0
                  w_c)
 
 
 def sleeve_gear(s, p):
     """``(theta_s, omega_s, theta_g, omega_g)`` [rad, rad/s] of a state."""
+    if p.held:                                   # the common channel is the gear
+        return s.th_c - s.xi, s.w_c - s.dw, s.th_c, s.w_c
     J = p.J_s + p.J_g
     return (s.th_c - p.J_g / J * s.xi, s.w_c - p.J_g / J * s.dw,
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
@@ -204,20 +217,26 @@ def flank_friction(s, p, xp=SCALAR):
     """
     Where flank friction acts on the sleeve: the flank spring presses (l3) or engaged (l4).
 
-    Only with ``mu_flank > 0`` and the unilateral law (a printed flank spring can pull, so
-    ``|T_c|`` would switch with its sign).  While an end stop presses it takes the axial
-    load and the friction is left out (docs/model.md, flank friction).
+    Only with the unilateral law (a printed flank spring can pull, so ``|T_c|`` would switch
+    with its sign); in l3 only with ``mu_flank > 0``.  Engaged it acts with ``mu_flank = 0``
+    too, as a limit of 0: frictionless flanks hold no pull, so a pull slides the sleeve out
+    (docs/model.md, decision 9).  While an end stop presses it takes the axial load and the
+    friction is left out (docs/model.md, flank friction).
     """
     if not sliding(p):
         return False
-    if p.mu_flank == 0.0:                # a tapered flank alone: only the lock slides
-        return s.loc == L4
-    return ((s.loc == L3) & s.rel_on & xp.not_(s.ax_on)) | (s.loc == L4)
+    l3 = (s.loc == L3) & s.rel_on & xp.not_(s.ax_on) if p.mu_flank > 0.0 else False
+    return l3 | (s.loc == L4)
 
 
 def sliding(p):
-    """Return whether the engaged sleeve can slide: flank friction or a back-taper."""
-    return p.unilateral and (p.mu_flank > 0.0 or p.back_taper > 0.0)
+    """
+    Return whether the engaged sleeve can slide back: under the unilateral law it can.
+
+    Friction (mu_flank) or a back-taper only set how hard it holds; frictionless flat
+    flanks hold no pull (docs/model.md, decision 9).  The printed law keeps the paper's lock.
+    """
+    return p.unilateral
 
 
 def flank_normal(s, p, u, xp=SCALAR):
@@ -367,7 +386,7 @@ def channels(s, p, u, xp=SCALAR):
                    w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
                    w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
                    w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
-    if p.mu_flank > 0.0 and p.unilateral:
+    if sliding(p):
         fr = flank_friction(s, p, xp)
         sx = axial_sign(s, xp)
         slide = fr & (sx != 0.0)
@@ -396,7 +415,7 @@ SLOT_CHANNEL = (0, 0, 0, 0, 0, 1, 1, 1)
 (BOUNDARY, X0_UP, G45, G8, G9, XF_PRESS, XI_PRESS, AX_CONTACT, AX_RELEASE, AX_EXIT,
  FLANK_IN, G6, G7, STICK, REL_CONTACT, REL_RELEASE, SLIP, AX_STICK, AX_SLIP, REVERSE,
  L4_STOP, PULL_OUT) = range(1, 23)
-G11 = 11           # l4 -> l1: pulled out under flank friction (not in Table 2)
+G11 = 11           # l4 -> l1: pulled out (not in Table 2; docs/model.md, decision 9)
 V_STICK = 1e-12    # m/s: sliding sticks once v has come this far through 0 (docs/model.md)
 
 
@@ -615,7 +634,8 @@ def jump(s, w_hit, p, u, xp=SCALAR):
               w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
                   g7, 7, w(leave_flank, 9, 0))))))))
     if sliding(p):
-        starts = eng | side | g45 | (tag == REL_CONTACT) | ax_release
+        # without flank friction only the lock (g10) starts the engaged sleeve's friction
+        starts = eng | ((side | g45 | (tag == REL_CONTACT) | ax_release) & (p.mu_flank > 0.0))
         return _axial_jump(s, new, guard, tag, starts, p, u, xp)
     return new, guard
 
@@ -651,7 +671,8 @@ def energy(s, p):
     stored until the parts leave the contact zone, where it is dissipated.
     """
     _, w_s, _, w_g = sleeve_gear(s, p)
-    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + p.J_g * w_g ** 2)
+    # a held gear's (infinite, constant) kinetic energy is left out: it is a source
+    e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + (0.0 if p.held else p.J_g * w_g ** 2))
     if s.loc == L4:
         return e
     if s.ax_on:

@@ -180,7 +180,7 @@ def shift_config(values=None):
 
 
 PLANT_NAMES = ('x0', 'x_fed', 'h_t', 'x_s_i', 'Phi_b', 'phi', 'm', 'J_s', 'J_g', 'T_s', 'T_g',
-               'mu_flank', 'start_engaged')
+               'mu_flank', 'start_engaged', 'contact')
 
 
 def plant_of(p, tick=1e-3):
@@ -192,6 +192,8 @@ def plant_of(p, tick=1e-3):
     same names from sim_node's parameters.
     """
     out = {n: getattr(p, n) for n in PLANT_NAMES}
+    if p.held:                   # constant-speed output: infinite load inertia, T_g unused
+        out['J_g'], out['T_g'] = math.inf, 0.0
     out['tick'] = tick
     return out
 
@@ -209,6 +211,24 @@ class Phase(NamedTuple):
     name: str
     t0: float
     t1: float | None
+
+
+def phase_times(phases):
+    """Duration [s] of each finished :class:`Phase`, name -> s (entered twice: added up)."""
+    out = {}
+    for ph in phases:
+        if ph.t0 is not None and ph.t1 is not None:
+            out[ph.name] = out.get(ph.name, 0.0) + ph.t1 - ph.t0
+    return out
+
+
+def announced(marks):
+    """
+    Phases of ``(t [s], name)`` announcements in order (shift_phase): each ends at the next.
+
+    The last ('done' once the law has finished) is a mark, not a phase.
+    """
+    return [Phase(n, t0, t1) for (t0, n), (t1, _) in zip(marks, marks[1:])]
 
 
 ZERO_DW = 1e-9       # rad/s: a measured dw this small is the face stuck (rounding of w_g - w_s)
@@ -236,9 +256,9 @@ class ShiftLaw:
         if c.sync_tau < P['tick']:
             raise ParameterError(f"parameter 'sync_tau' = {c.sync_tau:g} s is out of range: "
                                  f"must be >= the tick {P['tick']:g} s")
-        if mode == 'full_shift' and P['start_engaged'] and P['mu_flank'] == 0.0:
-            raise ParameterError("full_shift from start_engaged needs 'mu_flank' > 0: with 0 "
-                                 "the paper's l4 lock holds whatever the pull "
+        if mode == 'full_shift' and P['start_engaged'] and P['contact'] != 'unilateral':
+            raise ParameterError("full_shift from start_engaged needs 'contact' unilateral: "
+                                 "with 'printed' the paper's l4 lock holds whatever the pull "
                                  '(docs/model.md, disengagement)')
         # the motor's authority over dw (a_rel = T_g / J_g - T_s / J_s) less the load's
         # share: 80 % of it plans the approach, the rest is margin for contact torques
@@ -271,11 +291,7 @@ class ShiftLaw:
 
     def phase_times(self):
         """Duration [s] of each finished phase, name -> s (a phase entered twice adds up)."""
-        out = {}
-        for ph in self.phases:
-            if ph.t0 is not None and ph.t1 is not None:
-                out[ph.name] = out.get(ph.name, 0.0) + ph.t1 - ph.t0
-        return out
+        return phase_times(self.phases)
 
     def done(self, loc):
         """Whether the sequence has finished (engaged; full_shift: also reloaded)."""
@@ -381,7 +397,7 @@ class ShiftLaw:
                     return self._step(t, x, v, xi_w, dw, loc)
             return 0.0, T
         if ph == 'push':
-            if loc == L4:
+            if self._locked(x, dw, loc):
                 return self._engaged(t)
             if self.mode != 'speed_sync' and loc == L2 and abs(dw) <= ZERO_DW:
                 self.stuck_since = t if self.stuck_since is None else self.stuck_since
@@ -412,7 +428,7 @@ class ShiftLaw:
         if ph == 'land':
             # in the gap: the motor takes dw to 0 before the final stop, so g10 (|dw| <=
             # omega_tol) holds on arrival instead of after side impacts
-            if loc == L4:
+            if self._locked(x, dw, loc):
                 return self._engaged(t)
             F = self.push_F if self.push_F is not None else c.F
             return F, self.speed_loop(dw, 0.0)
@@ -424,6 +440,15 @@ class ShiftLaw:
                 return c.hold_force, self.T_drive
             return c.hold_force, self.T_last + math.copysign(step, self.T_drive - self.T_last)
         return c.hold_force, self.T_drive              # finished
+
+    def _locked(self, x, dw, loc):
+        """
+        Engaged: l4, or the lock seen in the state itself (x_s at x0 + h_t, dw exactly 0).
+
+        g10 sets both exactly; over DDS the location topic is not ordered with joint_states,
+        so the state tells the engagement in the same tick, as offline.
+        """
+        return loc == L4 or (x >= self.P['x0'] + self.P['h_t'] and dw == 0.0)
 
     def _sync_torque(self, x, xi_w, dw):
         """Speed and phase loop: dw to the signed target, arriving when the phase is right."""
@@ -476,15 +501,17 @@ class ShiftLaw:
         return self.cfg.hold_force, self.T_drive
 
 
-def closed_loop(sim, law, t_end, dt=1e-3):
+def closed_loop(sim, law, t_end, dt=1e-3, advance=None):
     """
     Run ``law`` against ``sim`` offline with one tick of delay, as the two nodes do.
 
     A force law (``force``) commands F_act; the torques are the plant's T_s, T_g (sim_node's
     inputs while a command names no torque).  A shift law (``command``, :class:`ShiftLaw`)
     also commands T_s; T_g stays the plant's load.  Stops at ``t_end`` [s] or when the law
-    is done.  Returns the transitions.
+    is done.  Returns the transitions.  ``advance(dt, F, T_s, T_g)`` steps the plant
+    (default ``sim.advance``; quality.advance also feeds the shift-quality figures).
     """
+    step = advance or (lambda dt_, F, T_s, T_g: sim.advance(dt_, F, T_s=T_s, T_g=T_g))
     p = sim.p
     trans = []
     shift = hasattr(law, 'command')
@@ -499,5 +526,5 @@ def closed_loop(sim, law, t_end, dt=1e-3):
             F, T_s = law.force(*obs), p.T_s
         if law.done(s.loc):
             break
-        trans += sim.advance(dt, F, T_s=T_s, T_g=p.T_g)
+        trans += step(dt, F, T_s, p.T_g)
     return trans

@@ -74,8 +74,8 @@ SPECS = (
     _s('mu', 0.1, '-', 1, 0.0, 2.0, False, 'face friction coefficient mu (Eq. 26-27)'),
     _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
        'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
-       'sleeve in side contact and engaged, with sticking (0: the paper, l4 locked at '
-       'x0 + h_t)'),
+       'sleeve in side contact and engaged, with sticking (0: the paper; engaged, a push '
+       'is held at x0 + h_t and any pull slides the sleeve out)'),
     _s('back_taper_deg', 0.0, 'deg', DEG, 0.0, 30.0, False,
        'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
        'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
@@ -102,6 +102,10 @@ SPECS = (
        'contact; springs never pull; passive) or printed (Eq. 19, 21 and Table 2 as '
        'printed: bilateral, face spring from x0, face impact until x_fed is covered)',
        ('unilateral', 'printed')),
+    _s('output', 'drag', '-', 1, None, None, False,
+       'gear side: drag (the gear of inertia J_g under T_g) or constant_speed (infinite load '
+       'inertia: omega_g stays at omega_s0_rpm + dw0_rpm, an input; J_g and T_g unused)',
+       ('drag', 'constant_speed')),
     _s('face_friction', 'coulomb', '-', 1, None, None, False,
        'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
        ('coulomb', 'printed')),
@@ -132,7 +136,8 @@ NODE_SPECS = (
        'diagnostic) until ~/reset, so the node stays responsive'),
     _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False,
-       'stop the node once it engages (g10 into l4; not an engaged start)'),
+       'stop the node once it engages (g10 into l4; not an engaged start); while a shift '
+       "law announces its phases (shift_phase), engaged one tick after its 'done'"),
     _s('start_paused', False, '-', 1, None, None, False,
        'start paused; ~/pause false starts the engagement (lets peers connect first)',
        read_only=True),
@@ -181,6 +186,7 @@ class Params:
     start_engaged: bool
     omega_tol: float
     contact: str
+    output: str
     face_friction: str
     t_end: float
 
@@ -197,7 +203,12 @@ class Params:
     @cached_property
     def J_red(self):
         """Reduced inertia J_s J_g / (J_s + J_g) [kg m^2] of the relative rotation."""
-        return self.J_s * self.J_g / (self.J_s + self.J_g)
+        return self.J_s if self.held else self.J_s * self.J_g / (self.J_s + self.J_g)
+
+    @cached_property
+    def held(self):
+        """Whether the gear is held at constant speed (output: constant_speed, J_g -> inf)."""
+        return self.output == 'constant_speed'
 
     @cached_property
     def unilateral(self):
