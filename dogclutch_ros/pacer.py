@@ -57,3 +57,47 @@ class Pacer:
             self.anchor(now, ticks)
             n = 1
         return n, late
+
+
+class Ticker:
+    """
+    When sim_node's loop next calls its tick callback: rclpy's timer on the steady clock.
+
+    Wall times are ``time.monotonic()`` seconds.  A late call does not pile up: the next one
+    is the first period boundary after it (the pacer catches the ticks up).
+    """
+
+    SLACK = 1e-6          # wake this much after a boundary, so the pacer counts it due
+
+    def __init__(self, period, now, running=True):
+        self.period = period
+        self._next = now + period if running else None
+
+    @property
+    def running(self):
+        return self._next is not None
+
+    def cancel(self):
+        self._next = None
+
+    def reset(self, now):
+        """Run again: the next call one period after ``now``."""
+        self._next = now + self.period
+
+    def align(self, now):
+        """If running, start the period boundaries at ``now`` (the pacer's anchor)."""
+        if self._next is not None:
+            self.reset(now)
+
+    def timeout(self, now):
+        """Return the seconds to wait from ``now`` until the next call, or None if cancelled."""
+        if self._next is None:
+            return None
+        return max(0.0, self._next + self.SLACK - now)
+
+    def due(self, now):
+        """Whether a call is due at ``now``; if so, the next one is scheduled."""
+        if self._next is None or now < self._next + self.SLACK:
+            return False
+        self._next += self.period * (1 + math.floor((now - self._next) / self.period))
+        return True

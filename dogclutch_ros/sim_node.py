@@ -29,13 +29,13 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
-from . import interface as ifc, ros_args
+from . import interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
-from .pacer import Pacer
+from .pacer import Pacer, Ticker
 from .recorder import Recorder
 from .report import StreamSummary
 
@@ -89,10 +89,10 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.paused = self.cfg['start_paused']
         self._js = JointState(name=list(ifc.JOINTS))
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(self.pacer.period, self._on_timer, clock=steady,
-                                        autostart=not self.paused)
-        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        # the tick's timer is the spin loop's (loop.py); the rest is rclpy's
+        self._timer = Ticker(self.pacer.period, time.monotonic(), running=not self.paused)
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._publish_start()
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
@@ -118,7 +118,7 @@ class SimNode(Node):
             self._gate.timeout = self.pacer.lockstep_timeout = self.cfg['lockstep_timeout']
         if 'real_time_factor' in node or 'lockstep_timeout' in node:
             self.pacer.rtf = self.cfg['real_time_factor']
-            self._timer.timer_period_ns = int(self.pacer.period * 1e9)
+            self._timer.period = self.pacer.period
             self._anchor()
         if len(node) < len(params):
             self.get_logger().info('model parameters changed: they apply at the next ~/reset')
@@ -141,7 +141,7 @@ class SimNode(Node):
             self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
             self._fault, self.paused = None, False
-            self._timer.reset()
+            self._timer.reset(time.monotonic())
         self.summary = StreamSummary()
         self._anchor()
         self._publish_start()
@@ -153,7 +153,7 @@ class SimNode(Node):
         if self.paused:
             self._timer.cancel()                 # a paused plant costs nothing
         else:
-            self._timer.reset()
+            self._timer.reset(time.monotonic())
         self._anchor()
         if self._gate is not None:
             self._gate.restart(time.monotonic())
@@ -189,7 +189,9 @@ class SimNode(Node):
 
     # --- stepping --------------------------------------------------------------------------
     def _anchor(self):
-        self.pacer.anchor(time.monotonic(), self._stats['ticks'])
+        now = time.monotonic()
+        self.pacer.anchor(now, self._stats['ticks'])
+        self._timer.align(now)             # its calls on the pacer's deadlines
 
     def _command_fresh(self):
         return self._cmd is not None and \
@@ -391,17 +393,15 @@ class SimNode(Node):
 
 def spin(node):
     """
-    Run the node's callbacks until it is done or asked to stop.
+    Run the node's callbacks until it is done or asked to stop (loop.py).
 
     Not ``spin_until_future_complete``: without a timeout it adds a done-callback to the
     future on every executor iteration, a leak of about 15 MB/min at 1 kHz (issue 11).
-    The timeout only bounds how late a signal is seen while paused.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not node._stopping():
-            executor.spin_once(timeout_sec=0.1)
+        loop.spin(node, executor, node._timer, node._on_timer, node._stopping)
     finally:
         executor.remove_node(node)
         executor.shutdown()
