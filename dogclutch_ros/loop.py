@@ -54,8 +54,8 @@ def spin(node, executor, ticker, on_tick, stopping):
                 if ws.is_ready('subscription', i):
                     _take(s)
             now = time.monotonic()
-            ready = sum(ws.is_ready('service', i) for i in range(len(services))) + \
-                sum(ws.is_ready('timer', i) for i in range(len(timers)))
+            ready = len(ws.get_ready_entities('service')) + \
+                len(ws.get_ready_entities('timer'))
             if ready or now >= next_executor:
                 for _ in range(ready or 1):
                     executor.spin_once(timeout_sec=0)

@@ -19,25 +19,29 @@ class Recorder:
     def __init__(self, node, path, topics, inputs=()):
         self._node = node
         self.bag = BagWriter(path) if path else None
-        self._pubs = {t: t.publisher(node) for t in topics}
+        # keyed by name: a str hashes once, a frozen dataclass on every lookup (8 a tick)
+        self._pubs = {t.name: t.publisher(node) for t in topics}
         self._cids = {} if self.bag is None else {
-            t: self.bag.add_topic(node.resolve_topic_name(t.name), t.type_name, t.qos.rosbag2())
+            t.name: self.bag.add_topic(node.resolve_topic_name(t.name), t.type_name,
+                                       t.qos.rosbag2())
             for t in (*topics, *inputs)}                 # inputs: recorded, not published
         self._error_logged = False
 
     def publisher(self, topic):
-        return self._pubs[topic]
+        return self._pubs[topic.name]
 
     def publish(self, topic, msg, t):
         """Publish ``msg`` on ``topic`` and record it at simulated time ``t`` [s]."""
-        self._pubs[topic].publish(msg)
-        self.record(topic, msg, t)
+        self._pubs[topic.name].publish(msg)
+        if self.bag is not None:
+            self.record(topic, msg, t)
 
     def record(self, topic, msg, t):
         """Record ``msg`` (one the node received, say) at simulated time ``t`` [s]."""
         if self.bag is None:
             return
-        if not self.bag.write(self._cids[topic], serialize_message(msg), int(round(t * 1e9))) \
+        if not self.bag.write(self._cids[topic.name], serialize_message(msg),
+                              int(round(t * 1e9))) \
                 and not self._error_logged:
             self._error_logged = True               # once: the node simulates on
             self._node.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
@@ -58,4 +62,4 @@ class Recorder:
             except OSError as e:                         # the disk that filled up, say
                 raise BagError(f'cannot write {path}: {e.strerror}') from None
         for t in flush:
-            self._pubs[t].wait_for_all_acked(Duration(seconds=1.0))
+            self._pubs[t.name].wait_for_all_acked(Duration(seconds=1.0))

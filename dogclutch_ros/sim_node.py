@@ -89,6 +89,10 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.paused = self.cfg['start_paused']
         self._js = JointState(name=list(ifc.JOINTS))
+        self._clock_msg = ClockMsg()
+        self._scalars = [(t, Float64()) for t in (ifc.XI_WRAPPED, ifc.DW, ifc.CONTACT_FORCE,
+                                                  ifc.CONTACT_TORQUE, ifc.CONTACT_FORCE_PEAK,
+                                                  ifc.CONTACT_TORQUE_PEAK)]
         # the tick's timer is the spin loop's (loop.py); the rest is rclpy's
         self._timer = Ticker(self.pacer.period, time.monotonic(), running=not self.paused)
         self.create_timer(1.0, self._publish_diagnostics,
@@ -326,17 +330,17 @@ class SimNode(Node):
         js.position = [s.x, th_s, th_g]                  # in the order of ifc.JOINTS
         js.velocity = [s.v, w_s, w_g]
         js.effort = [u.F, T_s, -T_s]
-        self.out.publish(ifc.JOINT_STATES, js, t)
-        self.out.publish(ifc.XI_WRAPPED, Float64(data=ha.wrap(s.xi, p.phi)), t)
-        self.out.publish(ifc.DW, Float64(data=s.dw), t)
-        self.out.publish(ifc.CONTACT_FORCE, Float64(data=F_c), t)
-        self.out.publish(ifc.CONTACT_TORQUE, Float64(data=T_c), t)
+        out = self.out
+        out.publish(ifc.JOINT_STATES, js, t)
         sim = self.sim
-        self.out.publish(ifc.CONTACT_FORCE_PEAK, Float64(data=sim.step_peak_F), t)
-        self.out.publish(ifc.CONTACT_TORQUE_PEAK, Float64(data=sim.step_peak_T), t)
+        for (topic, msg), value in zip(self._scalars, (
+                ha.wrap(s.xi, p.phi), s.dw, F_c, T_c, sim.step_peak_F, sim.step_peak_T)):
+            msg.data = value              # published (and recorded) at once: reused
+            out.publish(topic, msg, t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
         if self._clock_pub is not None:
-            self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
+            self._clock_msg.clock = js.header.stamp
+            self._clock_pub.publish(self._clock_msg)
 
     def _publish_diagnostics(self):
         if self._stopping():                   # a paused plant has no tick timer
