@@ -15,7 +15,6 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -29,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
-from . import interface as ifc, loop, ros_args
+from . import diagnostics, interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
@@ -72,9 +71,7 @@ class SimNode(Node):
         self._stop_requested = False
         self._cmd = None                                 # the last valid Command
         self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
-        self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
-                       'rejected': 0,
-                       't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
+        self._stats = diagnostics.new_stats(time.monotonic())
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
@@ -345,48 +342,14 @@ class SimNode(Node):
     def _publish_diagnostics(self):
         if self._stopping():                   # a paused plant has no tick timer
             return
-        t_gc0 = t_gc = time.perf_counter()
-        gc.collect(1)
-        t_gc = time.perf_counter() - t_gc
-        st, now = self._stats, time.monotonic()
-        wall = now - st['t_wall']
-        rate = st['window_ticks'] / wall if wall > 0 else 0.0
-        rtf = (self.sim.state.t - st['t_sim']) / wall if wall > 0 else 0.0
-        stale = not self._command_fresh()
-        level = DiagnosticStatus.OK
-        msgs = []
-        if self._fault:
-            level, msgs = DiagnosticStatus.ERROR, [f'paused: {self._fault}']
-        elif self.out.bag is not None and self.out.bag.error:
-            level, msgs = DiagnosticStatus.ERROR, [self.out.bag.error]
-        elif st['overruns'] or st['rejected'] or (self._gate and self._gate.misses):
-            level = DiagnosticStatus.WARN
-            msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands' +
-                        (f', {self._gate.misses} lockstep misses' if self._gate else ''))
-        if st['late']:
-            msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
-        values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
-                  'tick_overruns': str(st['overruns']), 'late_ticks': str(st['late']),
-                  'last_late_tick_sim_s': '' if st['last_late'] is None else
-                  f'{st["last_late"]:.3f}',
-                  'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
-                  'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
-                  'lockstep_misses': str(self._gate.misses) if self._gate else '',
-                  'lockstep_stale_commands': str(self._gate.stale) if self._gate else '',
-                  'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
-                  'paused': str(self.paused), 'gc_ms': f'{t_gc * 1e3:.3f}',
-                  'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
-                  'recording': self.out.bag.path if self.out.bag else '',
-                  'recording_error': (self.out.bag.error or '') if self.out.bag else ''}
-        # two plants in one domain: told apart by their full names (-r __ns:=/r1)
-        fqn = self.get_fully_qualified_name()
-        status = DiagnosticStatus(level=level, name=fqn, hardware_id=f'dogclutch_sim:{fqn}',
-                                  message='; '.join(msgs) or 'running',
-                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        arr = DiagnosticArray(status=[status])
+        t0 = time.perf_counter()
+        arr = diagnostics.status(
+            self._stats, time.monotonic(), name=self.get_fully_qualified_name(),
+            state=self.sim.state, paused=self.paused, command_stale=not self._command_fresh(),
+            fault=self._fault, bag=self.out.bag, gate=self._gate,
+            gc_s=diagnostics.collect_garbage(), started=t0)
         arr.header.stamp = _stamp(self.sim.state.t)
         self.out.publish(ifc.DIAGNOSTICS, arr, self.sim.state.t)
-        st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
 
     def close(self):
         """Finish the recording, then let reliable subscribers get the last events."""

@@ -1,0 +1,74 @@
+"""
+The diagnostics of sim_node: what its ticks did in the last window, as one DiagnosticStatus.
+
+``new_stats`` makes the counters the node updates per tick; ``status`` turns them and the
+node's state into the DiagnosticArray published once a second (``/diagnostics``), named by
+the node's full name (two plants in one domain: ``-r __ns:=/r1``).
+"""
+import gc
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+
+def new_stats(now):
+    """Return the tick counters, the window starting at wall time ``now``."""
+    return {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
+            'rejected': 0, 't_wall': now, 't_sim': 0.0, 'window_ticks': 0}
+
+
+def collect_garbage():
+    """
+    Collect the young generations; return the wall seconds it took.
+
+    Automatic collections land mid-tick and cost milliseconds (overruns at 1 kHz): sim_node
+    turns them off and collects here, between ticks, once a second.
+    """
+    t0 = time.perf_counter()
+    gc.collect(1)
+    return time.perf_counter() - t0
+
+
+def status(st, now, *, name, state, paused, command_stale, fault, bag, gate, gc_s, started):
+    """
+    Return the DiagnosticArray of the window of ``st`` ending at wall time ``now``.
+
+    ``state`` is the plant's (``.t``, ``.loc``); ``fault`` why it is paused (or None);
+    ``bag`` the BagWriter if recording, ``gate`` the lockstep Gate if any (else None);
+    ``gc_s`` the collection's seconds, ``started`` the perf_counter time this report began.
+    The window starts again (``st`` updated).
+    """
+    wall = now - st['t_wall']
+    rate = st['window_ticks'] / wall if wall > 0 else 0.0
+    rtf = (state.t - st['t_sim']) / wall if wall > 0 else 0.0
+    level = DiagnosticStatus.OK
+    msgs = []
+    if fault:
+        level, msgs = DiagnosticStatus.ERROR, [f'paused: {fault}']
+    elif bag is not None and bag.error:
+        level, msgs = DiagnosticStatus.ERROR, [bag.error]
+    elif st['overruns'] or st['rejected'] or (gate and gate.misses):
+        level = DiagnosticStatus.WARN
+        msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands' +
+                    (f', {gate.misses} lockstep misses' if gate else ''))
+    if st['late']:
+        msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
+    values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
+              'tick_overruns': str(st['overruns']), 'late_ticks': str(st['late']),
+              'last_late_tick_sim_s': '' if st['last_late'] is None else
+              f'{st["last_late"]:.3f}',
+              'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
+              'rejected_commands': str(st['rejected']), 'command_stale': str(command_stale),
+              'lockstep_misses': str(gate.misses) if gate else '',
+              'lockstep_stale_commands': str(gate.stale) if gate else '',
+              'sim_time_s': f'{state.t:.6f}', 'location': str(state.loc),
+              'paused': str(paused), 'gc_ms': f'{gc_s * 1e3:.3f}',
+              'diagnostics_ms': f'{(time.perf_counter() - started) * 1e3:.3f}',
+              'recording': bag.path if bag else '',
+              'recording_error': (bag.error or '') if bag else ''}
+    arr = DiagnosticArray(status=[DiagnosticStatus(
+        level=level, name=name, hardware_id=f'dogclutch_sim:{name}',
+        message='; '.join(msgs) or 'running',
+        values=[KeyValue(key=k, value=v) for k, v in values.items()])])
+    st.update(t_wall=now, t_sim=state.t, window_ticks=0, worst=0.0)
+    return arr
