@@ -20,12 +20,15 @@ EXECUTOR_PERIOD = 0.1         # [wall s]; also how late a signal is seen while p
 MAX_TAKEN = 100               # messages taken from a subscription in one go
 
 
-def spin(node, executor, ticker, on_tick, stopping):
+def spin(node, executor, ticker, on_tick, stopping, wake_on_messages=lambda: True):
     """
     Run ``node`` (added to ``executor``) until ``stopping()``.
 
-    ``on_tick()`` is called when ``ticker`` is due, each subscription's callback as its
-    messages arrive, the executor for the node's services and timers.
+    ``on_tick()`` is called when ``ticker`` is due, the executor for the node's services and
+    timers, each subscription's callback on its messages: as they arrive if
+    ``wake_on_messages()``, else just before the next tick.  A wake-up costs about 40 us of
+    CPU on this VM, so a plant whose commands only matter at its next tick sleeps through
+    their arrivals.
     """
     subs = list(node.subscriptions)
     services = list(node.services)
@@ -42,16 +45,21 @@ def spin(node, executor, ticker, on_tick, stopping):
             timeout = ticker.timeout(now)
             timeout = min(max(0.0, next_executor - now),
                           EXECUTOR_PERIOD if timeout is None else timeout)
+            on_arrival = wake_on_messages()
             ws.clear_entities()
-            for s in subs:
-                ws.add_subscription(s.handle)
+            if on_arrival:
+                for s in subs:
+                    ws.add_subscription(s.handle)
             for s in services:
                 ws.add_service(s.handle)
             for t in timers:
                 ws.add_timer(t.handle)
-            ws.wait(int(timeout * 1e9))
+            if on_arrival or services or timers:
+                ws.wait(int(timeout * 1e9))
+            else:
+                time.sleep(timeout)
             for i, s in enumerate(subs):
-                if ws.is_ready('subscription', i):
+                if not on_arrival or ws.is_ready('subscription', i):
                     _take(s)
             now = time.monotonic()
             ready = len(ws.get_ready_entities('service')) + \

@@ -368,7 +368,9 @@ def spin(node):
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        loop.spin(node, executor, node._timer, node._on_timer, node._stopping)
+        # in lockstep a command moves the plant on; else it only matters at the next tick
+        loop.spin(node, executor, node._timer, node._on_timer, node._stopping,
+                  wake_on_messages=lambda: node._gate is not None or node.paused)
     finally:
         executor.remove_node(node)
         executor.shutdown()

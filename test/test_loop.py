@@ -29,7 +29,7 @@ def nodes(ros, monkeypatch):
     peer.destroy_node()
 
 
-def run(plant, on_tick, done, what):
+def run(plant, on_tick, done, what, wake=True):
     """Spin ``plant`` in the loop at 1 kHz until ``done()``; fail after 60 s with ``what()``."""
     from rclpy.executors import SingleThreadedExecutor
     give_up = time.monotonic() + 60
@@ -41,12 +41,14 @@ def run(plant, on_tick, done, what):
     executor = SingleThreadedExecutor()
     executor.add_node(plant)
     try:
-        loop.spin(plant, executor, Ticker(1e-3, time.monotonic()), on_tick, stopping)
+        loop.spin(plant, executor, Ticker(1e-3, time.monotonic()), on_tick, stopping,
+                  lambda: wake)
     finally:
         executor.shutdown()
 
 
-def test_commands_are_taken_by_the_loop_and_services_answered(nodes):
+@pytest.mark.parametrize('wake', [True, False], ids=['on arrival', 'before the tick'])
+def test_commands_are_taken_by_the_loop_and_services_answered(nodes, wake):
     from std_msgs.msg import Float64
     from std_srvs.srv import Trigger
     plant, peer = nodes
@@ -70,7 +72,7 @@ def test_commands_are_taken_by_the_loop_and_services_answered(nodes):
         if not answers and cli.service_is_ready():
             answers.append(cli.call_async(Trigger.Request()))
     run(plant, on_tick, lambda: len(got) >= 50 and answers and answers[0].done(),
-        lambda: f'{len(got)} messages, {answers}')
+        lambda: f'{len(got)} messages, {answers}', wake)
     assert got == sorted(set(got)) and callers == {'_take'}     # each once, in order
     assert answers[0].result().success and ticks[0] >= 50
 
