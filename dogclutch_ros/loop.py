@@ -3,13 +3,13 @@ The spin loop of sim_node: the command subscriptions taken directly, the rest by
 
 ``Executor.spin_once`` gathers every entity of the node each time, enters each, builds a wait
 set (and a timeout timer) and yields one callback: at 1 kHz that was most of the node's
-CPU.  This loop builds the list of entities once and, each iteration, waits in one wait set
-of the subscriptions, services and timers until the tick is due (``Ticker``), takes the
-commands itself and calls the subscriptions' callbacks, then the tick.  The executor runs
-(``spin_once(timeout_sec=0)``) only when a service or timer of the node is ready, and every
-``EXECUTOR_PERIOD`` wall seconds for the rest (QoS events, the executor's guard).
-
-The node's entities are the ones it has when the loop starts.
+CPU.  This loop keeps the list of entities and, each iteration, waits in one wait set of
+the subscriptions, services, clients and timers until the tick is due (``Ticker``), takes
+the commands itself and calls the subscriptions' callbacks, then the tick.  The executor
+runs (``spin_once(timeout_sec=0)``) only when a service, client or timer of the node is
+ready, and every ``EXECUTOR_PERIOD`` wall seconds for the rest (QoS events, guard
+conditions: a wait here would take their trigger from the executor).  Entities the node
+makes while the loop runs join its wait set at the next of those turns.
 """
 from contextlib import ExitStack
 import time
@@ -24,52 +24,89 @@ def spin(node, executor, ticker, on_tick, stopping, wake_on_messages=lambda: Tru
     """
     Run ``node`` (added to ``executor``) until ``stopping()``.
 
-    ``on_tick()`` is called when ``ticker`` is due, the executor for the node's services and
-    timers, each subscription's callback on its messages: as they arrive if
+    ``on_tick()`` is called when ``ticker`` is due, the executor for the node's services,
+    clients and timers, each subscription's callback on its messages: as they arrive if
     ``wake_on_messages()``, else just before the next tick.  A wake-up costs about 40 us of
     CPU on this VM, so a plant whose commands only matter at its next tick sleeps through
     their arrivals.
     """
-    subs = list(node.subscriptions)
-    services = list(node.services)
-    timers = list(node.timers)
-    with ExitStack() as held:          # in use: a destroy waits until the loop ends
-        for e in (*subs, *services, *timers):
-            held.enter_context(e.handle)
-        held.enter_context(node.context.handle)
-        ws = _rclpy.WaitSet(len(subs), 0, len(timers), 0, len(services), 0,
-                            node.context.handle)
+    with _Entities(node) as ents:
         next_executor = time.monotonic()
         while not stopping():
             now = time.monotonic()
             timeout = ticker.timeout(now)
             timeout = min(max(0.0, next_executor - now),
                           EXECUTOR_PERIOD if timeout is None else timeout)
-            on_arrival = wake_on_messages()
-            ws.clear_entities()
-            if on_arrival:
-                for s in subs:
-                    ws.add_subscription(s.handle)
-            for s in services:
-                ws.add_service(s.handle)
-            for t in timers:
-                ws.add_timer(t.handle)
-            if on_arrival or services or timers:
-                ws.wait(int(timeout * 1e9))
-            else:
-                time.sleep(timeout)
-            for i, s in enumerate(subs):
-                if not on_arrival or ws.is_ready('subscription', i):
-                    _take(s)
+            ready = ents.wait(timeout, wake_on_messages())
             now = time.monotonic()
-            ready = len(ws.get_ready_entities('service')) + \
-                len(ws.get_ready_entities('timer'))
             if ready or now >= next_executor:
                 for _ in range(ready or 1):
                     executor.spin_once(timeout_sec=0)
                 next_executor = now + EXECUTOR_PERIOD
+                ents.refresh()
             if ticker.due(time.monotonic()):
                 on_tick()
+
+
+class _Entities:
+    """The node's subscriptions, services, clients and timers, held in use, and a wait set."""
+
+    KINDS = ('subscriptions', 'services', 'clients', 'timers')
+
+    def __init__(self, node):
+        self._node = node
+        self._held = None
+
+    def __enter__(self):
+        self.refresh()
+        return self
+
+    def __exit__(self, *exc):
+        self._held.close()
+
+    def refresh(self):
+        """Take up the node's current entities if they changed (in use: a destroy waits)."""
+        now = tuple(tuple(getattr(self._node, k)) for k in self.KINDS)
+        if self._held is not None and now == (self.subs, self.services, self.clients,
+                                              self.timers):
+            return
+        held = ExitStack()
+        for e in (e for kind in now for e in kind):
+            held.enter_context(e.handle)
+        held.enter_context(self._node.context.handle)
+        if self._held is not None:
+            self._held.close()
+        self._held = held
+        self.subs, self.services, self.clients, self.timers = now
+        self._ws = _rclpy.WaitSet(len(self.subs), 0, len(self.timers), len(self.clients),
+                                  len(self.services), 0, self._node.context.handle)
+
+    def wait(self, timeout, on_arrival):
+        """
+        Wait up to ``timeout`` [s]; take the messages of the subscriptions that have some.
+
+        Without ``on_arrival`` the subscriptions are not waited on, only taken from.
+        Return how many services, clients and timers are ready (for the executor).
+        """
+        ws = self._ws
+        ws.clear_entities()
+        if on_arrival:
+            for s in self.subs:
+                ws.add_subscription(s.handle)
+        for s in self.services:
+            ws.add_service(s.handle)
+        for c in self.clients:
+            ws.add_client(c.handle)
+        for t in self.timers:
+            ws.add_timer(t.handle)
+        if on_arrival and self.subs or self.services or self.clients or self.timers:
+            ws.wait(int(timeout * 1e9))
+        else:
+            time.sleep(timeout)
+        for i, s in enumerate(self.subs):
+            if not on_arrival or ws.is_ready('subscription', i):
+                _take(s)
+        return sum(len(ws.get_ready_entities(k)) for k in ('service', 'client', 'timer'))
 
 
 def _take(sub):

@@ -84,3 +84,39 @@ def test_a_timer_of_the_node_runs(nodes):
     run(plant, lambda: ticks.__setitem__(0, ticks[0] + 1), lambda: len(calls) >= 3,
         lambda: f'{len(calls)} timer calls in {ticks[0]} ticks')
     assert calls == sorted(calls) and ticks[0] >= calls[-1]
+
+
+def test_a_client_of_the_node_gets_its_response(nodes):
+    from std_srvs.srv import Trigger
+    plant, peer = nodes
+    peer.create_service(Trigger, 'loop_peer_srv',
+                        lambda q, r: Trigger.Response(success=True, message='from the peer'))
+    cli = plant.create_client(Trigger, 'loop_peer_srv')
+    calls = []
+
+    def on_tick():
+        if not calls and cli.service_is_ready():
+            calls.append(cli.call_async(Trigger.Request()))
+    run(plant, on_tick, lambda: calls and calls[0].done(), lambda: f'{calls}')
+    assert calls[0].result().message == 'from the peer'
+
+
+def test_a_subscription_made_while_the_loop_runs_joins_it(nodes, monkeypatch):
+    from std_msgs.msg import Float64
+    monkeypatch.setattr(loop, 'EXECUTOR_PERIOD', 0.05)     # the turns that take it up
+    plant, peer = nodes
+    got, callers, ticks = [], set(), [0]
+    pub = peer.create_publisher(Float64, 'loop_late', 100)
+
+    def on_msg(m):
+        got.append(m.data)
+        callers.add(sys._getframe(1).f_code.co_name)
+
+    def on_tick():
+        ticks[0] += 1
+        if ticks[0] == 5:
+            plant.create_subscription(Float64, 'loop_late', on_msg, 100)
+        pub.publish(Float64(data=float(ticks[0])))
+    run(plant, on_tick, lambda: '_take' in callers and len(got) >= 50,
+        lambda: f'{len(got)} messages from {callers}')
+    assert got == sorted(set(got))
