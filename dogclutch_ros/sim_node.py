@@ -15,7 +15,6 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -29,13 +28,13 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, UInt8
 from std_srvs.srv import SetBool, Trigger
 
-from . import interface as ifc, ros_args
+from . import diagnostics, interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
 from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
-from .pacer import Pacer
+from .pacer import Pacer, Ticker
 from .recorder import Recorder
 from .report import StreamSummary
 
@@ -72,9 +71,7 @@ class SimNode(Node):
         self._stop_requested = False
         self._cmd = None                                 # the last valid Command
         self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
-        self._stats = {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
-                       'rejected': 0,
-                       't_wall': time.monotonic(), 't_sim': 0.0, 'window_ticks': 0}
+        self._stats = diagnostics.new_stats(time.monotonic())
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
@@ -91,10 +88,14 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.paused = self.cfg['start_paused']
         self._js = JointState(name=list(ifc.JOINTS))
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(self.pacer.period, self._on_timer, clock=steady,
-                                        autostart=not self.paused)
-        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self._clock_msg = ClockMsg()
+        self._scalars = [(t, Float64()) for t in (ifc.XI_WRAPPED, ifc.DW, ifc.CONTACT_FORCE,
+                                                  ifc.CONTACT_TORQUE, ifc.CONTACT_FORCE_PEAK,
+                                                  ifc.CONTACT_TORQUE_PEAK)]
+        # the tick's timer is the spin loop's (loop.py); the rest is rclpy's
+        self._timer = Ticker(self.pacer.period, time.monotonic(), running=not self.paused)
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._publish_start()
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
@@ -120,7 +121,7 @@ class SimNode(Node):
             self._gate.timeout = self.pacer.lockstep_timeout = self.cfg['lockstep_timeout']
         if 'real_time_factor' in node or 'lockstep_timeout' in node:
             self.pacer.rtf = self.cfg['real_time_factor']
-            self._timer.timer_period_ns = int(self.pacer.period * 1e9)
+            self._timer.period = self.pacer.period
             self._anchor()
         if len(node) < len(params):
             self.get_logger().info('model parameters changed: they apply at the next ~/reset')
@@ -143,7 +144,7 @@ class SimNode(Node):
             self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
             self._fault, self.paused = None, False
-            self._timer.reset()
+            self._timer.reset(time.monotonic())
         self.summary = StreamSummary()
         self._anchor()
         self._publish_start()
@@ -155,7 +156,7 @@ class SimNode(Node):
         if self.paused:
             self._timer.cancel()                 # a paused plant costs nothing
         else:
-            self._timer.reset()
+            self._timer.reset(time.monotonic())
         self._anchor()
         if self._gate is not None:
             self._gate.restart(time.monotonic())
@@ -212,7 +213,9 @@ class SimNode(Node):
 
     # --- stepping --------------------------------------------------------------------------
     def _anchor(self):
-        self.pacer.anchor(time.monotonic(), self._stats['ticks'])
+        now = time.monotonic()
+        self.pacer.anchor(now, self._stats['ticks'])
+        self._timer.align(now)             # its calls on the pacer's deadlines
 
     def _command_fresh(self):
         return self._cmd is not None and \
@@ -346,63 +349,29 @@ class SimNode(Node):
         js.position = [s.x, th_s, th_g]                  # in the order of ifc.JOINTS
         js.velocity = [s.v, w_s, w_g]
         js.effort = [u.F, T_s, -T_s]
-        self.out.publish(ifc.JOINT_STATES, js, t)
-        self.out.publish(ifc.XI_WRAPPED, Float64(data=ha.wrap(s.xi, p.phi)), t)
-        self.out.publish(ifc.DW, Float64(data=s.dw), t)
-        self.out.publish(ifc.CONTACT_FORCE, Float64(data=F_c), t)
-        self.out.publish(ifc.CONTACT_TORQUE, Float64(data=T_c), t)
+        out = self.out
+        out.publish(ifc.JOINT_STATES, js, t)
         sim = self.sim
-        self.out.publish(ifc.CONTACT_FORCE_PEAK, Float64(data=sim.step_peak_F), t)
-        self.out.publish(ifc.CONTACT_TORQUE_PEAK, Float64(data=sim.step_peak_T), t)
+        for (topic, msg), value in zip(self._scalars, (
+                ha.wrap(s.xi, p.phi), s.dw, F_c, T_c, sim.step_peak_F, sim.step_peak_T)):
+            msg.data = value              # published (and recorded) at once: reused
+            out.publish(topic, msg, t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
         if self._clock_pub is not None:
-            self._clock_pub.publish(ClockMsg(clock=js.header.stamp))
+            self._clock_msg.clock = js.header.stamp
+            self._clock_pub.publish(self._clock_msg)
 
     def _publish_diagnostics(self):
         if self._stopping():                   # a paused plant has no tick timer
             return
-        t_gc0 = t_gc = time.perf_counter()
-        gc.collect(1)
-        t_gc = time.perf_counter() - t_gc
-        st, now = self._stats, time.monotonic()
-        wall = now - st['t_wall']
-        rate = st['window_ticks'] / wall if wall > 0 else 0.0
-        rtf = (self.sim.state.t - st['t_sim']) / wall if wall > 0 else 0.0
-        stale = not self._command_fresh()
-        level = DiagnosticStatus.OK
-        msgs = []
-        if self._fault:
-            level, msgs = DiagnosticStatus.ERROR, [f'paused: {self._fault}']
-        elif self.out.bag is not None and self.out.bag.error:
-            level, msgs = DiagnosticStatus.ERROR, [self.out.bag.error]
-        elif st['overruns'] or st['rejected'] or (self._gate and self._gate.misses):
-            level = DiagnosticStatus.WARN
-            msgs.append(f'{st["overruns"]} tick overruns, {st["rejected"]} rejected commands' +
-                        (f', {self._gate.misses} lockstep misses' if self._gate else ''))
-        if st['late']:
-            msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
-        values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
-                  'tick_overruns': str(st['overruns']), 'late_ticks': str(st['late']),
-                  'last_late_tick_sim_s': '' if st['last_late'] is None else
-                  f'{st["last_late"]:.3f}',
-                  'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
-                  'rejected_commands': str(st['rejected']), 'command_stale': str(stale),
-                  'lockstep_misses': str(self._gate.misses) if self._gate else '',
-                  'lockstep_stale_commands': str(self._gate.stale) if self._gate else '',
-                  'sim_time_s': f'{self.sim.state.t:.6f}', 'location': str(self.sim.state.loc),
-                  'paused': str(self.paused), 'gc_ms': f'{t_gc * 1e3:.3f}',
-                  'diagnostics_ms': f'{(time.perf_counter() - t_gc0) * 1e3:.3f}',
-                  'recording': self.out.bag.path if self.out.bag else '',
-                  'recording_error': (self.out.bag.error or '') if self.out.bag else ''}
-        # two plants in one domain: told apart by their full names (-r __ns:=/r1)
-        fqn = self.get_fully_qualified_name()
-        status = DiagnosticStatus(level=level, name=fqn, hardware_id=f'dogclutch_sim:{fqn}',
-                                  message='; '.join(msgs) or 'running',
-                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        arr = DiagnosticArray(status=[status])
+        t0 = time.perf_counter()
+        arr = diagnostics.status(
+            self._stats, time.monotonic(), name=self.get_fully_qualified_name(),
+            state=self.sim.state, paused=self.paused, command_stale=not self._command_fresh(),
+            fault=self._fault, bag=self.out.bag, gate=self._gate,
+            gc_s=diagnostics.collect_garbage(), started=t0)
         arr.header.stamp = _stamp(self.sim.state.t)
         self.out.publish(ifc.DIAGNOSTICS, arr, self.sim.state.t)
-        st.update(t_wall=now, t_sim=self.sim.state.t, window_ticks=0, worst=0.0)
 
     def close(self):
         """Finish the recording, then let reliable subscribers get the last events."""
@@ -423,17 +392,17 @@ class SimNode(Node):
 
 def spin(node):
     """
-    Run the node's callbacks until it is done or asked to stop.
+    Run the node's callbacks until it is done or asked to stop (loop.py).
 
     Not ``spin_until_future_complete``: without a timeout it adds a done-callback to the
     future on every executor iteration, a leak of about 15 MB/min at 1 kHz (issue 11).
-    The timeout only bounds how late a signal is seen while paused.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not node._stopping():
-            executor.spin_once(timeout_sec=0.1)
+        # in lockstep a command moves the plant on; else it only matters at the next tick
+        loop.spin(node, executor, node._timer, node._on_timer, node._stopping,
+                  wake_on_messages=lambda: node._gate is not None or node.paused)
     finally:
         executor.remove_node(node)
         executor.shutdown()
