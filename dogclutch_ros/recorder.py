@@ -57,13 +57,21 @@ class Recorder:
         """
         if self.bag is not None:
             self.bag.close()
-            if more is not None:
-                summary = {**summary, **more(self.bag.path)}
             path = os.path.join(self.bag.path, 'summary.json')
-            try:
-                with open(path, 'w') as f:
-                    json.dump(summary, f)
-            except OSError as e:                         # the disk that filled up, say
-                raise BagError(f'cannot write {path}: {e.strerror}') from None
+            # at once without ``more``: a second signal while the bag is read loses nothing
+            _write_json(path, summary)
+            if more is not None:
+                _write_json(path, {**summary, **more(self.bag.path)})
         for t in flush:
             self._pubs[t.name].wait_for_all_acked(Duration(seconds=1.0))
+
+
+def _write_json(path, obj):
+    """Write ``obj`` to ``path`` whole or not at all (a new file renamed over the old)."""
+    tmp = path + '.part'
+    try:
+        with open(tmp, 'w') as f:
+            json.dump(obj, f)
+        os.replace(tmp, path)
+    except OSError as e:                                 # the disk that filled up, say
+        raise BagError(f'cannot write {path}: {e.strerror}') from None

@@ -1,4 +1,5 @@
 """sim_node over DDS: real processes, a probe node, this run's own domain."""
+import json
 import math
 import os
 import signal
@@ -190,6 +191,17 @@ def test_catch_up_stops_exactly_at_t_end(procs, tmp_path, rate):
     assert proc.wait(60) == 0, proc.output()
     ts = [t for topic, _, t, _ in read_messages(str(bag)) if topic == '/joint_states']
     assert len(ts) == 500 and ts[-1] == round(500 / rate * 1e9)
+
+
+def test_a_recording_longer_than_figures_max_ticks_closes_without_reading_it_back(
+        procs, tmp_path):
+    """summary.json is written, its figures left to replay, and the log says so."""
+    bag = tmp_path / 'long'
+    proc = procs(real_time_factor=0.0, t_end=0.3, record=str(bag), figures_max_ticks=100)
+    assert proc.wait(60) == 0, proc.output()
+    summ = json.loads((bag / 'summary.json').read_text())
+    assert summ['figures'] is None and summ['shift_phases_s'] == {}
+    assert 'figures_max_ticks = 100' in proc.output()
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf, 1e9])

@@ -146,6 +146,10 @@ NODE_SPECS = (
        read_only=True),
     _s('publish_clock', True, '-', 1, None, None, False, 'publish /clock with simulated time',
        read_only=True),
+    _s('figures_max_ticks', 20000, '-', 1, 0, 100000000, False,
+       "summary.json's shift-quality figures (read back from the finished bag, about 0.13 ms "
+       'a tick) only for a recording of at most this many ticks; longer: dogclutch replay',
+       read_only=True),
 )
 NODE_SPEC = {s.name: s for s in NODE_SPECS}
 
