@@ -142,15 +142,17 @@ class ShiftQuality:
     """
     The figures of one run (module doc) from its stream; ``p`` None: no masses known.
 
-    ``start`` the state at the run's start (None: the first ``step`` is the baseline).
+    ``start`` the state at the run's start (None: the first ``step`` is the baseline);
+    ``engaged``: the run starts in l4 where no start state says so (a replay without the
+    parameter file of a plant that announced an engaged start).
     """
 
-    def __init__(self, p, start=None):
+    def __init__(self, p, start=None, engaged=False):
         self.p = p
         self.contacts = []
         self.spans = []                  # (t_start, t_end, phase), for the plot
         # an engaged start (start_engaged) is l4, stage 4, until its pull-out (g11)
-        self.loc = L1 if start is None else start.loc
+        self.loc = L4 if engaged else L1 if start is None else start.loc
         self.stage_now, self.flank_met = 4 if self.loc == L4 else 1, False
         self._t_phase, self._phase = 0.0, self._phase_now()
         self.time = dict.fromkeys(PHASES, 0.0)

@@ -76,12 +76,15 @@ def load(path, params=None):
         if typ != key.type_name:
             wrong = wrong or f'topic {topic} has type {typ}, expected {key.type_name}'
             continue
-        if key == ifc.LOCATION and key not in seen and not rows and params is not None and \
-                msg.data == ha.L4 and not params.start_engaged:
+        if key == ifc.LOCATION and key not in seen and not rows and msg.data == ha.L4 and \
+                not (params is not None and params.start_engaged):
             # the plant announced an engaged start (dogclutch demo's full_shift adds it)
-            params = dataclasses.replace(params, start_engaged=True)
-            figures = quality.ShiftQuality(params, quality.sample_of(ha.initial_state(params),
-                                                                     params))
+            if params is None:
+                figures = quality.ShiftQuality(None, engaged=True)
+            else:
+                params = dataclasses.replace(params, start_engaged=True)
+                figures = quality.ShiftQuality(
+                    params, quality.sample_of(ha.initial_state(params), params))
         seen[key] = True
         t = t_ns * 1e-9
         if key in state:

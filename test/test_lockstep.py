@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from conftest import case_params
-from dogclutch_ros import interface as ifc
+from dogclutch_ros import interface as ifc, quality
 from dogclutch_ros.bag_read import read_messages
 from dogclutch_ros.core import Simulator
 from dogclutch_ros.core.control import closed_loop, ForceLaw, plant_of, shift_config, ShiftLaw
@@ -45,9 +45,13 @@ def demo_bag(out, params='config/default.yaml', mode='synchronized', timeout=170
                 if os.path.isdir(os.path.join(out, d)))
 
 
+PHASE_KEYS = [f't_{ph}_s' for ph in quality.PHASES]
+
+
 def replay_json(bag, params):
-    """``dogclutch replay BAG --params PARAMS --json`` of an intact bag."""
-    rep = subprocess.run([EXE, 'replay', bag, '--params', params, '--json'],
+    """``dogclutch replay BAG --params PARAMS --json`` of an intact bag (None: no file)."""
+    rep = subprocess.run([EXE, 'replay', bag, *(['--params', params] if params else []),
+                          '--json'],
                          capture_output=True, text=True, cwd=rosutil.ROOT)
     assert rep.returncode == 0, rep.stderr
     return json.loads(rep.stdout)
@@ -269,6 +273,9 @@ def test_full_shift_demo_on_the_default_starts_engaged_and_reports_its_phases(tm
     # sim_node's summary.json: the replay's figures and phases
     assert node['figures'] == summ['figures'] and node['shift_phases_s'] == summ['shift_phases_s']
     assert node['figures']['t_engaged_s'] > 0.0 and node['figures']['face_impacts'] == 0
+    # the phases need no file: the plant announced the engaged start
+    bare = replay_json(bag, None)['figures']
+    assert {k: bare[k] for k in PHASE_KEYS} == {k: node['figures'][k] for k in PHASE_KEYS}
 
 
 def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
