@@ -88,6 +88,10 @@ def load(path, params=None):
         seen[key] = True
         t = t_ns * 1e-9
         if key in state:
+            if pending is not None and t > pending['t'] + 1e-12:
+                # a jump within the next tick: the pending tick's row is still before it
+                flush(pending)
+                pending = None
             state[key] = msg.data
         if key == ifc.LOCATION:
             summ.location(t, msg.data)

@@ -276,6 +276,16 @@ def test_full_shift_demo_on_the_default_starts_engaged_and_reports_its_phases(tm
     # the phases need no file: the plant announced the engaged start
     bare = replay_json(bag, None)['figures']
     assert {k: bare[k] for k in PHASE_KEYS} == {k: node['figures'][k] for k in PHASE_KEYS}
+    # each CSV row is in the location its tick ends in: before a jump later in the next tick
+    csv = tmp_path / 'replay.csv'
+    subprocess.run([EXE, 'replay', bag, '--csv', str(csv)], check=True, capture_output=True,
+                   cwd=rosutil.ROOT)
+    lines = csv.read_text().splitlines()
+    col = lines[0].split(',').index('location')
+    for row in lines[1:]:
+        t, loc = float(row.split(',')[0]), int(row.split(',')[col])
+        assert loc == next((tr['to'] for tr in reversed(summ['transitions'])
+                            if tr['t'] <= t + 1e-12), 4), row
 
 
 def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
