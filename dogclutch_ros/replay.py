@@ -114,6 +114,8 @@ def load(path, params=None):
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
+            elif params is not None and t == 0.0:
+                _check_start(msg, params, path)
             pending = {'t': t, 'js': msg}
             summ.sample(t)
         else:
@@ -138,6 +140,28 @@ def load(path, params=None):
     bag.spans = figures.spans
     return {**summ.result(), 'figures': figures.result(),
             'shift_phases_s': phase_times(announced(marks))}, rows, bag
+
+
+def _check_start(js, p, path):
+    """
+    Refuse a parameter file whose initial conditions are not the recording's first state.
+
+    The figures that need the file (impulses, energy) would be of another run.
+    """
+    from . import quality
+    from .core.automaton import initial_state
+    from .core.params import ParameterError, RPM
+    s0 = quality.sample_of(initial_state(p), p)
+    x, v = js.position[I_AXIAL], js.velocity[I_AXIAL]
+    w_s, w_g = js.velocity[I_SLEEVE], js.velocity[I_GEAR]
+    if abs(x - s0.x) > 1e-9 or abs(v - s0.v) > 1e-9 or abs(w_s - s0.omega_s) > 1e-6 or \
+            abs(w_g - s0.omega_g) > 1e-6:
+        def start(x, w_s, w_g):
+            return (f'x_s = {x * 1e3:.4g} mm, sleeve {w_s / RPM:.4g} rpm, gear '
+                    f'{w_g / RPM:.4g} rpm')
+        raise ParameterError(f'--params does not match {path}: it starts at '
+                             f'{start(x, w_s, w_g)}; the file at '
+                             f'{start(s0.x, s0.omega_s, s0.omega_g)}')
 
 
 def integrity(bag):

@@ -276,6 +276,14 @@ def test_full_shift_demo_on_the_default_starts_engaged_and_reports_its_phases(tm
     # the phases need no file: the plant announced the engaged start
     bare = replay_json(bag, None)['figures']
     assert {k: bare[k] for k in PHASE_KEYS} == {k: node['figures'][k] for k in PHASE_KEYS}
+    # a file of other initial conditions is refused: its energies would be another run's
+    other = tmp_path / 'other.yaml'
+    other.write_text(open(os.path.join(rosutil.ROOT, 'config', 'default.yaml')).read()
+                     .replace('dw0_rpm: 50.0', 'dw0_rpm: 500.0'))
+    rep = subprocess.run([EXE, 'replay', bag, '--params', str(other)], capture_output=True,
+                         text=True, cwd=rosutil.ROOT)
+    assert rep.returncode == 2 and rep.stderr.count('\n') == 1, rep.stderr
+    assert '--params does not match' in rep.stderr and 'gear 45.45 rpm' in rep.stderr
     # each CSV row is in the location its tick ends in: before a jump later in the next tick
     csv = tmp_path / 'replay.csv'
     subprocess.run([EXE, 'replay', bag, '--csv', str(csv)], check=True, capture_output=True,
