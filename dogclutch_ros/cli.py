@@ -7,7 +7,7 @@ import sys
 from . import report
 from .bag import BagError
 from .core.control import MODES
-from .core.params import check_value, from_values, load_file, ParameterError
+from .core.params import check_value, file_values, from_values, load_file, ParameterError
 from .core.simulator import ZenoError
 
 
@@ -112,9 +112,8 @@ def _fail(msg):
 
 
 def _params(path):
-    """Params of a parameter file; unknown names are a warning on stderr."""
-    return from_values(load_file(path, warn=lambda m: print(f'dogclutch: warning: {m}',
-                                                            file=sys.stderr)))
+    """Params of a parameter file; a name no table knows (a typo) is an error."""
+    return from_values(load_file(path))
 
 
 def simulate(args):
@@ -201,6 +200,8 @@ def main(argv=None):
         _check_outputs(args)
         if args.cmd == 'demo':
             from . import demo
+            from .controller_node import SPEC as CONTROLLER
+            file_values(args.params, '/controller_node', known=CONTROLLER)   # typos
             return demo.main(args)
         if args.cmd == 'fit':
             from . import fit

@@ -57,7 +57,7 @@ CASES = [
     Case('comment_only', '# the values come later\n\n', 2, ('empty',)),
     Case('empty_ros_parameters', '/**:\n  ros__parameters: {}\n', 2, ('sets no parameter',)),
     Case('unknown_only', P + '    mass: 6.0\n', 2, ('sets no parameter', 'mass')),
-    Case('unknown_key', P + '    m: 6.0\n    mass: 6.0\n', 0, ('warning', 'mass')),
+    Case('unknown_key', P + '    m: 6.0\n    mass: 6.0\n', 2, ("has no parameter 'mass'",)),
     Case('quoted_number', P + '    m: "6.0"\n', 2, ("'m'", "'6.0'", 'text, not a number')),
     Case('single_quoted_number', P + "    m: '6.0'\n", 2, ("'m'", 'text, not a number')),
     Case('str_tag', P + '    m: !!str 6.0\n', 2, ("'m'", 'text, not a number')),

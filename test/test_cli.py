@@ -57,6 +57,7 @@ def test_t_end_limits_the_run():
     ('sim_node:\n  ros__parameters:\n    Phi_b_deg: 90.0\n', ["'Phi_b_deg'", 'pitch']),
     ('sim_node:\n  ros__parameters:\n    dw0_rpm: .nan\n', ["'dw0_rpm'", 'not finite']),
     ('just text', ['ros__parameters']),
+    ('/**:\n  ros__parameters:\n    muu: 0.2\n    m: 6.0\n', ["'muu'", "did you mean 'mu'"]),
 ])
 def test_bad_parameter_file_is_one_clear_line(tmp_path, body, words):
     f = tmp_path / 'bad.yaml'
@@ -86,6 +87,24 @@ def test_demo_mode_is_one_of_the_controller_modes_and_stays_in_out(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert '--mode' in r.stderr and 'synchronized' in r.stderr
     assert not (tmp_path / 'x').exists() and not (tmp_path / 'out').exists()
+
+
+@pytest.mark.parametrize('cmd,key,typo,like', [
+    ('demo', '    mode: constant', '    mdoe: constant', 'mode'),     # the controller's
+    ('demo', '    mu: 0.1', '    muu: 0.1', 'mu'),                    # the plant's
+    ('replay', '    mu: 0.1', '    muu: 0.1', 'mu')])
+def test_a_typo_in_a_parameter_file_is_one_line_before_any_work(tmp_path, cmd, key, typo, like):
+    """A name no table of the section's node knows: refused, with the name it is near."""
+    f = tmp_path / 'typo.yaml'
+    text = open(os.path.join(CONFIG, 'default.yaml')).read()
+    assert key + ' ' in text or key + '\n' in text
+    f.write_text(text.replace(key, typo, 1))
+    args = (['demo', '--out', str(tmp_path / 'out')] if cmd == 'demo'
+            else ['replay', str(tmp_path / 'nothing')])
+    r = run(*args, '--params', str(f))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert repr(typo.split(':')[0].strip()) in r.stderr and f"did you mean '{like}'" in r.stderr
+    assert not (tmp_path / 'out').exists()
 
 
 def test_unknown_plot_format_is_one_line_before_any_work(tmp_path):

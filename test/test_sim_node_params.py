@@ -46,7 +46,7 @@ def test_unknown_key_is_a_warning_naming_it(tmp_path):
                 log_dir=str(tmp_path))
     assert proc.wait(60) == 0, proc.output()
     warn = [ln for ln in proc.output().splitlines() if 'WARN' in ln]
-    assert len(warn) == 1 and 'unknown parameters' in warn[0] and 'mass' in warn[0]
+    assert len(warn) == 1 and "has no parameter 'mass' (ignored)" in warn[0]
 
 
 @pytest.mark.parametrize('rule,words', [

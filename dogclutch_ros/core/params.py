@@ -5,6 +5,7 @@ Names follow the paper (Table 3 and the nomenclature).  Files and the command li
 degrees and rpm where the name says so (``Phi_b_deg``, ``dw0_rpm``); :class:`Params` holds SI.
 """
 from dataclasses import dataclass, fields
+import difflib
 from functools import cached_property
 import math
 
@@ -331,35 +332,43 @@ def to_values(p):
 ROS_NAMES = ('use_sim_time', 'start_type_description_service')
 
 
-def file_values(path, node='/sim_node', warn=None):
+def file_values(path, node='/sim_node', warn=None, known=()):
     """
     Known values (file units) a ROS 2 parameter file gives ``node``, read as rcl reads it.
 
     The sections whose key matches the fully qualified name apply, in file order (see
-    :mod:`.param_file`).  Names no table knows are passed to ``warn``; a file that gives the
-    node nothing, or nothing known, is an error.
+    :mod:`.param_file`).  Known: the model's and sim_node's tables, rclpy's own and the
+    names ``known`` adds (another node's table).  A name none knows (a typo) is an error,
+    or, given ``warn``, passed to it (a node, which rcl would let ignore it); a file that
+    gives the node nothing, or nothing known, is an error.
     """
     node = node if node.startswith('/') else '/' + node
     vals = node_values(path, node)
-    known = {n: v for n, v in vals.items() if n in SPEC or n in NODE_SPEC or n in ROS_NAMES
-             or n.startswith('qos_overrides.')}
-    unknown = [n for n in vals if n not in known]
-    if not known:
+    names = {*SPEC, *NODE_SPEC, *ROS_NAMES, *known}
+    ok = {n: v for n, v in vals.items() if n in names or n.startswith('qos_overrides.')}
+    unknown = [n for n in vals if n not in ok]
+    if not ok:
         raise ParameterError(f'parameter file {path} sets no parameter of {node}' +
                              (f" (unknown: {', '.join(unknown)})" if unknown else ''))
-    if unknown and warn is not None:
-        warn(f"parameter file {path}: unknown parameters ignored: {', '.join(unknown)}")
-    return known
+    if unknown:
+        like = difflib.get_close_matches(unknown[0], sorted(names), n=1)
+        what = (f'parameter file {path}: {node} has no parameter '
+                + ', '.join(repr(n) for n in unknown)
+                + (f' (did you mean {like[0]!r}?)' if like else ''))
+        if warn is None:
+            raise ParameterError(what)
+        warn(what + ' (ignored)')
+    return ok
 
 
-def load_file(path, node='/sim_node', warn=None):
+def load_file(path, node='/sim_node', warn=None, known=()):
     """
     Model values of a parameter file (:func:`file_values`), for :func:`from_values`.
 
     Values of sim_node's own settings are checked too, so a file sim_node refuses is refused
     here (``t_end`` is the model's: an offline run has one).
     """
-    vals = file_values(path, node, warn)
+    vals = file_values(path, node, warn, known)
     for n, v in vals.items():
         if n in NODE_SPEC and n not in SPEC:
             check_value(n, v, NODE_SPEC)
