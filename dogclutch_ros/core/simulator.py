@@ -146,8 +146,13 @@ class Simulator:
                            w_c=s.w_c + a_c * t_ev)
             if hit is None:
                 return s, out
-            src = s.loc
+            src, before = s.loc, s
             s, guard = ha.jump(s, hit, p, u)
+            if not guard and s == before and t_ev == T:
+                # at the step's end a jump that changes nothing (a stage boundary met
+                # exactly there, its witness at 0) would fire again at once: the next
+                # step takes it, past its root (docs/model.md, event rules)
+                return s._replace(t=t_end), out
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
