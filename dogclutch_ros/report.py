@@ -32,7 +32,8 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F)`` held in turn
     (a recorded history, one entry per tick).  The run goes tick by tick (sim_node's
     :data:`~dogclutch_ros.quality.TICK`, or the recorded ticks) and stops at the outcome;
-    with ``dt_out`` a row is kept every ``dt_out`` seconds and at every transition.  The
+    with ``dt_out`` a row is kept every ``dt_out`` seconds and at every transition.  A
+    blocked run ends with the tick in which the face came to rest (automaton.at_rest).  The
     shift-quality figures (:mod:`.quality`) are in ``simulator.figures``, with the phase
     spans in ``simulator.spans``; like a recording they cover the run to the end of the tick
     in which it stopped.
@@ -55,11 +56,16 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
             trans.append(tr)
             if rows is not None:
                 rows.append(row(tr.state, p, F, guard))
+        blocked = forces is None and sim.blocked
+        if blocked and sim.state.t < t_stop:
+            # the face at rest: the tick's rest adds time on it only, in the summary's
+            # location times as in the figures' phases
+            quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick,
+                            stop_when_done=False)
         if keep:
             rows.append(row(sim.state, p, F, guard))
         # an engaged start runs on (to its pull-out, g11); an engagement (g10) ends the run
-        if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) \
-                or (forces is None and sim.blocked):
+        if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) or blocked:
             if sim.state.t < t_stop:
                 # the rest of the tick, on a copy: the figures end with the tick, as a
                 # recording does, and the summary at the outcome

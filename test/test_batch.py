@@ -50,11 +50,12 @@ def test_batch_equals_scalar_engagement_by_engagement(name, over):
 
 
 def test_batch_covers_all_outcomes_and_times():
-    # resting on a face with dw = 0 is blocked; no push is never engaged (t = t_end)
+    # resting on a face with dw = 0 is blocked; no push is never engaged (t = t_end); the
+    # face comes to rest between events, so a blocked run goes on to t_end too
     p = case_params('case2', t_end=0.3)
     res = batch.run(p, [0.5 * p.phi, 0.5 * p.phi, p.xi0], [0.0, 0.0, p.dw0], [150.0, 0.0, 150.0])
     assert [batch.OUTCOMES[o] for o in res.outcome] == ['blocked', 'not_engaged', 'engaged']
-    assert res.t[1] == 0.3 and 0.0 < res.t[0] < 0.3
+    assert res.t[1] == 0.3 and res.t[0] == 0.3
     assert res.t[2] == pytest.approx(0.199, abs=1e-3)       # case 2 (docs/model.md)
     assert res.face_impacts[0] >= 1 and res.face_impacts[1] == 0
 

@@ -539,8 +539,25 @@ def blocked(loc, dw, a_rel=0.0):
     ``a_rel`` [rad/s^2] is the relative acceleration the shaft torques give (Inputs): with
     one the face may still slip (stick/slip, Eq. 26-27), so a run is not ended there; at
     the end of a run (default 0) a face stick is the outcome 'blocked' whatever the torque.
+    A run ends there only once the face is :func:`at_rest`.
     """
     return (loc == L2) & (dw == 0.0) & (a_rel == 0.0)
+
+
+def at_rest(s, p, u, xp=SCALAR):
+    """
+    Tell whether the face holds the sleeve for good: its force can no longer come to 0.
+
+    Under the inputs ``u`` the face force is ``F_act + k e + d e'`` [N], ``e`` [m] the axial
+    transient about ``x0 + F_act / k`` (Eq. 14, 19).  Its energy ``(e'^2 + w^2 e^2) / 2``
+    does not grow, so ``|k e + d e'| <= (k / w + d) sqrt(e'^2 + w^2 e^2)``: below F_act the
+    face neither lets go nor is left (g8).  While an impact still bounces or compresses it
+    is not at rest (docs/model.md, decision 3).
+    """
+    w = math.sqrt(p.k / p.m)
+    e = s.x - p.x0 - u.F / p.k
+    bound = (p.k / w + p.d) * (s.v * s.v + w * w * e * e) ** 0.5
+    return (s.loc == L2) & s.ax_on & (bound < u.F)
 
 
 def impacts(src, dst, guard):

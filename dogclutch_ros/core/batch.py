@@ -80,7 +80,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
             raise ZenoError(f'more than {max_events} events in engagement {i} (xi0 = '
                             f'{xi0[i]:g} rad, dw0 = {dw0[i]:g} rad/s, F = {F[i]:g} N)')
         engaged = s.loc == L4
-        done = engaged | ha.blocked(s.loc, s.dw, u.a_rel) | ~hit
+        done = engaged | (ha.blocked(s.loc, s.dw, u.a_rel) & ha.at_rest(s, p, u, ARRAY)) | ~hit
         if done.any():
             out.outcome[live[engaged]] = 0
             out.outcome[live[done & ha.blocked(s.loc, s.dw)]] = 1     # outcome_of's rule

@@ -81,8 +81,9 @@ class Simulator:
 
     @property
     def blocked(self):
-        """Resting on a face with the mismatch stuck at zero and no torque to move it."""
-        return bool(ha.blocked(self.state.loc, self.state.dw, self.u.a_rel))
+        """Resting on a face (at rest) with the mismatch stuck at zero, no torque to move it."""
+        s, u = self.state, self.u
+        return bool(ha.blocked(s.loc, s.dw, u.a_rel) and ha.at_rest(s, self.p, u))
 
     def advance(self, dt, F_act, stop_when_done=False, T_s=0.0, T_g=0.0):
         """
@@ -163,7 +164,8 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or ha.blocked(s.loc, s.dw, a_rel)):
+            if stop_when_done and (s.loc == L4 or (ha.blocked(s.loc, s.dw, a_rel)
+                                                   and ha.at_rest(s, p, u))):
                 return s, out
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
