@@ -81,8 +81,9 @@ class Simulator:
 
     @property
     def blocked(self):
-        """Resting on a face with the mismatch stuck at zero and no torque to move it."""
-        return bool(ha.blocked(self.state.loc, self.state.dw, self.u.a_rel))
+        """Resting on a face (at rest) with the mismatch stuck at zero, no torque to move it."""
+        s, u = self.state, self.u
+        return bool(ha.blocked(s.loc, s.dw, u.a_rel) and ha.at_rest(s, self.p, u))
 
     def advance(self, dt, F_act, stop_when_done=False, T_s=0.0, T_g=0.0):
         """
@@ -146,8 +147,13 @@ class Simulator:
                            w_c=s.w_c + a_c * t_ev)
             if hit is None:
                 return s, out
-            src = s.loc
+            src, before = s.loc, s
             s, guard = ha.jump(s, hit, p, u)
+            if not guard and s == before and t_ev == T:
+                # at the step's end a jump that changes nothing (a stage boundary met
+                # exactly there, its witness at 0) would fire again at once: the next
+                # step takes it, past its root (docs/model.md, event rules)
+                return s._replace(t=t_end), out
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
@@ -158,7 +164,8 @@ class Simulator:
             if st != self._stage:
                 self._stage = st
                 events.append(StageChange(s.t, st))
-            if stop_when_done and (s.loc == L4 or ha.blocked(s.loc, s.dw, a_rel)):
+            if stop_when_done and (s.loc == L4 or (ha.blocked(s.loc, s.dw, a_rel)
+                                                   and ha.at_rest(s, p, u))):
                 return s, out
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
