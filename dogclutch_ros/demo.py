@@ -6,15 +6,20 @@ stops (engaged, a shift law's last phase done, or t_end) the replay summary is p
 the plot written.
 """
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
 
-from . import replay, report
+from . import interface as ifc, replay, report
 from .bag import BagError
-from .core.control import MODES
-from .core.params import from_values, load_file, ParameterError
+from .bag_read import BagReader
+from .core.control import MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS, ShiftLaw
+from .core.params import (check_value, file_values, from_values, load_file, NODE_SPEC,
+                          ParameterError)
+
+POLL = 0.05               # [s] how often the run looks at its two processes
 
 
 def _exe(name):
@@ -53,6 +58,12 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
         raise ParameterError(f'--mode {mode!r} is not one of {", ".join(MODES)}')
     vals, engaged = model(params, mode)
     p = from_values(vals)
+    if real_time_factor is not None:
+        check_value('real_time_factor', real_time_factor, NODE_SPEC)
+    if mode in SHIFT_MODES:             # the law's own refusals, before any process starts
+        cvals = file_values(params, '/controller_node')
+        cfg = shift_config({s.name: cvals[s.name] for s in SHIFT_SPECS if s.name in cvals})
+        ShiftLaw(mode, plant_of(p, 1.0 / file_values(params).get('rate_hz', 1000.0)), cfg)
     if os.path.lexists(bag):
         raise BagError(f'recording {bag} already exists; refusing to overwrite it')
     os.makedirs(os.path.dirname(bag) or '.', exist_ok=True)
@@ -90,6 +101,63 @@ def finish(bag, params, mode, p=None):
     return 0
 
 
+def holds_states(bag):
+    """Whether the recording ``bag`` holds a joint_states message (unreadable: kept, True)."""
+    if not os.path.lexists(bag):
+        return False
+    try:
+        return any(ifc.recorded(topic) is ifc.JOINT_STATES
+                   for topic, _, _, _ in BagReader(bag).messages(raw=True))
+    except (BagError, OSError):
+        return True
+
+
+def discard(bag):
+    """Remove the half-made files of a failed run: its mode file, and a bag without data."""
+    if os.path.exists(bag + '.controller.yaml'):
+        os.remove(bag + '.controller.yaml')
+    if os.path.isdir(bag) and not holds_states(bag):
+        shutil.rmtree(bag)
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def run_pair(sim_args, ctl_args, timeout):
+    """
+    Run sim_node and controller_node until sim_node ends; return ``(name, code)``.
+
+    ``name`` is the node that failed first (None: sim_node ended with 0).  A node ending with
+    an error stops the other at once; at ``timeout`` wall seconds sim_node is stopped.
+    """
+    procs = {'sim_node': subprocess.Popen([_exe('sim_node'), '--ros-args', *sim_args]),
+             'controller_node': subprocess.Popen([_exe('controller_node'), '--ros-args',
+                                                  *ctl_args])}
+    sim, ctl = procs['sim_node'], procs['controller_node']
+    end = time.monotonic() + timeout
+    try:
+        while sim.poll() is None and ctl.poll() in (None, 0):
+            if time.monotonic() > end:
+                _stop(sim)
+                break
+            time.sleep(POLL)
+    finally:
+        for proc in procs.values():
+            _stop(proc)
+    for name in ('sim_node', 'controller_node'):      # the first to fail, or sim_node's 0
+        if procs[name].returncode not in (0, -signal.SIGINT):
+            return name, procs[name].returncode
+    return None, 0
+
+
 def main(args):
     """Run the two-node demo; return the exit code (1: the bag is damaged)."""
     params = os.path.abspath(args.params)
@@ -97,18 +165,10 @@ def main(args):
     bag = bag_path(args.out, args.mode)
     p, sim_args, ctl_args = prepare(params, bag, args.mode, args.lockstep,
                                     args.real_time_factor)
-    sim = subprocess.Popen([_exe('sim_node'), '--ros-args', *sim_args])
-    ctl = subprocess.Popen([_exe('controller_node'), '--ros-args', *ctl_args])
-    try:
-        code = sim.wait(timeout=args.timeout)
-    except subprocess.TimeoutExpired:
-        sim.send_signal(signal.SIGINT)
-        code = sim.wait(30)
-    finally:
-        if ctl.poll() is None:
-            ctl.send_signal(signal.SIGINT)
-            ctl.wait(30)
-    if code != 0:
-        print(f'dogclutch: error: sim_node ended with exit code {code}', file=sys.stderr)
-        return code or 1
+    failed, code = run_pair(sim_args, ctl_args, args.timeout)
+    if failed is not None:
+        discard(bag)
+        if code != 2:                    # 2: the node printed its own one-line error
+            print(f'dogclutch: error: {failed} ended with exit code {code}', file=sys.stderr)
+        return code if code > 0 else 1
     return finish(bag, params, args.mode, p)

@@ -382,6 +382,8 @@ class SimNode(Node):
     def _replayed(self, path):
         """Return the figures and shift phases of the recording as replay reads them."""
         ticks, most = self._stats['ticks'], self.cfg['figures_max_ticks']
+        if ticks == 0:                           # stopped before its first tick: no figures
+            return {'figures': None, 'shift_phases_s': {}}
         if ticks > most:                         # reading it back would hold up the exit
             self.get_logger().info(
                 f'no shift-quality figures in summary.json for {ticks} ticks (more than '

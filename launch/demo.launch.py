@@ -21,9 +21,16 @@ from launch_ros.actions import Node
 ARGUMENTS = ('params', 'mode', 'record', 'lockstep', 'real_time_factor')   # launch_demo.plan's
 
 
-def _exited(name, then, otherwise=None):
-    """Exit handler of ``name``: ``then`` after 0, ``otherwise`` in a shutdown; or it raises."""
+def _exited(name, then, otherwise=None, bag=None):
+    """
+    Exit handler of ``name``: ``then`` after 0, ``otherwise`` in a shutdown; or it raises.
+
+    With ``bag`` (sim_node's), an exit that ends the run early removes its half-made files
+    (demo.discard: the mode file, the bag unless it holds data).
+    """
     def handler(event, context):
+        if bag is not None and (event.returncode != 0 or context.is_shutdown):
+            launch_demo.demo.discard(bag)
         if launch_demo.check_exit(name, event.returncode, context.is_shutdown):
             return then
         return otherwise
@@ -43,7 +50,7 @@ def _processes(context):
         sim, ctl,
         RegisterEventHandler(OnProcessExit(target_action=sim, on_exit=_exited(
             'sim_node', [summary], [LogInfo(msg=f'stopped before the end: no summary; '
-                                            f'`dogclutch replay {run.bag}` gives it')]))),
+                                            f'`dogclutch replay {run.bag}` gives it')], run.bag))),
         RegisterEventHandler(OnProcessExit(target_action=ctl, on_exit=_exited(
             'controller_node', None))),
         RegisterEventHandler(OnProcessExit(target_action=summary, on_exit=_exited(

@@ -1,0 +1,63 @@
+"""``dogclutch demo`` when a node refuses to run: one line, at once, nothing half-made left."""
+import os
+import subprocess
+import sys
+
+import pytest
+import rosutil
+
+rosutil.isolate()
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+DEFAULT = os.path.join(rosutil.ROOT, 'config', 'default.yaml')
+
+
+def demo(*args, out):
+    """Run ``dogclutch demo ARGS --out OUT`` (a hang fails it); return the CompletedProcess."""
+    return subprocess.run([EXE, 'demo', *args, '--out', str(out), '--timeout', '120'],
+                          capture_output=True, text=True, timeout=100, cwd=rosutil.ROOT)
+
+
+def errors(r):
+    """Return the error lines of a run's output (the nodes' INFO logs are on stderr too)."""
+    return [ln for ln in (r.stdout + r.stderr).splitlines()
+            if ': error:' in ln or '[ERROR]' in ln]
+
+
+def with_lines(tmp_path, text):
+    path = tmp_path / 'p.yaml'
+    with open(DEFAULT) as f:
+        path.write_text(f.read() + text)
+    return str(path)
+
+
+def test_a_controller_refusing_its_parameters_stops_the_demo_at_once(tmp_path):
+    # the controller's own table refuses F (sim_node is running by then, waiting for it)
+    params = with_lines(tmp_path, '/**/controller_node:\n  ros__parameters:\n    F: 1.0e+9\n')
+    r = demo('--lockstep', '--params', params, out=tmp_path / 'out')
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = errors(r)
+    assert len(lines) == 1 and lines[0].startswith('controller_node: error:'), lines
+    assert 'F' in lines[0] and 'no /joint_states' not in r.stderr
+    assert os.listdir(tmp_path / 'out') == []          # neither an empty bag nor the mode file
+
+
+def test_full_shift_with_printed_contact_is_refused_before_any_node(tmp_path):
+    params = with_lines(tmp_path, '')
+    with open(params) as f:
+        text = f.read().replace('contact: unilateral', 'contact: printed')
+    with open(params, 'w') as f:
+        f.write(text)
+    r = demo('--lockstep', '--mode', 'full_shift', '--params', params, out=tmp_path / 'out')
+    assert r.returncode == 2
+    lines = errors(r)
+    assert len(lines) == 1 and "needs 'contact' unilateral" in lines[0], lines
+    assert not os.path.exists(tmp_path / 'out') or os.listdir(tmp_path / 'out') == []
+
+
+@pytest.mark.parametrize('rtf', ['-1', 'nan'])
+def test_a_bad_real_time_factor_is_one_line_and_leaves_nothing(tmp_path, rtf):
+    r = demo(f'--real-time-factor={rtf}', out=tmp_path / 'out')
+    assert r.returncode == 2
+    lines = errors(r)
+    assert len(lines) == 1 and 'real_time_factor' in lines[0], lines
+    assert r.stdout == '' and not os.path.exists(tmp_path / 'out')
