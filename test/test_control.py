@@ -51,3 +51,15 @@ def test_bad_laws():
         ForceLaw('bang-bang')
     with pytest.raises(ValueError, match='geometry'):
         ForceLaw('synchronized')
+
+
+def test_a_sleeve_past_x0_in_l1_is_no_math_error():
+    # a state the plan did not expect (another plant's, in one ROS domain): the laws answer
+    from dogclutch_ros.core.control import plant_of, shift_config, ShiftLaw
+    p = case_params('case1')
+    assert arrival(150.0, p.m, -1e-3, p.x_fed)[:2] == (0.0, 0.0)
+    obs = (0.0, p.x0 + 5e-4, 0.0, 0.01, 5.0, 1)
+    F = ForceLaw('synchronized', F=150.0, plant=plant(p), latency=0.0).force(*obs)
+    assert F == F
+    out = ShiftLaw('speed_sync', plant_of(p), shift_config()).command(*obs)
+    assert out.F_act == out.F_act and out.T_s == out.T_s

@@ -30,9 +30,14 @@ MODES = FORCE_MODES + SHIFT_MODES
 
 
 def arrival(F, m, gap, x_fed):
-    """Time to x0 from rest over ``gap`` [s], speed there [m/s], time to cover x_fed [s]."""
+    """
+    Time to x0 from rest over ``gap`` [s], speed there [m/s], time to cover x_fed [s].
+
+    A sleeve at or past x0 (``gap`` <= 0: a state the plan did not expect, e.g. a sleeve
+    that slid back in or another plant's) is there now: t1 = 0, v1 = 0.
+    """
     a = F / m
-    t1 = math.sqrt(2.0 * gap / a)
+    t1 = math.sqrt(2.0 * max(gap, 0.0) / a)
     v1 = a * t1
     t21 = (-v1 + math.sqrt(v1 * v1 + 2.0 * a * x_fed)) / a
     return t1, v1, t21
