@@ -1,7 +1,8 @@
 """
 ``dogclutch demo``: the main job.
 
-sim_node and controller_node run as two processes over DDS, recording a bag; when the plant
+sim_node and controller_node run as two processes over DDS in a namespace of their own
+(``/dogclutch_<pid>``), recording a bag; when the plant
 stops (engaged, a shift law's last phase done, or t_end) the replay summary is printed and
 the plot written.
 """
@@ -158,6 +159,11 @@ def run_pair(sim_args, ctl_args, timeout):
     return None, 0
 
 
+def namespace():
+    """Return the namespace of this run's two nodes: ``/dogclutch_<pid>``, unique on the host."""
+    return f'/dogclutch_{os.getpid()}'
+
+
 def main(args):
     """Run the two-node demo; return the exit code (1: the bag is damaged)."""
     params = os.path.abspath(args.params)
@@ -165,7 +171,12 @@ def main(args):
     bag = bag_path(args.out, args.mode)
     p, sim_args, ctl_args = prepare(params, bag, args.mode, args.lockstep,
                                     args.real_time_factor)
-    failed, code = run_pair(sim_args, ctl_args, args.timeout)
+    # the pair's own namespace: two demos in one ROS domain do not take each other's nodes
+    ns = namespace()
+    print(f'dogclutch: sim_node and controller_node in namespace {ns} '
+          f'(ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID", "0")})', flush=True)
+    remap = ['-r', f'__ns:={ns}']
+    failed, code = run_pair([*sim_args, *remap], [*ctl_args, *remap], args.timeout)
     if failed is not None:
         discard(bag)
         if code != 2:                    # 2: the node printed its own one-line error

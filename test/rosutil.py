@@ -95,12 +95,12 @@ def spin_until(node, cond, timeout=30.0, proc=None):
 class Probe:
     """A test node that listens to everything sim_node publishes and can command it."""
 
-    def __init__(self, name='probe'):
+    def __init__(self, name='probe', namespace=None):
         import dataclasses
 
         from dogclutch_ros import interface as ifc
         import rclpy
-        self.node = rclpy.create_node(name)
+        self.node = rclpy.create_node(name, namespace=namespace)
         self.msgs = {k: [] for k in ('joint_states', 'location', 'guard', 'stage', 'clock',
                                      'diagnostics', 'dw')}
 

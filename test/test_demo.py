@@ -61,3 +61,36 @@ def test_a_bad_real_time_factor_is_one_line_and_leaves_nothing(tmp_path, rtf):
     lines = errors(r)
     assert len(lines) == 1 and 'real_time_factor' in lines[0], lines
     assert r.stdout == '' and not os.path.exists(tmp_path / 'out')
+
+
+def summary(out, text):
+    """Return the summary lines of a demo's stdout, its paths and namespace line left out."""
+    lines = [ln for ln in text.splitlines() if not ln.startswith('dogclutch: ')
+             and str(out) not in ln]
+    assert any('engaged at' in ln for ln in lines), text
+    return lines
+
+
+def test_two_demos_at_once_in_one_domain_each_give_the_summary_of_one_alone(tmp_path):
+    # two laws on the plant of one file: the wrong plant's states would change either run
+    runs = {'a': 'synchronized', 'b': 'speed_sync'}
+
+    def cmd(k):
+        return [EXE, 'demo', '--lockstep', '--mode', runs[k], '--real-time-factor', '0',
+                '--timeout', '120', '--out', str(tmp_path / k)]
+
+    alone = {}
+    for k in runs:
+        r = subprocess.run(cmd(k), capture_output=True, text=True, timeout=150,
+                           cwd=rosutil.ROOT)
+        assert r.returncode == 0, r.stdout + r.stderr
+        ns = [ln for ln in r.stdout.splitlines() if 'in namespace /dogclutch_' in ln]
+        assert len(ns) == 1 and r.stdout.startswith(ns[0]), r.stdout
+        alone[k] = summary(tmp_path / k, r.stdout)
+        os.rename(tmp_path / k, tmp_path / f'{k}-alone')
+    both = {k: subprocess.Popen(cmd(k), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, cwd=rosutil.ROOT) for k in runs}
+    for k, p in both.items():
+        out, err = p.communicate(timeout=150)
+        assert p.returncode == 0 and 'error' not in err, out + err
+        assert summary(tmp_path / k, out) == alone[k]

@@ -84,7 +84,8 @@ def test_launch_plan_runs_the_demo_and_ends_with_its_summary(tmp_path):
     bag = next(str(p) for p in (tmp_path / 'demo').iterdir() if p.is_dir())
 
     def lines(out, bag):
-        return out.replace(bag, 'BAG').splitlines()
+        return [ln for ln in out.replace(bag, 'BAG').splitlines()   # the demo's namespace
+                if not ln.startswith('dogclutch: sim_node and controller_node in namespace')]
     assert lines(summary.stdout, run.bag) == lines(demo.stdout, bag)
     assert 'engaged at' in summary.stdout and '  plot BAG.png' in lines(summary.stdout, run.bag)
 

@@ -25,6 +25,7 @@ def streams(bag):
     """Every recorded message but /diagnostics (wall-clock figures), decoded, by topic."""
     out = {t: [] for t in DETERMINED}
     for topic, _, t_ns, m in read_messages(bag):
+        topic = '/' + topic.rsplit('/', 1)[-1]          # the demo records in a namespace
         if topic in out:
             if hasattr(m, 'header'):
                 m = (m.header.stamp.sec, m.header.stamp.nanosec, list(m.name),
@@ -279,11 +280,11 @@ def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
     assert reload > 0.0                                   # 20 N m at 20000 N m/s: a tick
     # stopped a tick after the law's 'done': its last command (the drive torque) was stepped
     marks = [(m.stamp.sec + m.stamp.nanosec * 1e-9, m.frame_id)
-             for topic, _, _, m in read_messages(bag) if topic == '/shift_phase']
+             for topic, _, _, m in read_messages(bag) if topic.endswith('/shift_phase')]
     assert [n for _, n in marks] == FULL + ['done']
     assert summ['t_end'] == pytest.approx(marks[-1][0] + 1e-3, abs=1e-9)
     assert summ['t_end'] >= t_eng + reload
-    last = [m for topic, _, _, m in read_messages(bag) if topic == '/joint_commands'][-1]
+    last = [m for topic, _, _, m in read_messages(bag) if topic.endswith('/joint_commands')][-1]
     assert dict(zip(last.name, last.effort))['sleeve'] == case_params('shift').T_s
 
 
@@ -297,7 +298,7 @@ def test_a_constant_speed_output_over_dds_keeps_the_gear_speed(tmp_path):
     bag = demo_bag(tmp_path / 'out', str(params), 'speed_sync')
     p = case_params('default', output='constant_speed')
     w_g = [m.velocity[I_GEAR] for topic, _, _, m in read_messages(bag)
-           if topic == '/joint_states']
+           if topic.endswith('/joint_states')]
     assert len(w_g) > 10 and set(w_g) == {p.omega_s0 + p.dw0}
     summ = replay_json(bag, str(params))
     assert summ['outcome'] == 'engaged' and summ['face_impacts'] == summ['side_impacts'] == 0

@@ -113,11 +113,13 @@ def test_bad_bags_end_with_one_clear_line(tmp_path, make, words):
 
 
 def test_replay_publish_plays_topics_back_with_clock(tmp_path):
-    bag, summ, _ = demo(tmp_path, 'config/case2.yaml', 'constant')
+    bag, summ, out = demo(tmp_path, 'config/case2.yaml', 'constant')
+    # the demo records in its namespace, and playback publishes the names recorded
+    ns = out.split('in namespace ', 1)[1].split()[0]
     import rclpy
     rclpy.init()
     try:
-        probe = rosutil.Probe('replay_probe')
+        probe = rosutil.Probe('replay_probe', namespace=ns)
         # --delay: playback waits (up to 30 s) until the probe is matched, however busy
         proc = rosutil.Proc('dogclutch', 'replay', bag, '--publish', '--rate', '2.0',
                             '--delay', '30', log_dir=str(tmp_path))
