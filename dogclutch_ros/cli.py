@@ -6,16 +6,22 @@ import sys
 
 from . import report
 from .bag import BagError
-from .core.control import MODES
+from .core.control import MODES, SHIFT_MODES
 from .core.params import check_value, from_values, load_file, ParameterError
 from .core.simulator import ZenoError
+
+
+# simulate, sweep and demo run a model: without --params, the shipped default (relative to
+# the working folder, as the other paths); replay's and fit's --params are optional extras
+DEFAULT_PARAMS = 'config/default.yaml'
+PARAMS_HELP = f'ROS 2 parameter file (config/*.yaml; default {DEFAULT_PARAMS})'
 
 
 def _parser():
     ap = argparse.ArgumentParser(prog='dogclutch', description=__doc__)
     sub = ap.add_subparsers(dest='cmd', required=True)
     s = sub.add_parser('simulate', help='simulate one engagement with constant force')
-    s.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
+    s.add_argument('--params', default=DEFAULT_PARAMS, help=PARAMS_HELP)
     s.add_argument('--t-end', type=float, help='simulated time [s] (default: t_end of file)')
     s.add_argument('--csv', help='write the trajectory to this CSV file')
     s.add_argument('--plot', help="write a plot in the layout of the paper's Fig. 13-15 to "
@@ -42,7 +48,7 @@ def _parser():
     r.add_argument('--delay', type=float, default=2.0,
                    help='seconds --publish waits for listeners to connect (default 2)')
     w = sub.add_parser('sweep', help='engagement statistics over a grid of parameters')
-    w.add_argument('--params', required=True, help='ROS 2 parameter file (config/*.yaml)')
+    w.add_argument('--params', default=DEFAULT_PARAMS, help=PARAMS_HELP)
     w.add_argument('--vary', action='append', default=[], metavar='NAME=A:B:N',
                    help='vary a parameter of the file over N values from A to B (its units; '
                    'repeatable: the grid is the product), e.g. --vary z=8:16:5')
@@ -68,7 +74,7 @@ def _parser():
                        'power loss) so that any MCAP or rosbag2 reader opens it')
     b.add_argument('bag', help='bag directory (or its .mcap file) written by sim_node')
     d = sub.add_parser('demo', help='sim_node + controller_node over DDS, recorded, replayed')
-    d.add_argument('--params', default='config/default.yaml', help='ROS 2 parameter file')
+    d.add_argument('--params', default=DEFAULT_PARAMS, help=PARAMS_HELP)
     d.add_argument('--mode', default='constant', help=f'controller mode: {", ".join(MODES)}')
     d.add_argument('--out', default='out', help='folder for the bag and the plot')
     d.add_argument('--timeout', type=float, default=120.0, help='wall seconds before stopping')
@@ -175,9 +181,15 @@ def sweep(args):
         names = [a.name for a in axes if a.name not in sw.PER_ENGAGEMENT]
         for r in res:
             varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
+            if args.mode in SHIFT_MODES:     # Eq. 12-13 is the constant push's: the law's own
+                t_med, t_90 = r['t_engage_median'], r['t_engage_p90']
+                own = ('time to engage median —, p90 —' if t_med is None else
+                       f'time to engage median {t_med:.4f} s, p90 {t_90:.4f} s')
+            else:
+                own = f"Eq. 12-13: {r['p_free_analytic']:.3f}"
             print(f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
                   f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
-                  f"(Eq. 12-13: {r['p_free_analytic']:.3f})  blocked {r['p_blocked']:.3f}")
+                  f"({own})  blocked {r['p_blocked']:.3f}")
         print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))
     return 0
 

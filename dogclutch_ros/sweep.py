@@ -32,7 +32,8 @@ import numpy as np
 
 from . import quality, report
 from .core import batch
-from .core.control import arrival, free_window, shift_config, SHIFT_MODES, SHIFT_SPEC
+from .core.control import (arrival, free_window, plant_of, shift_config, SHIFT_MODES,
+                           SHIFT_SPEC, ShiftLaw)
 from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
 from .core.simulator import OUTCOMES
 
@@ -332,6 +333,8 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
         for pt in points(p, [a for a in axes if a.name in SHIFT_SPEC]):
             shift_config(dict(pt.ctl))           # its cross-checks, before any work
     pts = points(p, axes)
+    if 'sync_dw_rpm' in law:
+        check_sync(pts, mode)
     total = len(pts) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(pts, K, size)
@@ -343,6 +346,26 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
         if progress:
             _progress(done, done - len(rows), total, t0)
     return [aggregate(pt, by_point[(pt.group, pt.dw_rpm, pt.F_act)]) for pt in pts]
+
+
+def check_sync(pts, mode):
+    """
+    Refuse a varied ``sync_dw_rpm`` above what the law can use at a grid point (one line).
+
+    The law synchronizes to at most ShiftLaw.landable (the |dw| its motor takes to 0 while
+    the sleeve slides in): values above it would all run as that one, bit-identical rows.
+    """
+    for pt in pts:
+        cfg = shift_config(dict(pt.ctl))
+        most = ShiftLaw(mode, plant_of(pt.p, quality.TICK), cfg).landable()
+        if cfg.sync_dw > most * (1.0 + 1e-9):
+            where = ', '.join(f'{n}={v:g}' for n, v in pt.group if n != 'sync_dw_rpm')
+            raise ParameterError(
+                f'--vary sync_dw_rpm: {cfg.sync_dw / RPM:g} rpm is above {most / RPM:.4g} rpm, '
+                'the most the law can use (ShiftLaw.landable: the |dw| max_torque '
+                f'{cfg.max_torque:g} N m takes to 0 while the sleeve slides in h_t'
+                f'{", at " + where if where else ""}); the law would run every value above '
+                'it as that one: vary it up to that')
 
 
 def _execute(K, tasks, workers, scheduler, engine, figures, mode='constant'):

@@ -212,12 +212,12 @@ def test_a_shift_law_parameter_is_swept_in_closed_loop(tmp_path):
     # each point is the scalar closed loop of the law with that parameter: one table, the
     # same columns (and figures) as a constant push
     r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
-                        '--mode', 'speed_sync', '--vary', 'sync_dw_rpm=10:50:3', '--samples',
+                        '--mode', 'speed_sync', '--vary', 'sync_dw_rpm=10:25:3', '--samples',
                         '3', '--workers', '1', '--out', str(tmp_path), '--json'],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert [row['sync_dw_rpm'] for row in res] == [10.0, 30.0, 50.0]
+    assert [row['sync_dw_rpm'] for row in res] == [10.0, 17.5, 25.0]
     header = (tmp_path / 'sweep.csv').read_text().splitlines()[0].split(',')
     assert header == list(sweep.FIELDS[:2]) + ['sync_dw_rpm'] + list(sweep.FIELDS[2:])
     p = case_params('default')
@@ -236,3 +236,29 @@ def test_a_shift_law_parameter_is_swept_in_closed_loop(tmp_path):
         assert row['t_engage_median'] == pytest.approx(sorted(times)[1], abs=1e-12)
         assert row['face_impacts'] == 0.0 and row['energy_dissipated_J'] > 0.0
     assert len({row['t_engage_median'] for row in res}) > 1        # the target matters
+
+
+def test_a_sync_target_the_law_cannot_use_is_refused_naming_the_limit(tmp_path):
+    # default.yaml lands at most 25.58 rpm (ShiftLaw.landable): 30, 40 and 50 rpm would run
+    # as that one, bit-identical rows
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
+                        '--mode', 'speed_sync', '--vary', 'sync_dw_rpm=10:50:5',
+                        '--out', str(tmp_path / 'o')], capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert '30 rpm is above 25.58 rpm' in r.stderr and 'landable' in r.stderr, r.stderr
+    assert not (tmp_path / 'o').exists()
+
+
+def test_params_default_to_the_shipped_file_and_a_law_shows_its_time_to_engage(tmp_path):
+    args = ['--mode', 'speed_sync', '--samples', '2', '--workers', '1', '--no-figures']
+    runs = [subprocess.run([EXE, 'sweep', *args, *more, '--out', str(tmp_path / k)],
+                           capture_output=True, text=True, cwd=os.path.dirname(CONFIG))
+            for k, more in (('a', ()), ('b', ('--params', os.path.join(CONFIG, 'default.yaml'))))]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    assert (tmp_path / 'a' / 'sweep.csv').read_text() == (tmp_path / 'b' / 'sweep.csv').read_text()
+    line = runs[0].stdout.splitlines()[0]
+    assert 'time to engage median' in line and 'Eq. 12-13' not in line, line
+    const = subprocess.run([EXE, 'sweep', '--samples', '2', '--out', str(tmp_path / 'c')],
+                           capture_output=True, text=True, cwd=os.path.dirname(CONFIG))
+    assert const.returncode == 0 and 'Eq. 12-13' in const.stdout, const.stderr
