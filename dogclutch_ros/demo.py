@@ -17,6 +17,7 @@ from . import interface as ifc, replay, report
 from .bag import BagError
 from .bag_read import BagReader
 from .core.control import MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS, ShiftLaw
+from .core.param_file import node_values
 from .core.params import (check_value, file_values, from_values, load_file, NODE_SPEC,
                           ParameterError)
 
@@ -62,7 +63,7 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     if real_time_factor is not None:
         check_value('real_time_factor', real_time_factor, NODE_SPEC)
     if mode in SHIFT_MODES:             # the law's own refusals, before any process starts
-        cvals = file_values(params, '/controller_node')
+        cvals = node_values(params, '/controller_node')
         cfg = shift_config({s.name: cvals[s.name] for s in SHIFT_SPECS if s.name in cvals})
         ShiftLaw(mode, plant_of(p, 1.0 / file_values(params).get('rate_hz', 1000.0)), cfg)
     if os.path.lexists(bag):
@@ -159,9 +160,25 @@ def run_pair(sim_args, ctl_args, timeout):
     return None, 0
 
 
-def namespace():
-    """Return the namespace of this run's two nodes: ``/dogclutch_<pid>``, unique on the host."""
-    return f'/dogclutch_{os.getpid()}'
+def _values(params, fqn):
+    try:
+        return node_values(params, fqn)
+    except ParameterError:
+        return None
+
+
+def namespace(params):
+    """
+    Return the namespace of this run's two nodes: ``/dogclutch_<pid>``, unique on the host.
+
+    '' (the global one) when the file gives a node in it other values than at the top level
+    (a section ``/sim_node:`` rather than ``/**:``), so that the nodes run what it says.
+    """
+    ns = f'/dogclutch_{os.getpid()}'
+    for node in ('sim_node', 'controller_node'):
+        if _values(params, f'{ns}/{node}') != _values(params, f'/{node}'):
+            return ''
+    return ns
 
 
 def main(args):
@@ -172,10 +189,16 @@ def main(args):
     p, sim_args, ctl_args = prepare(params, bag, args.mode, args.lockstep,
                                     args.real_time_factor)
     # the pair's own namespace: two demos in one ROS domain do not take each other's nodes
-    ns = namespace()
-    print(f'dogclutch: sim_node and controller_node in namespace {ns} '
-          f'(ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID", "0")})', flush=True)
-    remap = ['-r', f'__ns:={ns}']
+    ns = namespace(params)
+    domain = f'ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID", "0")}'
+    if ns:
+        print(f'dogclutch: sim_node and controller_node in namespace {ns} ({domain})',
+              flush=True)
+    else:
+        print(f'dogclutch: sim_node and controller_node in the global namespace ({domain}): '
+              f'{os.path.basename(params)} names them there (use /** sections for a namespace '
+              'of their own)', flush=True)
+    remap = ['-r', f'__ns:={ns}'] if ns else []
     failed, code = run_pair([*sim_args, *remap], [*ctl_args, *remap], args.timeout)
     if failed is not None:
         discard(bag)

@@ -94,3 +94,29 @@ def test_two_demos_at_once_in_one_domain_each_give_the_summary_of_one_alone(tmp_
         out, err = p.communicate(timeout=150)
         assert p.returncode == 0 and 'error' not in err, out + err
         assert summary(tmp_path / k, out) == alone[k]
+
+
+def test_the_namespace_is_the_run_s_unless_the_file_names_the_nodes_at_the_top(tmp_path):
+    from dogclutch_ros import demo as dm
+    assert dm.namespace(DEFAULT) == f'/dogclutch_{os.getpid()}'
+    exact = tmp_path / 'exact.yaml'
+    with open(DEFAULT) as f:
+        exact.write_text(f.read().replace('/**:', '/sim_node:', 1))
+    assert dm.namespace(str(exact)) == ''        # a namespace would lose /sim_node's values
+
+
+def test_a_failed_run_keeps_a_bag_with_data_and_removes_the_rest(tmp_path):
+    from dogclutch_ros import demo as dm, interface as ifc, rig
+    from dogclutch_ros.bag import BagWriter
+    from conftest import case_params
+    full = rig.write_synthetic(str(tmp_path / 'full'), case_params('case2'), 0.02)
+    empty = BagWriter(str(tmp_path / 'empty'))
+    empty.add_topic('/actuator_force', ifc.ACTUATOR_FORCE.type_name,
+                    ifc.ACTUATOR_FORCE.qos.rosbag2())
+    empty.close()
+    for bag in (full, empty.path):
+        with open(bag + '.controller.yaml', 'w') as f:
+            f.write('x')
+        dm.discard(bag)
+        assert not os.path.exists(bag + '.controller.yaml')
+    assert os.path.isdir(full) and not os.path.exists(empty.path)
