@@ -1,0 +1,122 @@
+"""``dogclutch demo`` when a node refuses to run: one line, at once, nothing half-made left."""
+import os
+import subprocess
+import sys
+
+import pytest
+import rosutil
+
+rosutil.isolate()
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+DEFAULT = os.path.join(rosutil.ROOT, 'config', 'default.yaml')
+
+
+def demo(*args, out):
+    """Run ``dogclutch demo ARGS --out OUT`` (a hang fails it); return the CompletedProcess."""
+    return subprocess.run([EXE, 'demo', *args, '--out', str(out), '--timeout', '120'],
+                          capture_output=True, text=True, timeout=100, cwd=rosutil.ROOT)
+
+
+def errors(r):
+    """Return the error lines of a run's output (the nodes' INFO logs are on stderr too)."""
+    return [ln for ln in (r.stdout + r.stderr).splitlines()
+            if ': error:' in ln or '[ERROR]' in ln]
+
+
+def with_lines(tmp_path, text):
+    path = tmp_path / 'p.yaml'
+    with open(DEFAULT) as f:
+        path.write_text(f.read() + text)
+    return str(path)
+
+
+def test_a_controller_refusing_its_parameters_stops_the_demo_at_once(tmp_path):
+    # the controller's own table refuses F (sim_node is running by then, waiting for it)
+    params = with_lines(tmp_path, '/**/controller_node:\n  ros__parameters:\n    F: 1.0e+9\n')
+    r = demo('--lockstep', '--params', params, out=tmp_path / 'out')
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = errors(r)
+    assert len(lines) == 1 and lines[0].startswith('controller_node: error:'), lines
+    assert 'F' in lines[0] and 'no /joint_states' not in r.stderr
+    assert os.listdir(tmp_path / 'out') == []          # neither an empty bag nor the mode file
+
+
+def test_full_shift_with_printed_contact_is_refused_before_any_node(tmp_path):
+    params = with_lines(tmp_path, '')
+    with open(params) as f:
+        text = f.read().replace('contact: unilateral', 'contact: printed')
+    with open(params, 'w') as f:
+        f.write(text)
+    r = demo('--lockstep', '--mode', 'full_shift', '--params', params, out=tmp_path / 'out')
+    assert r.returncode == 2
+    lines = errors(r)
+    assert len(lines) == 1 and "needs 'contact' unilateral" in lines[0], lines
+    assert not os.path.exists(tmp_path / 'out') or os.listdir(tmp_path / 'out') == []
+
+
+@pytest.mark.parametrize('rtf', ['-1', 'nan'])
+def test_a_bad_real_time_factor_is_one_line_and_leaves_nothing(tmp_path, rtf):
+    r = demo(f'--real-time-factor={rtf}', out=tmp_path / 'out')
+    assert r.returncode == 2
+    lines = errors(r)
+    assert len(lines) == 1 and 'real_time_factor' in lines[0], lines
+    assert r.stdout == '' and not os.path.exists(tmp_path / 'out')
+
+
+def summary(out, text):
+    """Return the summary lines of a demo's stdout, its paths and namespace line left out."""
+    lines = [ln for ln in text.splitlines() if not ln.startswith('dogclutch: ')
+             and str(out) not in ln]
+    assert any('engaged at' in ln for ln in lines), text
+    return lines
+
+
+def test_two_demos_at_once_in_one_domain_each_give_the_summary_of_one_alone(tmp_path):
+    # two laws on the plant of one file: the wrong plant's states would change either run
+    runs = {'a': 'synchronized', 'b': 'speed_sync'}
+
+    def cmd(k):
+        return [EXE, 'demo', '--lockstep', '--mode', runs[k], '--real-time-factor', '0',
+                '--timeout', '120', '--out', str(tmp_path / k)]
+
+    alone = {}
+    for k in runs:
+        r = subprocess.run(cmd(k), capture_output=True, text=True, timeout=150,
+                           cwd=rosutil.ROOT)
+        assert r.returncode == 0, r.stdout + r.stderr
+        ns = [ln for ln in r.stdout.splitlines() if 'in namespace /dogclutch_' in ln]
+        assert len(ns) == 1 and r.stdout.startswith(ns[0]), r.stdout
+        alone[k] = summary(tmp_path / k, r.stdout)
+        os.rename(tmp_path / k, tmp_path / f'{k}-alone')
+    both = {k: subprocess.Popen(cmd(k), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, cwd=rosutil.ROOT) for k in runs}
+    for k, p in both.items():
+        out, err = p.communicate(timeout=150)
+        assert p.returncode == 0 and 'error' not in err, out + err
+        assert summary(tmp_path / k, out) == alone[k]
+
+
+def test_the_namespace_is_the_run_s_unless_the_file_names_the_nodes_at_the_top(tmp_path):
+    from dogclutch_ros import demo as dm
+    assert dm.namespace(DEFAULT) == f'/dogclutch_{os.getpid()}'
+    exact = tmp_path / 'exact.yaml'
+    with open(DEFAULT) as f:
+        exact.write_text(f.read().replace('/**:', '/sim_node:', 1))
+    assert dm.namespace(str(exact)) == ''        # a namespace would lose /sim_node's values
+
+
+def test_a_failed_run_keeps_a_bag_with_data_and_removes_the_rest(tmp_path):
+    from dogclutch_ros import demo as dm, interface as ifc, rig
+    from dogclutch_ros.bag import BagWriter
+    from conftest import case_params
+    full = rig.write_synthetic(str(tmp_path / 'full'), case_params('case2'), 0.02)
+    empty = BagWriter(str(tmp_path / 'empty'))
+    empty.add_topic('/actuator_force', ifc.ACTUATOR_FORCE.type_name,
+                    ifc.ACTUATOR_FORCE.qos.rosbag2())
+    empty.close()
+    for bag in (full, empty.path):
+        with open(bag + '.controller.yaml', 'w') as f:
+            f.write('x')
+        dm.discard(bag)
+        assert not os.path.exists(bag + '.controller.yaml')
+    assert os.path.isdir(full) and not os.path.exists(empty.path)
