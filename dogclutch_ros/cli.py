@@ -222,6 +222,9 @@ def main(argv=None):
                 'bag-repair': bag_repair}[args.cmd](args)
     except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)
+    except KeyboardInterrupt:
+        print('dogclutch: interrupted', file=sys.stderr)
+        return 130
 
 
 if __name__ == '__main__':

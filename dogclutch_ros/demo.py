@@ -123,11 +123,18 @@ def discard(bag):
 
 
 def _stop(proc):
+    """SIGINT ``proc`` and wait up to 30 s (a second Ctrl-C does not cut sim_node's bag)."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(30)
-        except subprocess.TimeoutExpired:
+        end = time.monotonic() + 30.0
+        while proc.poll() is None and time.monotonic() < end:
+            try:
+                proc.wait(max(0.0, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                break
+            except KeyboardInterrupt:
+                continue
+        if proc.poll() is None:
             proc.kill()
             proc.wait()
     return proc.returncode
@@ -199,7 +206,14 @@ def main(args):
               f'{os.path.basename(params)} names them there (use /** sections for a namespace '
               'of their own)', flush=True)
     remap = ['-r', f'__ns:={ns}'] if ns else []
-    failed, code = run_pair([*sim_args, *remap], [*ctl_args, *remap], args.timeout)
+    try:
+        failed, code = run_pair([*sim_args, *remap], [*ctl_args, *remap], args.timeout)
+    except KeyboardInterrupt:                # the nodes got it too, and closed the bag
+        discard(bag)
+        kept = os.path.isdir(bag)
+        print('dogclutch: interrupted' + (f'; the recording so far: {bag}' if kept else ''),
+              file=sys.stderr)
+        return 130
     if failed is not None:
         discard(bag)
         if code != 2:                    # 2: the node printed its own one-line error

@@ -1,5 +1,6 @@
 """``dogclutch demo`` when a node refuses to run: one line, at once, nothing half-made left."""
 import os
+import signal
 import subprocess
 import sys
 
@@ -120,3 +121,36 @@ def test_a_failed_run_keeps_a_bag_with_data_and_removes_the_rest(tmp_path):
         dm.discard(bag)
         assert not os.path.exists(bag + '.controller.yaml')
     assert os.path.isdir(full) and not os.path.exists(empty.path)
+
+
+def test_ctrl_c_ends_the_demo_quietly_and_keeps_the_recording(tmp_path, ros):
+    """A terminal's Ctrl-C reaches the demo and both nodes: no traceback, the bag is kept."""
+    params = with_lines(tmp_path, '/**/controller_node:\n  ros__parameters:\n    F: 0.0\n')
+    with open(params) as f:
+        text = f.read()
+    assert '    t_end: 0.5\n' in text
+    with open(params, 'w') as f:                 # F 0 never engages: on until Ctrl-C
+        f.write(text.replace('    t_end: 0.5\n', '    t_end: 10.0\n'))
+    out = tmp_path / 'out'
+    proc = subprocess.Popen([EXE, 'demo', '--params', params, '--out', str(out), '--timeout',
+                             '120'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=rosutil.ROOT, start_new_session=True)
+    probe = rosutil.Probe(namespace=f'/dogclutch_{proc.pid}')    # the demo's namespace
+    try:
+        # Ctrl-C once the plant has stepped 50 ms
+        rosutil.spin_until(probe.node, lambda: any(
+            rosutil.stamp_s(m.header.stamp) >= 0.05 for m in probe.msgs['joint_states']), 60)
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        probe.destroy()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 130, stdout + stderr
+    assert 'Traceback' not in stderr + stdout, stderr
+    bag = next(d for d in out.glob('run-*') if d.is_dir())
+    assert f'dogclutch: interrupted; the recording so far: {bag}' in stderr, stderr
+    rep = subprocess.run([EXE, 'replay', str(bag)], capture_output=True, text=True,
+                         cwd=rosutil.ROOT)
+    assert rep.returncode == 0, rep.stderr
