@@ -239,6 +239,18 @@ def sliding(p):
     return p.unilateral
 
 
+def _slides(p, xp, *states):
+    """
+    Return whether the sliding sleeve's parts (flank friction, g11) apply to ``states``.
+
+    Those of :func:`sliding`; without flank friction only an engaged sleeve slides, so one
+    state (floats) that is not and does not become engaged skips them: a 1 kHz step in
+    l1-l3 pays nothing for them.  Rows (a batch) take them all.
+    """
+    return sliding(p) and (p.mu_flank > 0.0 or xp is not SCALAR
+                           or any(st.loc == L4 for st in states))
+
+
 def flank_normal(s, p, u, xp=SCALAR):
     """
     Return the normal force N = |T_c| / r [N] between the flanks the sleeve slides along.
@@ -386,7 +398,7 @@ def channels(s, p, u, xp=SCALAR):
                    w(friction, p2, w(flank | l4 | stuck, 0.0, 0.5 * a_rel + 0.0 * dw)),
                    w(friction, kappa, 0.0), w(flank, 1.0, 0.0),
                    w(flank, xi - xi_eq, 0.0), w(flank, dw, 0.0))
-    if sliding(p):
+    if _slides(p, xp, s):
         fr = flank_friction(s, p, xp)
         sx = axial_sign(s, xp)
         slide = fr & (sx != 0.0)
@@ -502,7 +514,7 @@ def witnesses(s, p, u, xp=SCALAR):
                      w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
-    if not sliding(p):
+    if not _slides(p, xp, s):
         return _NONE, up, down, spring, leave, upper, second, _NONE
     fr = flank_friction(s, p, xp)
     l4f = fr & (loc == L4)
@@ -650,7 +662,7 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
               w(g45, w(lead, 4, 5), w(tag == G8, 8, w(tag == G6, 6, w(
                   g7, 7, w(leave_flank, 9, 0))))))))
-    if sliding(p):
+    if _slides(p, xp, s, new):
         # without flank friction only the lock (g10) starts the engaged sleeve's friction
         starts = eng | ((side | g45 | (tag == REL_CONTACT) | ax_release) & (p.mu_flank > 0.0))
         return _axial_jump(s, new, guard, tag, starts, p, u, xp)
