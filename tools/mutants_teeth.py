@@ -6,8 +6,9 @@ Each mutant replaces one line of core/teeth.py, core/automaton.py, core/params.p
 report.py, runs test/test_teeth.py up to its first failure, prints it and restores the file.
 A mutant no test catches prints "survived".
 """
-import subprocess
 import sys
+
+import mutants
 
 T = 'dogclutch_ros/core/teeth.py'
 A = 'dogclutch_ros/core/automaton.py'
@@ -53,31 +54,5 @@ MUTANTS = (
 )
 
 
-def main(names):
-    """Run the mutants named (all if none); return 1 if one survived."""
-    survived = 0
-    for name, path, old, new in MUTANTS:
-        if names and name not in names:
-            continue
-        with open(path, encoding='utf-8') as f:
-            src = f.read()
-        assert old in src, name
-        with open(path, 'w', encoding='utf-8') as f:
-            f.write(src.replace(old, new, 1))
-        try:
-            # -x: the first failing test is enough (a mutant can make the stepping chatter)
-            r = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-x', '-p', 'no:warnings',
-                                '--tb=no', '-rf', 'test/test_teeth.py'],
-                               capture_output=True, text=True, timeout=900)
-        finally:
-            with open(path, 'w', encoding='utf-8') as f:
-                f.write(src)
-        failed = sorted({ln.split('::')[1].split(' ')[0] for ln in r.stdout.splitlines()
-                         if ln.startswith('FAILED')})
-        survived += not failed
-        print(f"{name}: {', '.join(failed) if failed else 'survived'}", flush=True)
-    return 1 if survived else 0
-
-
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(mutants.run(MUTANTS, ['test/test_teeth.py'], sys.argv[1:], first=True))
