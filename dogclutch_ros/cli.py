@@ -213,7 +213,8 @@ def main(argv=None):
         if args.cmd == 'demo':
             from . import demo
             from .controller_node import SPEC as CONTROLLER
-            file_values(args.params, '/controller_node', known=CONTROLLER)   # typos
+            if demo.section_values(args.params, '/controller_node') is not None:   # typos
+                file_values(args.params, '/controller_node', known=CONTROLLER)
             return demo.main(args)
         if args.cmd == 'fit':
             from . import fit

@@ -63,7 +63,7 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     if real_time_factor is not None:
         check_value('real_time_factor', real_time_factor, NODE_SPEC)
     if mode in SHIFT_MODES:             # the law's own refusals, before any process starts
-        cvals = node_values(params, '/controller_node')
+        cvals = section_values(params, '/controller_node') or {}    # none: its defaults
         cfg = shift_config({s.name: cvals[s.name] for s in SHIFT_SPECS if s.name in cvals})
         ShiftLaw(mode, plant_of(p, 1.0 / file_values(params).get('rate_hz', 1000.0)), cfg)
     if os.path.lexists(bag):
@@ -167,7 +167,8 @@ def run_pair(sim_args, ctl_args, timeout):
     return None, 0
 
 
-def _values(params, fqn):
+def section_values(params, fqn):
+    """Values the file ``params`` gives the node ``fqn``; None without a section for it."""
     try:
         return node_values(params, fqn)
     except ParameterError:
@@ -183,7 +184,7 @@ def namespace(params):
     """
     ns = f'/dogclutch_{os.getpid()}'
     for node in ('sim_node', 'controller_node'):
-        if _values(params, f'{ns}/{node}') != _values(params, f'/{node}'):
+        if section_values(params, f'{ns}/{node}') != section_values(params, f'/{node}'):
             return ''
     return ns
 

@@ -154,3 +154,18 @@ def test_ctrl_c_ends_the_demo_quietly_and_keeps_the_recording(tmp_path, ros):
     rep = subprocess.run([EXE, 'replay', str(bag)], capture_output=True, text=True,
                          cwd=rosutil.ROOT)
     assert rep.returncode == 0, rep.stderr
+
+
+@pytest.mark.parametrize('mode', ['constant', 'speed_sync'])
+def test_a_file_without_a_controller_section_runs_the_controller_on_its_defaults(tmp_path,
+                                                                                  mode):
+    """What ``dogclutch fit`` writes (a sim_node: section only) pairs as it is."""
+    from dogclutch_ros.core import from_values, load_file
+    from dogclutch_ros.fit import write_params
+    path = str(tmp_path / 'fitted.yaml')
+    write_params(path, from_values(load_file(DEFAULT)), {'params_si': {}, 'bags': [],
+                                                         'free': {}})
+    r = demo('--lockstep', '--real-time-factor', '0', '--mode', mode, '--params', path,
+             out=tmp_path / 'out')
+    assert r.returncode == 0 and not errors(r), r.stdout + r.stderr
+    assert 'engaged at' in r.stdout
