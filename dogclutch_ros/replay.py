@@ -114,8 +114,8 @@ def load(path, params=None):
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
-            elif params is not None and t == 0.0:
-                _check_start(msg, params, path)
+            elif params is not None and not rows:
+                _check_start(msg, t, params, path, *held(t + 1e-12))
             pending = {'t': t, 'js': msg}
             summ.sample(t)
         else:
@@ -142,25 +142,31 @@ def load(path, params=None):
             'shift_phases_s': phase_times(announced(marks))}, rows, bag
 
 
-def _check_start(js, p, path):
+def _check_start(js, t, p, path, T_s, T_g):
     """
     Refuse a parameter file whose initial conditions are not the recording's first state.
 
-    The figures that need the file (impulses, energy) would be of another run.
+    That state is at ``t`` [s]: 0 in lockstep, else after the first tick, which the file's
+    initial state is stepped over with the recorded force and the torques held then.  The
+    figures that need the file (impulses, energy) would be of another run.
     """
     from . import quality
-    from .core.automaton import initial_state
+    from .core import Simulator
     from .core.params import ParameterError, RPM
-    s0 = quality.sample_of(initial_state(p), p)
+    sim = Simulator(p)
+    if t > 0.0:
+        sim.advance(t, js.effort[I_AXIAL] if js.effort else p.F_act, T_s=T_s, T_g=T_g)
+    s0 = quality.sample_of(sim.state, p)
     x, v = js.position[I_AXIAL], js.velocity[I_AXIAL]
     w_s, w_g = js.velocity[I_SLEEVE], js.velocity[I_GEAR]
-    if abs(x - s0.x) > 1e-9 or abs(v - s0.v) > 1e-9 or abs(w_s - s0.omega_s) > 1e-6 or \
-            abs(w_g - s0.omega_g) > 1e-6:
+    # loose enough for a command's timing in the first tick, far below a wrong file's
+    if abs(x - s0.x) > 1e-6 or abs(v - s0.v) > 1e-4 or abs(w_s - s0.omega_s) > 1e-3 or \
+            abs(w_g - s0.omega_g) > 1e-3:
         def start(x, w_s, w_g):
             return (f'x_s = {x * 1e3:.4g} mm, sleeve {w_s / RPM:.4g} rpm, gear '
                     f'{w_g / RPM:.4g} rpm')
-        raise ParameterError(f'--params does not match {path}: it starts at '
-                             f'{start(x, w_s, w_g)}; the file at '
+        raise ParameterError(f'--params does not match {path}: at {t:g} s it is at '
+                             f'{start(x, w_s, w_g)}; the file gives '
                              f'{start(s0.x, s0.omega_s, s0.omega_g)}')
 
 

@@ -157,8 +157,7 @@ def test_ctrl_c_ends_the_demo_quietly_and_keeps_the_recording(tmp_path, ros):
 
 
 @pytest.mark.parametrize('mode', ['constant', 'speed_sync'])
-def test_a_file_without_a_controller_section_runs_the_controller_on_its_defaults(tmp_path,
-                                                                                  mode):
+def test_a_file_without_a_controller_section_runs_its_defaults(tmp_path, mode):
     """What ``dogclutch fit`` writes (a sim_node: section only) pairs as it is."""
     from dogclutch_ros.core import from_values, load_file
     from dogclutch_ros.fit import write_params

@@ -3,6 +3,8 @@ import json
 import math
 import os
 import signal
+import subprocess
+import sys
 
 from conftest import case_params
 from dogclutch_ros import quality
@@ -14,6 +16,8 @@ import rosutil
 from rosutil import Probe, spin_until, stamp_s
 
 rosutil.isolate()
+DOGCLUTCH = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+CASE2 = os.path.join(rosutil.ROOT, 'config', 'case2.yaml')
 
 
 @pytest.fixture
@@ -70,6 +74,16 @@ def test_case2_engages_as_offline(probe, procs, tmp_path):
     assert [g for _, g in live[1:]] == [t.guard for t in offline]
     for (t_ns, _), tr in zip(live[1:], offline):
         assert abs(t_ns * 1e-9 - tr.t) < 1e-9
+    # replay takes its own file; one of other initial conditions is refused, though the
+    # first state of a run out of lockstep is a tick in
+    ok = subprocess.run([DOGCLUTCH, 'replay', bag, '--params', CASE2], capture_output=True,
+                        text=True)
+    assert ok.returncode == 0, ok.stderr
+    other = tmp_path / 'other.yaml'
+    other.write_text(open(CASE2).read().replace('dw0_rpm:', 'dw0_rpm: 1.0  # was'))
+    bad = subprocess.run([DOGCLUTCH, 'replay', bag, '--params', str(other)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and 'at 0.001 s' in bad.stderr, bad.stderr
 
 
 def test_clock_lockstep_at_rtf_0(probe, procs):
