@@ -22,6 +22,7 @@ from .core.params import (check_value, file_values, from_values, load_file, NODE
                           ParameterError)
 
 POLL = 0.05               # [s] how often the run looks at its two processes
+GRACE = 10.0              # [s] a node gets to end on a Ctrl-C before it is sent another
 
 
 def _exe(name):
@@ -122,18 +123,21 @@ def discard(bag):
         shutil.rmtree(bag)
 
 
+def _wait(proc, seconds):
+    """Wait up to ``seconds`` for ``proc`` to end (another Ctrl-C does not cut it short)."""
+    end = time.monotonic() + seconds
+    while proc.poll() is None and time.monotonic() < end:
+        try:
+            proc.wait(max(0.0, end - time.monotonic()))
+        except (subprocess.TimeoutExpired, KeyboardInterrupt):
+            pass
+
+
 def _stop(proc):
-    """SIGINT ``proc`` and wait up to 30 s (a second Ctrl-C does not cut sim_node's bag)."""
+    """SIGINT ``proc`` if it runs and wait up to 30 s for it; then kill it."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
-        end = time.monotonic() + 30.0
-        while proc.poll() is None and time.monotonic() < end:
-            try:
-                proc.wait(max(0.0, end - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                break
-            except KeyboardInterrupt:
-                continue
+        _wait(proc, 30.0)
         if proc.poll() is None:
             proc.kill()
             proc.wait()
@@ -158,6 +162,12 @@ def run_pair(sim_args, ctl_args, timeout):
                 _stop(sim)
                 break
             time.sleep(POLL)
+    except KeyboardInterrupt:
+        # a terminal's Ctrl-C reached the nodes too: a second SIGINT could cut sim_node's
+        # bag mid-write, so they get a moment to end on the first
+        for proc in procs.values():
+            _wait(proc, GRACE)
+        raise
     finally:
         for proc in procs.values():
             _stop(proc)

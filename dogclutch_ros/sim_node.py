@@ -392,7 +392,7 @@ class SimNode(Node):
         from . import replay
         try:
             summ = replay.load(path, self.p)[0]
-        except BagError as e:                    # a damaged recording: no figures of it
+        except (BagError, ParameterError) as e:  # damaged, or not this run's start
             self.get_logger().error(f'no shift-quality figures in summary.json: {e}')
             return {'figures': None, 'shift_phases_s': {}}
         return {k: summ[k] for k in ('figures', 'shift_phases_s')}
