@@ -264,7 +264,11 @@ class ControllerNode(Node):
     def _answer(self, s):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
         names, efforts = self._command(s)
-        self.pub.publish(JointState(header=s.header, name=names, effort=efforts))
+        # 'done' on the command too: sim_node stops on it in the lockstep stream itself,
+        # which DDS does not order with shift_phase
+        done = self.shift and self._reported
+        head = Header(stamp=s.header.stamp, frame_id='done' if done else '')
+        self.pub.publish(JointState(header=head, name=names, effort=efforts))
 
 
 def _header(t, name):

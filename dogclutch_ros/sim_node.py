@@ -176,6 +176,8 @@ class SimNode(Node):
         if not answers:                  # a late or repeated answer: not this tick's input
             return
         self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
+        if msg.header.frame_id == 'done':            # the shift law's, in lockstep order
+            self._law_done = st.sec + st.nanosec * 1e-9
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
@@ -185,7 +187,10 @@ class SimNode(Node):
         """shift_phase: recorded; with exit_on_engaged the run ends at the law's 'done'."""
         self.out.record(ifc.SHIFT_PHASE, msg, self.sim.state.t)
         st = msg.stamp
-        self._law_done = st.sec + st.nanosec * 1e-9 if msg.frame_id == 'done' else math.inf
+        if msg.frame_id == 'done':
+            self._law_done = st.sec + st.nanosec * 1e-9
+        elif self._law_done is None:                 # a law runs: engaged waits for 'done'
+            self._law_done = math.inf
         if self._exit_now(self.sim.state, False) and not self.done.done():
             self.done.set_result(True)
 
