@@ -257,18 +257,27 @@ class ControllerNode(Node):
             return
         names, efforts = self._command(self.state)
         if self.shift:
-            self.pub.publish(JointState(header=self.state.header, name=names, effort=efforts))
+            self.pub.publish(JointState(header=self._stamped(self.state), name=names,
+                                        effort=efforts))
         else:
             self.pub.publish(Float64(data=efforts[0]))
 
     def _answer(self, s):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
         names, efforts = self._command(s)
-        # 'done' on the command too: sim_node stops on it in the lockstep stream itself,
-        # which DDS does not order with shift_phase
-        done = self.shift and self._reported
-        head = Header(stamp=s.header.stamp, frame_id='done' if done else '')
-        self.pub.publish(JointState(header=head, name=names, effort=efforts))
+        self.pub.publish(JointState(header=self._stamped(s), name=names, effort=efforts))
+
+    def _stamped(self, s):
+        """
+        Header of the command answering ``s``: its stamp; a shift law's phase as frame_id.
+
+        The phase ('done' once finished) rides on the command itself, so sim_node decides
+        when the run ends from the stream it steps on, which DDS does not order with
+        shift_phase.
+        """
+        phase = ('done' if self._reported else self.law.phases[-1].name) \
+            if self.shift and self.law.phases else ''
+        return Header(stamp=s.header.stamp, frame_id=phase)
 
 
 def _header(t, name):

@@ -78,7 +78,7 @@ class SimNode(Node):
                             (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS)
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
         self._clock_pub = ifc.CLOCK.publisher(self) if self.cfg['publish_clock'] else None
-        self._law_done = None         # a shift law's phases announced: t [s] of its 'done'
+        self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
                       (ifc.JOINT_COMMANDS, self._on_joint_command),
                       (ifc.SHIFT_PHASE, self._on_shift_phase)):
@@ -176,23 +176,17 @@ class SimNode(Node):
         if not answers:                  # a late or repeated answer: not this tick's input
             return
         self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
-        if msg.header.frame_id == 'done':            # the shift law's, in lockstep order
-            self._law_done = st.sec + st.nanosec * 1e-9
+        if msg.header.frame_id:                      # a shift law's phase (controller_node)
+            self._law_done = st.sec + st.nanosec * 1e-9 if msg.header.frame_id == 'done' \
+                else math.inf
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
             self._lockstep()
 
     def _on_shift_phase(self, msg):
-        """shift_phase: recorded; with exit_on_engaged the run ends at the law's 'done'."""
+        """shift_phase: recorded (the run's end follows the phase its commands carry)."""
         self.out.record(ifc.SHIFT_PHASE, msg, self.sim.state.t)
-        st = msg.stamp
-        if msg.frame_id == 'done':
-            self._law_done = st.sec + st.nanosec * 1e-9
-        elif self._law_done is None:                 # a law runs: engaged waits for 'done'
-            self._law_done = math.inf
-        if self._exit_now(self.sim.state, False) and not self.done.done():
-            self.done.set_result(True)
 
     def _exit_now(self, s, engaged):
         """
