@@ -40,6 +40,7 @@ from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
+NO_FIGURES = {'figures': None, 'shift_phases_s': {}}     # summary.json without a read-back
 
 
 def _stamp(t):
@@ -382,18 +383,18 @@ class SimNode(Node):
         """Return the figures and shift phases of the recording as replay reads them."""
         ticks, most = self._stats['ticks'], self.cfg['figures_max_ticks']
         if ticks == 0:                           # stopped before its first tick: no figures
-            return {'figures': None, 'shift_phases_s': {}}
+            return NO_FIGURES
         if ticks > most:                         # reading it back would hold up the exit
             self.get_logger().info(
                 f'no shift-quality figures in summary.json for {ticks} ticks (more than '
                 f'figures_max_ticks = {most}): dogclutch replay {path} gives them')
-            return {'figures': None, 'shift_phases_s': {}}
+            return NO_FIGURES
         from . import replay
         try:
             summ = replay.load(path, self.p)[0]
         except (BagError, ParameterError) as e:  # damaged, or not this run's start
             self.get_logger().error(f'no shift-quality figures in summary.json: {e}')
-            return {'figures': None, 'shift_phases_s': {}}
+            return NO_FIGURES
         return {k: summ[k] for k in ('figures', 'shift_phases_s')}
 
 
