@@ -231,7 +231,7 @@ class ControllerNode(Node):
     def _command(self, s):
         """``(names, efforts)`` the law gives for the joint_states message ``s``."""
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
-        t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+        t = ifc.seconds(s.header.stamp)
         xi_w = wrap(s.position[I_GEAR] - s.position[I_SLEEVE], self.phi)
         dw = s.velocity[I_GEAR] - s.velocity[I_SLEEVE]
         obs = (t, s.position[I_AXIAL], s.velocity[I_AXIAL], xi_w, dw, self.loc)

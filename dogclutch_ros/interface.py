@@ -129,3 +129,8 @@ PAUSE = Service('pause', 'std_srvs/srv/SetBool')
 AXIAL, SLEEVE, GEAR = 'sleeve_axial', 'sleeve', 'gear'
 JOINTS = (AXIAL, SLEEVE, GEAR)
 I_AXIAL, I_SLEEVE, I_GEAR = range(len(JOINTS))
+
+
+def seconds(stamp):
+    """Time [s] of a header stamp (builtin_interfaces/Time): a tick's simulated time."""
+    return stamp.sec + stamp.nanosec * 1e-9

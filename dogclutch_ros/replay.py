@@ -31,8 +31,12 @@ def load(path, params=None):
     from .core.control import announced, phase_times
     bag = BagReader(path)
     summ = report.StreamSummary()
-    start = None if params is None else quality.sample_of(ha.initial_state(params), params)
-    figures = quality.ShiftQuality(params, start)
+
+    def figures_from_start(params):
+        """Start the figures' stream at ``params``' initial state (None: no file, l1)."""
+        return quality.ShiftQuality(params, None if params is None else
+                                    quality.sample_of(ha.initial_state(params), params))
+    figures = figures_from_start(params)
     events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     pending = None
@@ -83,8 +87,7 @@ def load(path, params=None):
                 figures = quality.ShiftQuality(None, engaged=True)
             else:
                 params = dataclasses.replace(params, start_engaged=True)
-                figures = quality.ShiftQuality(
-                    params, quality.sample_of(ha.initial_state(params), params))
+                figures = figures_from_start(params)
         seen[key] = True
         t = t_ns * 1e-9
         if key in state:
@@ -110,7 +113,7 @@ def load(path, params=None):
             if math.isfinite(T_s) and math.isfinite(T_g):     # sim_node refuses the others
                 torques.append((t, T_s, T_g))
         elif key == ifc.SHIFT_PHASE:
-            marks.append((msg.stamp.sec + msg.stamp.nanosec * 1e-9, msg.frame_id))
+            marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)

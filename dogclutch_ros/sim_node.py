@@ -178,7 +178,7 @@ class SimNode(Node):
             return
         self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
         if msg.header.frame_id:                      # a shift law's phase (controller_node)
-            self._law_done = st.sec + st.nanosec * 1e-9 if msg.header.frame_id == 'done' \
+            self._law_done = ifc.seconds(st) if msg.header.frame_id == 'done' \
                 else math.inf
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
