@@ -127,12 +127,25 @@ class Probe:
                 return kv.value
         return None
 
-    def call(self, srv_type, name, request, proc=None):
+    def call(self, srv_type, name, request, proc=None, tries=3):
+        """
+        Call the service ``name`` and return its response.
+
+        The request is sent again if no response comes in 10 s: under load Fast DDS can
+        match the server to a new client's request before its response reader and then
+        drops the response ("failed to send response (timeout)"); a retry is what a real
+        client does.
+        """
         cli = self.node.create_client(srv_type, name)
         spin_until(self.node, cli.service_is_ready, proc=proc)
-        fut = cli.call_async(request)
-        spin_until(self.node, fut.done, proc=proc)
-        return fut.result()
+        for attempt in range(tries):
+            fut = cli.call_async(request)
+            try:
+                spin_until(self.node, fut.done, timeout=10.0, proc=proc)
+                return fut.result()
+            except AssertionError:
+                if attempt == tries - 1 or (proc is not None and proc.p.poll() is not None):
+                    raise
 
     def destroy(self):
         self.node.destroy_node()
