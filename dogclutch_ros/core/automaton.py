@@ -14,13 +14,15 @@ whether their spring-damper is pressing; see ``docs/model.md`` for the geometry 
 decisions.
 
 Dynamics, witnesses and jumps are written once for one state or a batch of them: ``xp`` is
-:data:`~dogclutch_ros.core.xp.SCALAR` or :data:`~dogclutch_ros.core.xp.ARRAY`.
+:data:`~dogclutch_ros.core.xp.SCALAR` or :data:`~dogclutch_ros.core.xp.ARRAY`.  Those the
+Simulator steps are marked :func:`~dogclutch_ros.core.xp.rule`: their ``.scalar`` is the same
+source compiled for floats.
 """
 import math
 from typing import NamedTuple
 
 from . import teeth
-from .xp import SCALAR
+from .xp import rule, SCALAR
 
 L1, L2, L3, L4 = 1, 2, 3, 4
 LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged'}
@@ -124,6 +126,7 @@ def sleeve_gear(s, p):
             s.th_c + p.J_s / J * s.xi, s.w_c + p.J_s / J * s.dw)
 
 
+@rule
 def wrap(xi, phi, xp=SCALAR):
     """``xi'+`` in [0, phi) [rad] (Eq. 4-5)."""
     w = xi % phi
@@ -139,11 +142,13 @@ def stage(s, p):
     return 2 if s.x < p.x0 + p.x_fed else 3
 
 
+@rule
 def stop_level(s, p, xp=SCALAR):
     """Level [m] of the axial contact that can press in this state (face x0 or end stop)."""
     return xp.where(s.loc == L2, p.x0, xp.where(s.x < p.x0, p.x_s_i, p.x_f))
 
 
+@rule
 def stop_sign(s, p, xp=SCALAR):
     """+1 where pressing means x above the level (face, front stop), -1 at the back stop."""
     return xp.where((s.loc == L2) | xp.not_(s.x < p.x0), 1.0, -1.0)
@@ -181,6 +186,7 @@ def normal_force(s, p, F):
     return N if (s.loc == L2 and s.ax_on) else 0.0
 
 
+@rule
 def holds(s, p, u, xp=SCALAR):
     """Face friction can hold the relative torque J_red a_rel at rest (|.| <= mu r N)."""
     a_rel = u.a_rel
@@ -189,6 +195,7 @@ def holds(s, p, u, xp=SCALAR):
     return abs(p.J_red * a_rel) <= p.mu * p.r * xp.maximum(N, 0.0)
 
 
+@rule
 def rest_side(s, p, u, xp=SCALAR):
     """On a pressing face with dw = 0: 0 where the friction holds, else the slip direction."""
     a_rel = u.a_rel
@@ -213,6 +220,7 @@ def settle(s, p, u):
     return s
 
 
+@rule
 def flank_friction(s, p, xp=SCALAR):
     """
     Where flank friction acts on the sleeve: the flank spring presses (l3) or engaged (l4).
@@ -251,6 +259,7 @@ def _slides(p, xp, *states):
                            or any(st.loc == L4 for st in states))
 
 
+@rule
 def flank_normal(s, p, u, xp=SCALAR):
     """
     Return the normal force N = |T_c| / r [N] between the flanks the sleeve slides along.
@@ -264,11 +273,13 @@ def flank_normal(s, p, u, xp=SCALAR):
                     xp.where(s.loc == L4, abs(p.J_red * u.a_rel) / p.r, 0.0))
 
 
+@rule
 def axial_sign(s, xp=SCALAR):
     """Direction of axial sliding under flank friction: sign(v), at v = 0 the kept ``sx``."""
     return xp.where(s.v != 0.0, xp.copysign(1.0, s.v), 1.0 * s.sx)
 
 
+@rule
 def axial_rest(s, p, u, xp=SCALAR):
     """
     At v = 0 under flank friction: 0 where it holds (|F_act| <= mu_flank N), else sign(F_act).
@@ -284,6 +295,7 @@ def axial_rest(s, p, u, xp=SCALAR):
     return xp.where((s.loc == L4) & (s.x >= p.x_f) & (slip > 0), 0, slip)
 
 
+@rule
 def slip_sign(s, p, u, xp=SCALAR):
     """
     Return the direction of face sliding (+1, -1, or 0: stuck).
@@ -357,6 +369,7 @@ class Relative(NamedTuple):
     fd0: float
 
 
+@rule
 def channels(s, p, u, xp=SCALAR):
     """
     Exact trajectories of both channels from ``s`` with the inputs ``u`` held.
@@ -440,6 +453,7 @@ class Witness(NamedTuple):
     tag: object
 
 
+@rule
 def witnesses(s, p, u, xp=SCALAR):
     """
     Armed witnesses of ``s``: eight :class:`Witness`, one per slot (``SLOT_CHANNEL``).
@@ -586,6 +600,7 @@ def engaged_now(s, p):
 CORNER = 1e-11     # rad: xi'+ this close to a tooth corner is at the corner
 
 
+@rule
 def on_tooth(xw, dw, p, xp=SCALAR):
     """
     Eq. 17: a gear tooth under the sleeve's at ``xi'+`` [rad].
@@ -599,6 +614,7 @@ def on_tooth(xw, dw, p, xp=SCALAR):
             | (xp.not_(at_lo | at_hi) & (xw > p.Phi_b)))
 
 
+@rule
 def jump(s, w_hit, p, u, xp=SCALAR):
     """
     Jump of the witness ``w_hit`` that fired at ``s``: ``(state, guard or 0)``.
@@ -669,6 +685,7 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     return new, guard
 
 
+@rule
 def _axial_jump(s, new, guard, tag, starts, p, u, xp):
     """
     Flank friction's part of a jump: the sleeve sticks (AX_STICK) or slips (AX_SLIP).

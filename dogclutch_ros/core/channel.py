@@ -19,19 +19,16 @@ bracketed, and refined to :data:`T_TOL`.
 
 The rules of that search (the start rule, the polynomial's up-crossing, the horizon,
 Illinois refinement, the nudge past a root) are the module's functions, written once with
-``xp`` (:func:`rule`): :mod:`~dogclutch_ros.core.batch_events` runs them on numpy rows,
-:class:`Channel` on floats.
+``xp`` (:func:`~dogclutch_ros.core.xp.rule`): :mod:`~dogclutch_ros.core.batch_events` runs
+them on numpy rows, :class:`Channel` on floats.
 """
-import ast
-import inspect
 import math
-import textwrap
 from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
 
-from .xp import ARRAY, SCALAR
+from .xp import ARRAY, rule, SCALAR
 
 T_TOL = 1e-14      # s, width of the bracket an event time is refined to (needed: 1e-9)
 _REL_ZERO = 1e-12  # a witness this close to zero at t = 0 is on its boundary,
@@ -46,64 +43,10 @@ _REFINE_MOST = 200             # Illinois steps at most (some 20 reach T_TOL)
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
 
-# The event rules (:func:`rule`) are written once with ``xp``; the batch evaluates them on
-# numpy rows (EV_ARRAY: xp.ARRAY and the operations more they need), the Simulator on
-# Python floats through the same source compiled for floats (``.scalar``).
+# The event rules (:func:`~dogclutch_ros.core.xp.rule`) are written once with ``xp``; the
+# batch evaluates them on numpy rows (EV_ARRAY: xp.ARRAY and the operations more they need),
+# the Simulator on Python floats through the same source compiled for floats (``.scalar``).
 EV_ARRAY = SimpleNamespace(**vars(ARRAY), sqrt=np.sqrt, minimum=np.minimum, any=np.any)
-_FLOAT_OPS = {'minimum': 'min', 'maximum': 'max', 'sqrt': 'math.sqrt', 'log': 'math.log',
-              'exp': 'math.exp', 'copysign': 'math.copysign', 'floor': 'math.floor'}
-_RULES = set()
-
-
-class _ForFloats(ast.NodeTransformer):
-    """
-    ``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, the others to math's.
-
-    And a mask's ``&``, ``|`` to ``and``, ``or``: on the rules' bools they are the same, and
-    short-circuit.
-    """
-
-    def visit_BinOp(self, node):
-        self.generic_visit(node)
-        op = {ast.BitAnd: ast.And, ast.BitOr: ast.Or}.get(type(node.op))
-        return node if op is None else ast.BoolOp(op(), [node.left, node.right])
-
-    def visit_Call(self, node):
-        self.generic_visit(node)
-        f = node.func
-        if isinstance(f, ast.Name) and f.id in _RULES:        # a rule calling a rule
-            node.func = ast.Attribute(f, 'scalar', ast.Load())
-            return node
-        if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name)
-                and f.value.id == 'xp'):
-            return node
-        if f.attr == 'where':
-            return ast.IfExp(*node.args)
-        if f.attr == 'any':                      # a float's own truth
-            return node.args[0]
-        if f.attr == 'not_':
-            return ast.UnaryOp(ast.Not(), node.args[0])
-        node.func = ast.parse(_FLOAT_OPS[f.attr], mode='eval').body
-        return node
-
-
-def rule(fn):
-    """
-    Mark ``fn`` an event rule: ``fn(..., xp)`` for rows, ``fn.scalar(..., xp)`` for floats.
-
-    ``fn.scalar`` is fn's own source compiled again with xp's calls replaced by Python's
-    (:class:`_ForFloats`), so the Simulator's 1 kHz steps pay no ``where`` call and take
-    only the branch they need, and both paths run the same rule (its ``xp`` is ignored).
-    """
-    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
-    tree.body[0].decorator_list = []
-    tree = ast.fix_missing_locations(_ForFloats().visit(tree))
-    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
-    _RULES.add(fn.__name__)
-    scope = {}
-    exec(compile(tree, fn.__code__.co_filename, 'exec'), fn.__globals__, scope)
-    fn.scalar = scope[fn.__name__]
-    return fn
 
 
 class ZenoError(RuntimeError):

@@ -1,13 +1,17 @@
 """
 The two kinds of numbers the automaton's definitions are evaluated on.
 
-Guards, jumps and dynamics in :mod:`dogclutch_ros.core.automaton` are written once, with
-``xp.where`` instead of ``if``, so the same expressions serve one engagement (``SCALAR``:
-Python floats, what the node steps at 1 kHz) and a batch of them (``ARRAY``: numpy arrays,
-what a sweep steps).  Only the operations used there are provided.
+Guards, jumps and dynamics in :mod:`dogclutch_ros.core.automaton` and the event rules of
+:mod:`dogclutch_ros.core.channel` are written once, with ``xp.where`` instead of ``if``, so
+the same expressions serve one engagement (``SCALAR``: Python floats, what the node steps at
+1 kHz) and a batch of them (``ARRAY``: numpy arrays, what a sweep steps).  Only the
+operations used there are provided.  :func:`rule` compiles such a definition for floats.
 """
+import ast
+import inspect
 import math
 import operator
+import textwrap
 from types import SimpleNamespace
 
 import numpy as np
@@ -23,3 +27,87 @@ SCALAR = SimpleNamespace(where=_where, copysign=math.copysign, maximum=max, not_
 ARRAY = SimpleNamespace(where=np.where, copysign=np.copysign, maximum=np.maximum,
                         not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot,
                         atan2=np.arctan2, floor=np.floor, log=np.log)
+
+# xp's operations on floats, as :func:`rule` writes them (where, not_, any: by _ForFloats)
+_FLOAT_OPS = {'minimum': 'min', 'maximum': 'max', 'sqrt': 'math.sqrt', 'log': 'math.log',
+              'exp': 'math.exp', 'copysign': 'math.copysign', 'floor': 'math.floor',
+              'cos': 'math.cos', 'sin': 'math.sin', 'hypot': 'math.hypot',
+              'atan2': 'math.atan2'}
+_RULES = set()                   # (module, name) of each rule, so a rule's call finds .scalar
+
+
+class _ForFloats(ast.NodeTransformer):
+    """
+    ``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, the others to math's.
+
+    And a mask's ``&``, ``|`` to ``and``, ``or``: on the definitions' bools they are the
+    same, and short-circuit.  A name bound to ``xp.where`` (``w = xp.where``) is where.
+    """
+
+    def __init__(self, module):
+        self.module = module
+        self.where = set()
+
+    def visit_FunctionDef(self, node):
+        for st in ast.walk(node):                # the names bound to xp.where
+            if isinstance(st, ast.Assign) and len(st.targets) == 1:
+                pairs = ([(st.targets[0], st.value)] if not isinstance(st.value, ast.Tuple)
+                         else zip(getattr(st.targets[0], 'elts', ()), st.value.elts))
+                self.where |= {t.id for t, v in pairs if isinstance(t, ast.Name)
+                               and _is_xp(v, 'where')}
+        self.generic_visit(node)
+        return node
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        op = {ast.BitAnd: ast.And, ast.BitOr: ast.Or}.get(type(node.op))
+        return node if op is None else ast.BoolOp(op(), [node.left, node.right])
+
+    def visit_Call(self, node):
+        self.generic_visit(node)
+        f = node.func
+        if isinstance(f, ast.Name) and f.id in self.where:
+            return ast.IfExp(*node.args)
+        if isinstance(f, ast.Name) and (self.module, f.id) in _RULES:   # a rule calling one
+            node.func = ast.Attribute(f, 'scalar', ast.Load())
+            return node
+        if not _is_xp(f):
+            return node
+        if f.attr == 'where':
+            return ast.IfExp(*node.args)
+        if f.attr == 'any':                      # a float's own truth
+            return node.args[0]
+        if f.attr == 'not_':
+            return ast.UnaryOp(ast.Not(), node.args[0])
+        node.func = ast.parse(_FLOAT_OPS[f.attr], mode='eval').body
+        return node
+
+
+def _is_xp(node, attr=None):
+    """Tell whether ``node`` is ``xp.<attr>`` (any attribute of xp without attr)."""
+    return (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+            and node.value.id == 'xp' and attr in (None, node.attr))
+
+
+def rule(fn):
+    """
+    Mark ``fn`` written with xp: ``fn(..., xp)`` for rows, ``fn.scalar(..., xp)`` for floats.
+
+    ``fn.scalar`` is fn's own source compiled again with xp's calls replaced by Python's
+    (:class:`_ForFloats`), so the Simulator's 1 kHz steps pay no ``where`` call and take
+    only the branch they need, and both paths run the same definition.  Its ``xp`` is used
+    only where it is passed on to a definition that is not a rule (SCALAR there).  The
+    module of ``fn`` imports math.
+    """
+    module = fn.__module__
+    if fn.__globals__.get('math') is not math:
+        raise ImportError(f'{module} must import math for its rules compiled for floats')
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    tree.body[0].decorator_list = []
+    tree = ast.fix_missing_locations(_ForFloats(module).visit(tree))
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    _RULES.add((module, fn.__name__))
+    scope = {}
+    exec(compile(tree, fn.__code__.co_filename, 'exec'), fn.__globals__, scope)
+    fn.scalar = scope[fn.__name__]
+    return fn
