@@ -88,7 +88,7 @@ class Fast:
     """
 
     __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
-                 'h_const', 'C1', 'C2', 'xp', '_zeta')
+                 'h_const', 'C1', 'C2', 'xp', '_zeta', 'at')
 
     def __init__(self, e0, ed0, w, zeta, xp=SCALAR):
         self.xp = xp
@@ -125,22 +125,7 @@ class Fast:
             self.decay = 0.5 * w                 # t e^{-wt} <= 2/(e w) e^{-wt/2}
             self.amp = abs(self.A) + abs(self.B) / w
             self.ampd = w * self.amp + abs(self.B)
-
-    def at(self, t):
-        """Return ``(e(t), e'(t))``."""
-        k, xp = self.kind, self.xp
-        if k == 0:
-            x = xp.exp(-self.sig * t)
-            wt = self.wd * t
-            c = xp.cos(wt)
-            s = xp.sin(wt)
-            return x * (self.A * c + self.B * s), x * (self.C1 * c - self.C2 * s)
-        if k == 1:
-            e1 = self.A * xp.exp(self.s1 * t)
-            e2 = self.B * xp.exp(self.s2 * t)
-            return e1 + e2, self.s1 * e1 + self.s2 * e2
-        x = xp.exp(-self.w * t)
-        return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
+        self.at = _response(self)
 
     def higher(self, e, ed):
         """Return ``(e'', e''')`` from ``(e, e')`` (the oscillator's own equation)."""
@@ -227,23 +212,64 @@ class Fast:
         return out
 
 
+def _response(f):
+    """
+    Return ``at(t)``: ``(e(t), e'(t))`` of the :class:`Fast` ``f``, its coefficients bound.
+
+    Underdamped ``e = e^{-sig t} (A cos + B sin)(wd t)``, overdamped ``A e^{s1 t} + B e^{s2
+    t}``, critical ``(A + B t) e^{-w t}``.  A closure, as the search calls it some 20 times
+    an event: it reads no attribute.
+    """
+    A, B, xp = f.A, f.B, f.xp
+    exp = xp.exp
+    if f.kind == 0:
+        sig, wd, C1, C2, cos, sin = f.sig, f.wd, f.C1, f.C2, xp.cos, xp.sin
+
+        def at(t):
+            x = exp(-sig * t)
+            wt = wd * t
+            c = cos(wt)
+            s = sin(wt)
+            return x * (A * c + B * s), x * (C1 * c - C2 * s)
+    elif f.kind == 1:
+        s1, s2 = f.s1, f.s2
+
+        def at(t):
+            e1 = A * exp(s1 * t)
+            e2 = B * exp(s2 * t)
+            return e1 + e2, s1 * e1 + s2 * e2
+    else:
+        w = f.w
+
+        def at(t):
+            x = exp(-w * t)
+            return (A + B * t) * x, (B - w * (A + B * t)) * x
+    return at
+
+
+def _trajectory(p0, p1, p2, kappa, fast):
+    """Return ``at(t)``: ``(q(t), q'(t))`` of a :class:`Channel` (a closure, as _response)."""
+    if fast is None:
+        def at(t):
+            return p0 + t * (p1 + t * p2), p1 + 2.0 * p2 * t
+        return at
+    e_at = fast.at
+
+    def at(t):
+        e, ed = e_at(t)
+        return p0 + t * (p1 + t * p2) + kappa * e, p1 + 2.0 * p2 * t + kappa * ed
+    return at
+
+
 class Channel:
     """``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` for one coordinate (SI units)."""
 
-    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast', 'budget')
+    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast', 'budget', 'at')
 
     def __init__(self, p0, p1, p2, kappa=0.0, fast=None, budget=None):
         self.p0, self.p1, self.p2, self.kappa, self.fast = p0, p1, p2, kappa, fast
         self.budget = budget if budget is not None else Budget(float('inf'))
-
-    def at(self, t):
-        """Return ``(q(t), q'(t))``."""
-        q = self.p0 + t * (self.p1 + t * self.p2)
-        qd = self.p1 + 2.0 * self.p2 * t
-        if self.fast is None:
-            return q, qd
-        e, ed = self.fast.at(t)
-        return q + self.kappa * e, qd + self.kappa * ed
+        self.at = _trajectory(p0, p1, p2, kappa, fast)
 
     def derivs(self, t=0.0):
         """Return the second and third derivatives of q at t (they decide a zero witness)."""
@@ -322,29 +348,30 @@ class Channel:
         fast = self.fast
         t_h = _horizon(fast, G, gf, T, None)
         g = self._g(a, b, c)
-        kap = self.kappa
-        spend = self.budget.spend
+        G0, G1, G2 = G
+        kap, e_at, spend = self.kappa, fast.at, self.budget.spend
 
-        def parts(t):                            # polynomial and transient part of g
+        def parts(t):                            # (t, polynomial part, transient part) of g
             spend(1)
-            e, ed = fast.at(t)
-            return G[0] + t * (G[1] + t * G[2]), kap * (a * e + b * ed)
+            e, ed = e_at(t)
+            return t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed)
 
         stop = min(t_h, lim)
-        cut = -G[1] / (2.0 * G[2]) if G[2] != 0.0 else 0.0   # where the polynomial turns
         armed = g0 < 0.0
-        prev = (0.0,) + parts(0.0)
-        ph, h = fast.grid(a, b, (G[1] == 0.0) & (G[2] == 0.0))
-        k = 0
-        while prev[0] < stop:
-            t = min(ph + k * h, stop)
-            k += 1
-            for tc in ((cut, t) if prev[0] < cut < t else (t,)):
-                nxt = (tc,) + parts(tc)
-                hit, armed = _piece(parts, g, prev, nxt, armed)
-                if hit is not None:
-                    return hit
-                prev = nxt
+        prev = parts(0.0)
+        if prev[0] < stop:
+            cut = -G1 / (2.0 * G2) if G2 != 0.0 else 0.0     # where the polynomial turns
+            ph, h = fast.grid(a, b, (G1 == 0.0) & (G2 == 0.0))
+            k = 0
+            while prev[0] < stop:
+                t = min(ph + k * h, stop)
+                k += 1
+                for tc in ((cut, t) if prev[0] < cut < t else (t,)):
+                    nxt = parts(tc)
+                    hit, armed = _piece(parts, g, prev, nxt, armed)
+                    if hit is not None:
+                        return hit
+                    prev = nxt
         if t_h >= lim:
             return None
         g_h = g(t_h)
@@ -358,8 +385,10 @@ class Channel:
         return _refine(g, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
     def _g(self, a, b, c):
+        at = self.at
+
         def g(t):
-            q, qd = self.at(t)
+            q, qd = at(t)
             return a * q + b * qd - c
         return g
 
@@ -544,9 +573,10 @@ def _piece(parts, g, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
 
-    ``lo``, ``hi`` are ``(t, polynomial part, transient part)``.  Where both parts move the
-    same way g is monotone and its end values decide; where they move apart the bounds of
-    their sum decide, or the piece is halved.  ``armed``: g was < 0 before ``lo``.
+    ``lo``, ``hi`` are ``(t, polynomial part, transient part)``, as ``parts(t)`` returns
+    them.  Where both parts move the same way g is monotone and its end values decide;
+    where they move apart the bounds of their sum decide, or the piece is halved.
+    ``armed``: g was < 0 before ``lo``.
     """
     t0, P0, H0 = lo
     t1, P1, H1 = hi
@@ -562,7 +592,7 @@ def _piece(parts, g, lo, hi, armed, depth=0):
             return _refine(g, t0, g0, t1, g1), armed
         return None, armed or g1 < 0.0 or g0 < 0.0
     tm = 0.5 * (t0 + t1)
-    mid = (tm,) + parts(tm)
+    mid = parts(tm)
     hit, armed = _piece(parts, g, lo, mid, armed, depth + 1)
     if hit is not None:
         return hit, armed
