@@ -3,9 +3,10 @@ Sweep throughput: engagements per second, scalar loop vs batch, on 1 and 2 cores
 
 Run:  bash tools/bench.sh sweep [--samples 25000] [--scalar-samples 1000]
 Case-2-like engagements (case 2 parameters, 150 N, dw0 300-600 rpm) with xi0 stratified over
-one pitch; every engagement is simulated exactly to its outcome.  The batch runs a sweep of
-4 x 25000 = 10^5 engagements; the scalar loop, 40 times slower, a smaller one.  The last
-column is what 10^5 such engagements take.
+one pitch; every engagement is simulated exactly to its outcome (no shift-quality figures:
+those are a tick-by-tick run of each).  The batch runs a sweep of 4 x 25000 = 10^5
+engagements; the scalar loop, 40 times slower, a smaller one.  The last column is what 10^5
+such engagements take.
 """
 import argparse
 import os
@@ -27,6 +28,7 @@ def main():
     args = ap.parse_args()
     p = case_params('case2')
     dws = [300.0, 400.0, 500.0, 600.0]
+    axes = [sweep.Axis('dw0_rpm', tuple(dws)), sweep.Axis('F_act', (150.0,))]
     print(f'case-2-like engagements, {os.cpu_count()} cores')
     print('| engine | workers | engagements | wall [s] | engagements/s | time for 10^5 [s] |')
     print('|---|---|---|---|---|---|')
@@ -34,7 +36,7 @@ def main():
         n = len(dws) * K
         for workers in (1, 2):
             t0 = time.perf_counter()
-            sweep.run(p, dws, [150.0], K, workers=workers, progress=False, engine=engine)
+            sweep.run(p, axes, K, workers=workers, progress=False, engine=engine, figures=False)
             wall = time.perf_counter() - t0
             print(f'| {engine} | {workers} | {n} | {wall:.2f} | {n / wall:,.0f} | '
                   f'{1e5 * wall / n:.0f} |', flush=True)
