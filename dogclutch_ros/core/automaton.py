@@ -15,8 +15,8 @@ decisions.
 
 Dynamics, witnesses and jumps are written once for one state or a batch of them: ``xp`` is
 :data:`~dogclutch_ros.core.xp.SCALAR` or :data:`~dogclutch_ros.core.xp.ARRAY`.  Those the
-Simulator steps are marked :func:`~dogclutch_ros.core.xp.rule`: their ``.scalar`` is the same
-source compiled for floats.
+Simulator steps are marked :func:`~dogclutch_ros.core.xp.rule`: on floats (SCALAR) they run
+the same source compiled for floats.
 """
 import math
 from typing import NamedTuple

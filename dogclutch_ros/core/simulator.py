@@ -124,7 +124,7 @@ class Simulator:
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
             ax, rel, rides = self._channels(s, u)
-            ws = ha.witnesses.scalar(s, p, u)
+            ws = ha.witnesses(s, p, u)
             ws_ax = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 0]
             ws_rel = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 1]
             if rides:
@@ -148,7 +148,7 @@ class Simulator:
             if hit is None:
                 return s, out
             src, before = s.loc, s
-            s, guard = ha.jump.scalar(s, hit, p, u)
+            s, guard = ha.jump(s, hit, p, u)
             if not guard and s == before and t_ev == T:
                 # at the step's end a jump that changes nothing (a stage boundary met
                 # exactly there, its witness at 0) would fire again at once: the next
@@ -175,7 +175,7 @@ class Simulator:
 
         And whether the axial one rides on the flank's transient (flank friction).
         """
-        ax, rel = ha.channels.scalar(s, self.p, u)
+        ax, rel = ha.channels(s, self.p, u)
         fast = Fast(ax.e0, ax.ed0, *self._osc[0]) if ax.kappa else None
         flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget

@@ -8,6 +8,7 @@ the same expressions serve one engagement (``SCALAR``: Python floats, what the n
 operations used there are provided.  :func:`rule` compiles such a definition for floats.
 """
 import ast
+import functools
 import inspect
 import math
 import operator
@@ -91,13 +92,14 @@ def _is_xp(node, attr=None):
 
 def rule(fn):
     """
-    Mark ``fn`` written with xp: ``fn(..., xp)`` for rows, ``fn.scalar(..., xp)`` for floats.
+    Mark ``fn`` written with xp: one definition for rows (arrays) and for floats.
 
     ``fn.scalar`` is fn's own source compiled again with xp's calls replaced by Python's
     (:class:`_ForFloats`), so the Simulator's 1 kHz steps pay no ``where`` call and take
-    only the branch they need, and both paths run the same definition.  Its ``xp`` is used
-    only where it is passed on to a definition that is not a rule (SCALAR there).  The
-    module of ``fn`` imports math.
+    only the branch they need, and both paths run the same definition.  The rule returned
+    runs ``fn.scalar`` where its ``xp`` is SCALAR and fn itself for any other xp.  Inside
+    ``fn.scalar`` xp is only passed on, to definitions that are not rules; ``&`` and ``|``
+    there join bools only (they become ``and``, ``or``).  The module of ``fn`` imports math.
     """
     module = fn.__module__
     if fn.__globals__.get('math') is not math:
@@ -109,5 +111,12 @@ def rule(fn):
     _RULES.add((module, fn.__name__))
     scope = {}
     exec(compile(tree, fn.__code__.co_filename, 'exec'), fn.__globals__, scope)
-    fn.scalar = scope[fn.__name__]
-    return fn
+    scalar = scope[fn.__name__]
+    at = list(inspect.signature(fn).parameters).index('xp')
+
+    @functools.wraps(fn)
+    def by_kind(*args, **kw):
+        xp = args[at] if len(args) > at else kw.get('xp', SCALAR)
+        return (scalar if xp is SCALAR else fn)(*args, **kw)
+    by_kind.scalar = scalar
+    return by_kind
