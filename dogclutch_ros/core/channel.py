@@ -88,7 +88,7 @@ class Fast:
     """
 
     __slots__ = ('kind', 'A', 'B', 's1', 's2', 'sig', 'wd', 'w', 'decay', 'amp', 'ampd', 'h',
-                 'h_const', 'C1', 'C2', 'xp', '_zeta', 'at')
+                 'h_const', 'C1', 'C2', 'xp', '_zeta')
 
     def __init__(self, e0, ed0, w, zeta, xp=SCALAR):
         self.xp = xp
@@ -125,7 +125,22 @@ class Fast:
             self.decay = 0.5 * w                 # t e^{-wt} <= 2/(e w) e^{-wt/2}
             self.amp = abs(self.A) + abs(self.B) / w
             self.ampd = w * self.amp + abs(self.B)
-        self.at = _response(self)
+
+    def at(self, t):
+        """Return ``(e(t), e'(t))``."""
+        k, xp = self.kind, self.xp
+        if k == 0:
+            x = xp.exp(-self.sig * t)
+            wt = self.wd * t
+            c = xp.cos(wt)
+            s = xp.sin(wt)
+            return x * (self.A * c + self.B * s), x * (self.C1 * c - self.C2 * s)
+        if k == 1:
+            e1 = self.A * xp.exp(self.s1 * t)
+            e2 = self.B * xp.exp(self.s2 * t)
+            return e1 + e2, self.s1 * e1 + self.s2 * e2
+        x = xp.exp(-self.w * t)
+        return (self.A + self.B * t) * x, (self.B - self.w * (self.A + self.B * t)) * x
 
     def higher(self, e, ed):
         """Return ``(e'', e''')`` from ``(e, e')`` (the oscillator's own equation)."""
@@ -212,64 +227,23 @@ class Fast:
         return out
 
 
-def _response(f):
-    """
-    Return ``at(t)``: ``(e(t), e'(t))`` of the :class:`Fast` ``f``, its coefficients bound.
-
-    Underdamped ``e = e^{-sig t} (A cos + B sin)(wd t)``, overdamped ``A e^{s1 t} + B e^{s2
-    t}``, critical ``(A + B t) e^{-w t}``.  A closure, as the search calls it some 20 times
-    an event: it reads no attribute.
-    """
-    A, B, xp = f.A, f.B, f.xp
-    exp = xp.exp
-    if f.kind == 0:
-        sig, wd, C1, C2, cos, sin = f.sig, f.wd, f.C1, f.C2, xp.cos, xp.sin
-
-        def at(t):
-            x = exp(-sig * t)
-            wt = wd * t
-            c = cos(wt)
-            s = sin(wt)
-            return x * (A * c + B * s), x * (C1 * c - C2 * s)
-    elif f.kind == 1:
-        s1, s2 = f.s1, f.s2
-
-        def at(t):
-            e1 = A * exp(s1 * t)
-            e2 = B * exp(s2 * t)
-            return e1 + e2, s1 * e1 + s2 * e2
-    else:
-        w = f.w
-
-        def at(t):
-            x = exp(-w * t)
-            return (A + B * t) * x, (B - w * (A + B * t)) * x
-    return at
-
-
-def _trajectory(p0, p1, p2, kappa, fast):
-    """Return ``at(t)``: ``(q(t), q'(t))`` of a :class:`Channel` (a closure, as _response)."""
-    if fast is None:
-        def at(t):
-            return p0 + t * (p1 + t * p2), p1 + 2.0 * p2 * t
-        return at
-    e_at = fast.at
-
-    def at(t):
-        e, ed = e_at(t)
-        return p0 + t * (p1 + t * p2) + kappa * e, p1 + 2.0 * p2 * t + kappa * ed
-    return at
-
-
 class Channel:
     """``q(t) = p0 + p1 t + p2 t^2 + kappa e(t)`` for one coordinate (SI units)."""
 
-    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast', 'budget', 'at')
+    __slots__ = ('p0', 'p1', 'p2', 'kappa', 'fast', 'budget')
 
     def __init__(self, p0, p1, p2, kappa=0.0, fast=None, budget=None):
         self.p0, self.p1, self.p2, self.kappa, self.fast = p0, p1, p2, kappa, fast
         self.budget = budget if budget is not None else Budget(float('inf'))
-        self.at = _trajectory(p0, p1, p2, kappa, fast)
+
+    def at(self, t):
+        """Return ``(q(t), q'(t))``."""
+        q = self.p0 + t * (self.p1 + t * self.p2)
+        qd = self.p1 + 2.0 * self.p2 * t
+        if self.fast is None:
+            return q, qd
+        e, ed = self.fast.at(t)
+        return q + self.kappa * e, qd + self.kappa * ed
 
     def derivs(self, t=0.0):
         """Return the second and third derivatives of q at t (they decide a zero witness)."""
@@ -385,10 +359,8 @@ class Channel:
         return _refine(g, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
     def _g(self, a, b, c):
-        at = self.at
-
         def g(t):
-            q, qd = at(t)
+            q, qd = self.at(t)
             return a * q + b * qd - c
         return g
 
