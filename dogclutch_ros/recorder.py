@@ -74,4 +74,8 @@ def _write_json(path, obj):
             json.dump(obj, f)
         os.replace(tmp, path)
     except OSError as e:                                 # the disk that filled up, say
+        try:
+            os.remove(tmp)                               # no half-written file left behind
+        except OSError:
+            pass
         raise BagError(f'cannot write {path}: {e.strerror}') from None

@@ -121,3 +121,13 @@ def test_no_inodes_leaves_no_directory_and_a_retry_works(procs, small_fs):
     proc = procs(record=str(bag), t_end=0.2, real_time_factor=0.0)
     assert proc.wait(30) == 0, proc.output()
     assert (bag / 'metadata.yaml').exists()
+
+
+def test_a_summary_that_cannot_be_written_leaves_no_part_file(tmp_path):
+    from dogclutch_ros.bag import BagError
+    from dogclutch_ros.recorder import _write_json
+    path = tmp_path / 'summary.json'
+    path.mkdir()                                 # the rename over it fails
+    with pytest.raises(BagError, match='cannot write .*summary.json'):
+        _write_json(str(path), {'engaged': True})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['summary.json']
