@@ -31,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import quality, report
-from .core import batch
+from .core import batch, bevel
 from .core.control import (arrival, free_window, plant_of, shift_config, SHIFT_MODES,
                            SHIFT_SPEC, ShiftLaw)
 from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
@@ -226,9 +226,10 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
     if mode != 'constant':
         return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
-    if engine == 'scalar' or p.start_engaged:
+    if engine == 'scalar' or p.start_engaged or bevel.chamfered(p):
         # the batch ends a member at l4, where an engaged start begins (its pull-out is
-        # the question): such a grid runs on the scalar simulator whatever the engine
+        # the question), and does not step the bevel contact of chamfered tips (l5): such
+        # a grid runs on the scalar simulator whatever the engine
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members)]
     r = batch.run(p, xi0, dw * RPM, F)

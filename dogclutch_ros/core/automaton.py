@@ -19,11 +19,12 @@ Dynamics, witnesses and jumps are written once for one state or a batch of them:
 import math
 from typing import NamedTuple
 
-from . import teeth
+from . import bevel, teeth
 from .xp import SCALAR
 
-L1, L2, L3, L4 = 1, 2, 3, 4
-LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged'}
+L1, L2, L3, L4, L5 = 1, 2, 3, 4, 5
+LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged',
+                  L5: 'bevel contact'}
 
 
 class State(NamedTuple):
@@ -304,6 +305,8 @@ def contact_outputs(s, p, u):
     T_s is the contact torque on the sleeve (the gear gets -T_s): the flank torque in l3,
     the face friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
     """
+    if s.loc == L5:
+        return bevel.contact_outputs(s, p)
     F_c = face_force(s.x, s.v, p) if (s.loc == L2 and s.ax_on) else 0.0
     if s.loc == L3 and s.rel_on:
         T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
@@ -375,6 +378,8 @@ def channels(s, p, u, xp=SCALAR):
     (a_rel - xi''), so x is a parabola plus (mu_flank sx side J_red / (r m)) times the
     flank transient; engaged, N is constant and x a parabola; stuck (sx = 0), x stays.
     """
+    if xp is SCALAR and s.loc == L5:                # chamfered tips (bevel.py)
+        return bevel.channels(s, p, u)
     w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
     F = u.F
     a_rel = u.a_rel
@@ -514,6 +519,10 @@ def witnesses(s, p, u, xp=SCALAR):
                      w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
+    if bevel.chamfered(p):                          # the band, the face's edges, l5
+        up, down, upper, second = bevel.slots(s, p, up, down, upper, second)
+        if s.loc == L5:
+            spring, leave = _NONE, _NONE
     if not _slides(p, xp, s):
         return _NONE, up, down, spring, leave, upper, second, _NONE
     fr = flank_friction(s, p, xp)
@@ -573,9 +582,14 @@ def at_rest(s, p, u, xp=SCALAR):
 
 
 def impacts(src, dst, guard):
-    """``(face, side)``: whether a jump is a face impact (into l2) or a side impact (into l3)."""
-    hit = guard != 0
-    return hit & (dst == L2), hit & (dst == L3) & (src != L3)
+    """
+    ``(face, side)``: whether a jump is a face impact (into l2) or a side impact (into l3).
+
+    A bevel met from free flight (l1 -> l5, chamfered tips) counts as a side impact; passing
+    between a tooth's face, bevel and flank (to or from l5) is not a new impact.
+    """
+    hit = (guard != 0) & (src != L5)
+    return hit & (dst == L2), hit & ((dst == L3) & (src != L3) | (dst == L5) & (src == L1))
 
 
 def engaged_now(s, p):
@@ -614,12 +628,17 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     """
     w, x, dw, loc = xp.where, s.x, s.dw, s.loc
     tag, a, c = w_hit.tag, w_hit.a, w_hit.c
+    if xp is SCALAR and bevel.chamfered(p):        # chamfered tips (bevel.py)
+        meets = bevel.at_x0(s, p) if tag == X0_UP else None
+        if tag >= bevel.BEV_IN_A or (meets is not None and meets != 'face'):
+            return bevel.jump(s, meets if tag == X0_UP else tag, p, u)
     xfed = p.x0 + p.x_fed
     uni = p.unilateral
     engaged = engaged_now(s, p)
     flank = (tag == FLANK_IN) & (x >= p.x0)
     xw = wrap(s.xi, p.phi, xp)
-    tooth = on_tooth(xw, dw, p, xp)
+    # chamfered: at x0 only the face between the bevels is a face impact (bevel.py)
+    tooth = (bevel.at_x0(s, p) == 'face') if bevel.chamfered(p) else on_tooth(xw, dw, p, xp)
     g9 = tag == G9
     face = ((tag == X0_UP) & tooth) | (((flank & (x <= xfed)) | g9) & (not uni))
     side = flank & ((x > xfed) | uni)
@@ -704,6 +723,8 @@ def energy(s, p):
     e = 0.5 * (p.m * s.v ** 2 + p.J_s * w_s ** 2 + (0.0 if p.held else p.J_g * w_g ** 2))
     if s.loc == L4:
         return e
+    if s.loc == L5:
+        return e + bevel.energy(s, p)
     if s.ax_on:
         e += 0.5 * p.k * (s.x - stop_level(s, p)) ** 2
     else:
@@ -736,4 +757,6 @@ def penetration(s, p):
         allow_x = (s.x - p.x0) if s.ax_on else s.d_y
     if s.loc == L3:
         allow_a = abs(s.xi - s.xi_c0) if s.rel_on else s.y_t
+    if bevel.chamfered(p):                   # the bevels cut the tooth's corners
+        return min(depth_x - allow_x, bevel.excess(s, p)), depth_a - allow_a
     return depth_x - allow_x, depth_a - allow_a

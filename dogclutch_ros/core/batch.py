@@ -16,9 +16,11 @@ from typing import NamedTuple
 import numpy as np
 
 from . import automaton as ha
+from . import bevel
 from .automaton import L4
 from .batch_events import next_events
 from .channel import Channel, Fast
+from .param_file import ParameterError
 from .simulator import OUTCOMES, ZenoError
 from .xp import ARRAY
 
@@ -45,6 +47,9 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
     work per pass stays large while the slow members finish (each pass costs ~2 ms of
     Python whatever its width).
     """
+    if bevel.chamfered(p):
+        raise ParameterError(f"parameter 'chamfer_depth' = {p.chamfer_depth:g} m: the batch "
+                             'does not step the bevel contact (l5); use the scalar engine')
     xi0, dw0, F = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(xi0, dw0, F))
     n = xi0.size
     t_end = p.t_end if t_end is None else t_end

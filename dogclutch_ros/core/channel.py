@@ -440,6 +440,20 @@ class Channel:
         return best
 
 
+def combine(ca, A, cb, B):
+    """
+    Return the Channel ``ca A + cb B`` of two channels sharing one transient (or none).
+
+    A witness on a line of the plane (x_s, xi) (chamfered tips, core/bevel.py) is then a
+    witness of one Channel, found by the one event finder with all its guarantees.
+    """
+    fa, fb = (A.fast if A.kappa else None), (B.fast if B.kappa else None)
+    if fa is not None and fb is not None and fa is not fb:
+        raise ValueError('channels with two different transients do not combine')
+    return Channel(ca * A.p0 + cb * B.p0, ca * A.p1 + cb * B.p1, ca * A.p2 + cb * B.p2,
+                   ca * A.kappa + cb * B.kappa, fa if fa is not None else fb, A.budget)
+
+
 def witness_parts(a, b, c, ch):
     """
     Split ``g = a q + b q' - c`` on channel ``ch``: ``((G0, G1, G2), gf, matters)``.

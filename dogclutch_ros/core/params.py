@@ -81,6 +81,15 @@ SPECS = (
        'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
        'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
        'T / r tan(beta + atan(mu_flank)); 0: flat flanks (the paper); unilateral law only'),
+    _s('chamfer_deg', 0.0, 'deg', DEG, 0.0, 80.0, False,
+       'tip bevel angle alpha to the face plane (docs/model.md, decision 11): a sleeve tooth '
+       'meeting the bevel is an inclined contact (l5) that turns an axial hit partly into '
+       'rotation and pushes a sleeve back out at high mismatch; > 0 with chamfer_depth > 0, '
+       '0 with chamfer_depth = 0 (flat tips, the paper); unilateral law only'),
+    _s('chamfer_depth', 0.0, 'm', 1, 0.0, 0.1, False,
+       'axial depth c of the tip bevel (decision 11); its tangential width is c / tan(alpha); '
+       'must be below h_t and leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b; needs '
+       'k_t = k r^2 (one tooth, within 1 %) and mu_flank = 0; 0: flat'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -180,6 +189,8 @@ class Params:
     mu: float
     mu_flank: float
     back_taper: float
+    chamfer: float
+    chamfer_depth: float
     F_act: float
     T_s: float
     T_g: float
@@ -301,9 +312,45 @@ def _cross_checks(p):
                              f"'mu_flank' = {p.mu_flank:g} wedge the tapered flank with 'm' = "
                              f'{p.m:g} kg against J_red / r^2 = {p.J_red / p.r ** 2:g} kg: '
                              'friction would lock a slide with an unbounded normal force')
+    _chamfer_checks(p)
     if p.x_s_i >= p.x0:
         raise ParameterError(f"parameter 'x_s_i' = {p.x_s_i:g} m is out of range: "
                              f'must be < x0 = {p.x0:g} m')
+
+
+def _chamfer_checks(p):
+    """Refuse a tip bevel that is not one (angle without depth), too deep or too wide."""
+    a_deg, c = p.chamfer / DEG, p.chamfer_depth
+    if (a_deg > 0.0) != (c > 0.0):
+        raise ParameterError(f"parameters 'chamfer_deg' = {a_deg:g} deg and 'chamfer_depth' = "
+                             f'{c:g} m: a tip bevel needs both > 0 (both 0: flat tips)')
+    if c == 0.0:
+        return
+    if not p.unilateral:
+        raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'contact' = "
+                             'unilateral: the printed law has flat teeth')
+    if p.mu_flank > 0.0:
+        raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'mu_flank' = 0: "
+                             'flank friction on chamfered teeth is not modelled')
+    if c >= p.h_t:
+        raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m is out of range: "
+                             f'must be < h_t = {p.h_t:g} m')
+    if abs(p.k_t - p.k * p.r ** 2) > 0.01 * p.k * p.r ** 2:
+        raise ParameterError(f"parameter 'k_t' = {p.k_t:.7g} N m/rad must be k r^2 = "
+                             f'{p.k * p.r ** 2:.7g} N m/rad (within 1 %) with chamfered tips: '
+                             'face, bevel and flank are one tooth (docs/model.md, decision 11)')
+    width = 2.0 * c / (p.r * math.tan(p.chamfer))
+    if width >= p.phi - p.Phi_b:
+        raise ParameterError(f"parameters 'chamfer_depth' = {c:g} m and 'chamfer_deg' = "
+                             f'{a_deg:g} deg bevel {width / DEG:.4g} deg of a tooth '
+                             f'{(p.phi - p.Phi_b) / DEG:.4g} deg wide (pitch - Phi_b): '
+                             'must leave a face')
+    w = math.sqrt(p.k * (math.cos(p.chamfer) ** 2 / p.m
+                         + math.sin(p.chamfer) ** 2 * p.r ** 2 / p.J_red))
+    if w > OMEGA_MAX:
+        raise ParameterError(f"parameters 'k' = {p.k:g} N/m, 'chamfer_deg' = {a_deg:g} deg, "
+                             f"'m', 'J_s', 'J_g' and 'r' give the bevel contact a natural "
+                             f'frequency of {w:.3g} rad/s: must be <= {OMEGA_MAX:g} rad/s')
 
 
 def defaults():

@@ -9,8 +9,9 @@ import math
 from typing import NamedTuple
 
 from . import automaton as ha
+from . import bevel
 from .automaton import L2, L3, L4, SLOT_CHANNEL
-from .channel import Budget, Channel, Fast, ZenoError
+from .channel import Budget, Channel, combine, Fast, ZenoError
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,12 @@ class Simulator:
     def __init__(self, params, state=None):
         self.p = params
         self._osc = ha.oscillators(params)
+        # chamfered tips: the pressed bevel's oscillator, and its line witnesses (bevel.py)
+        self._osc_b = bevel.oscillator(params) if bevel.chamfered(params) else None
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
+        if self._osc_b is not None:
+            self.tally.time_in[bevel.L5] = 0.0
         self._stage = ha.stage(self.state, params)
         # Of the last advance: its Transitions and StageChanges in the order they happened,
         # and the exact peaks of F_c [N] and |T_c| [N m] (contacts last 0.1 ms, so samples
@@ -137,6 +142,8 @@ class Simulator:
                 h_rel = rel.first_event(ws_rel, T if h_ax.t is None else h_ax.t)
             first = h_rel if h_rel.t is not None and (h_ax.t is None or h_rel.t < h_ax.t) \
                 else h_ax
+            if self._osc_b is not None:
+                first = self._line_event(s, ax, rel, T, first)
             hit = first.w
             t_ev = T if first.t is None else first.t
             self._account(s, ax, rel, t_ev)
@@ -169,6 +176,15 @@ class Simulator:
                 return s, out
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
+    def _line_event(self, s, ax, rel, T, first):
+        """Return the earliest of ``first`` and the bevel's line witnesses (bevel.lines), a Hit."""
+        for ln in bevel.lines(s, self.p):
+            lim = T if first.t is None else first.t
+            h = combine(ln.cx, ax, ln.cxi, rel).first_event([ln.w], lim)
+            if h.t is not None and (first.t is None or h.t < first.t):
+                first = h
+        return first
+
     def _channels(self, s, u):
         """
         Return the automaton's two channels from ``s`` (automaton.channels) as Channels.
@@ -176,7 +192,8 @@ class Simulator:
         And whether the axial one rides on the flank's transient (flank friction).
         """
         ax, rel = ha.channels(s, self.p, u)
-        fast = Fast(ax.e0, ax.ed0, *self._osc[0]) if ax.kappa else None
+        osc = self._osc_b if s.loc == bevel.L5 else self._osc[0]
+        fast = Fast(ax.e0, ax.ed0, *osc) if ax.kappa else None
         flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget
         if rel.kappa_fl:
@@ -200,6 +217,13 @@ class Simulator:
             tq = rel.max_of(*ha.flank_law(p, s.xi_c0, s.side), T)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
+        elif s.loc == bevel.L5 and s.ax_on:
+            cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0)
+            N = combine(cx, ax, cxi, rel).max_of(*law, T)
+            tally.peak_face_force = max(tally.peak_face_force, cx * N)
+            tally.peak_side_torque = max(tally.peak_side_torque, abs(cxi) * N)
+            self.step_peak_F = max(self.step_peak_F, cx * N)
+            self.step_peak_T = max(self.step_peak_T, abs(cxi) * N)
 
     def outputs(self, F_act, T_s=0.0, T_g=0.0):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""

@@ -1,0 +1,336 @@
+"""
+Chamfered tooth tips: the bevel contact l5 (docs/model.md, decision 11).
+
+In the plane ``q = (x_s, r xi)`` [m] a gear tooth is the obstacle ``x_s > x0``, ``xi'+`` in
+``(Phi_b, phi)`` (docs/model.md).  A chamfer cuts both of its corners by a bevel of axial
+depth ``c = chamfer_depth`` [m] at the angle ``alpha = chamfer`` [rad] to the face plane
+(0: the face, 90 deg: the flank); its tangential width is ``c / tan(alpha)``, ``delta = c /
+(r tan(alpha))`` [rad] (:func:`width`).  The bevel of side +1 leads to the flank at the
+gap's edge ``Phi_b`` (``edge`` [rad], unwrapped), side -1 to the one at 0.  Its inward unit
+normal is ``n = (cos alpha, side sin alpha)``, and its depth [m] (> 0 inside the tooth)::
+
+    d_b = cos(alpha) x_s + side sin(alpha) r xi - (cos(alpha) (x0 + c) + side sin(alpha) r edge)
+
+Pressed (l5), one spring-damper ``N = k d_b + d d_b'`` (the face's k and d: the same tooth)
+acts along ``-n`` on the mass matrix ``M = diag(m, J_red / r^2)``, so ``d_b`` is a damped
+oscillator with ``w^2 = k n.M^-1 n`` and both channels are a parabola plus a multiple of its
+one transient (:func:`channels`), the form of :mod:`~dogclutch_ros.core.channel`.  A witness
+on a line is a :class:`Line`: one :class:`~dogclutch_ros.core.channel.Channel` made of the
+two (channel.combine), so the one event finder finds it.
+
+Between the features of a tooth (face, bevel, flank) the contact is with the nearest, in
+energy: the sleeve passes from one to the next where ``sqrt(k_f) d_f`` are equal (face and
+bevel ``sqrt(k)``, flank ``sqrt(k_t) / r`` per metre of ``r (xi - edge)``), so the spring
+energy is continuous there and every switch is passive.  Flat teeth never reach this module.
+"""
+import math
+from typing import NamedTuple
+
+from . import automaton as ha
+
+L5 = 5
+# witness tags of the bevel (automaton.jump hands them here)
+(BEV_IN_A, BEV_IN_B, TO_BEVEL_A, TO_BEVEL_B, BEV_RELEASE, BEV_PRESS, BEV_EXIT, TO_FACE,
+ TO_FLANK) = range(30, 39)
+G12, G13, G14 = 12, 13, 14    # l1 -> l5 bevel met, l5 -> l1 left, over a tooth corner
+
+
+class Line(NamedTuple):
+    """A witness ``w`` (automaton.Witness) on ``q = cx x_s + cxi xi`` [m] (module doc)."""
+
+    cx: float
+    cxi: float
+    w: object
+
+
+def chamfered(p):
+    """Return whether the tips are beveled (chamfer_depth > 0; params checks the rest)."""
+    return p.chamfer_depth > 0.0
+
+
+def width(p):
+    """Angular width delta = c / (r tan(alpha)) [rad] of one bevel."""
+    return p.chamfer_depth / (p.r * math.tan(p.chamfer))
+
+
+def mobility(p):
+    """Return ``n . M^-1 n`` [1/kg] of a bevel (either side)."""
+    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
+    return c * c / p.m + s * s * p.r * p.r / p.J_red
+
+
+def oscillator(p):
+    """``(w, zeta)`` [rad/s, -] of the pressed bevel's depth: ``d_b'' + mob (d d_b' + k d_b)``."""
+    mob = mobility(p)
+    w = math.sqrt(mob * p.k)
+    return w, mob * p.d / (2.0 * w)
+
+
+def _n(p, side):
+    """Coefficients ``(cx, cxi)`` of n . q in (x_s [m], xi [rad]) [-, m]."""
+    return math.cos(p.chamfer), side * math.sin(p.chamfer) * p.r
+
+
+def level(p, side, edge):
+    """Return ``n . q`` [m] on the bevel of ``side`` ending at the flank angle ``edge``."""
+    cx, cxi = _n(p, side)
+    return cx * (p.x0 + p.chamfer_depth) + cxi * edge
+
+
+def depth(s, p, side, edge):
+    """Return the bevel's depth d_b [m] at state s (> 0 inside the tooth)."""
+    cx, cxi = _n(p, side)
+    return cx * s.x + cxi * s.xi - level(p, side, edge)
+
+
+def depth_rate(s, p, side):
+    """Return d_b' [m/s]."""
+    cx, cxi = _n(p, side)
+    return cx * s.v + cxi * s.dw
+
+
+def normal_force(s, p):
+    """Bevel force N = k d_b + d d_b' [N] of the l5 state s (its side and edge)."""
+    return p.k * depth(s, p, s.side, s.xi_c0) + p.d * depth_rate(s, p, s.side)
+
+
+def force_law(p, side, edge):
+    """``(cx, cxi, (a, b, c))``: N as ``a q + b q' - c`` on q = n . q (for peaks)."""
+    cx, cxi = _n(p, side)
+    return cx, cxi, (p.k, p.d, p.k * level(p, side, edge))
+
+
+def _rho(p):
+    """Weight [-] of a flank's depth [m] against a bevel's: sqrt(k_t / k) / r."""
+    return math.sqrt(p.k_t / p.k) / p.r
+
+
+def gap_base(xi, p):
+    """Start [rad, unwrapped] of the gap whose bevels are nearest ``xi`` (in the band)."""
+    xw = ha.wrap(xi, p.phi)
+    return xi - xw + (p.phi if xw > p.Phi_b + 0.5 * (p.phi - p.Phi_b) else 0.0)
+
+
+def tooth_base(xi, p):
+    """Start [rad, unwrapped] of the gap below the tooth ``xi`` is on (l2, as automaton)."""
+    xw = ha.wrap(xi, p.phi)
+    return xi - (xw + p.phi if xw <= 0.5 * p.Phi_b else xw)
+
+
+def at_x0(s, p):
+    """
+    Tell what the sleeve reaching x0 meets: ``'face'``, a bevel (its BEV_IN tag) or None (free).
+
+    Between the bevels it is the face (g1), over them the band (free: the bevel's own line
+    is met later).  Within automaton.CORNER of a face-bevel corner, where no step size can
+    tell the two apart, the directions decide: moving off the bevel's line it is free, else
+    the feature whose depth grows slower (nearer in energy: both have k) takes it.
+    """
+    xw = ha.wrap(s.xi, p.phi)
+    dl = width(p)
+    for side, corner, tag in ((1, p.Phi_b + dl, BEV_IN_A), (-1, p.phi - dl, BEV_IN_B)):
+        if abs(xw - corner) <= ha.CORNER:
+            rate = depth_rate(s, p, side)
+            return None if rate <= 0.0 else ('face' if s.v <= rate else tag)
+    return 'face' if p.Phi_b + dl < xw < p.phi - dl else None
+
+
+def lines(s, p):
+    """
+    Armed :class:`Line` witnesses of state s (module doc); the channels' slots are the rest.
+
+    l1 in the band ``x0 <= x_s < x0 + c``: both bevels of the gap (entering, l1 -> l5); l2:
+    the tooth's two bevels becoming nearer than the face; l3 (front stop not pressing): the
+    flank's bevel becoming nearer; l5: the release or the re-press of its spring, leaving
+    the bevel (its depth back to 0, not pressing) and the face or flank becoming nearer.
+    """
+    W, loc, out = ha.Witness, s.loc, []
+    if loc == ha.L1 and p.x0 <= s.x < p.x0 + p.chamfer_depth:
+        base = gap_base(s.xi, p)
+        for side, edge, tag in ((1, base + p.Phi_b, BEV_IN_A), (-1, base, BEV_IN_B)):
+            cx, cxi = _n(p, side)
+            out.append(Line(cx, cxi, W(1.0, 0.0, level(p, side, edge), tag)))
+    elif loc == ha.L2:
+        base = tooth_base(s.xi, p)
+        for side, edge, tag in ((1, base + p.Phi_b, TO_BEVEL_A), (-1, base + p.phi, TO_BEVEL_B)):
+            cx, cxi = _n(p, side)                   # d_x - d_b
+            out.append(Line(1.0 - cx, -cxi, W(1.0, 0.0, p.x0 - level(p, side, edge), tag)))
+    elif loc == ha.L3 and not s.ax_on:
+        side, edge, rho = s.side, s.xi_c0, _rho(p)
+        cx, cxi = _n(p, side)                       # rho d_f - d_b, d_f = side r (xi - edge)
+        out.append(Line(-cx, side * rho * p.r - cxi,
+                        W(1.0, 0.0, side * rho * p.r * edge - level(p, side, edge),
+                          TO_BEVEL_A if side > 0 else TO_BEVEL_B)))
+    elif loc == L5:
+        side, edge, rho = s.side, s.xi_c0, _rho(p)
+        cx, cxi = _n(p, side)
+        lv = level(p, side, edge)
+        if s.ax_on:
+            out.append(Line(cx, cxi, W(-p.k, -p.d, -p.k * lv, BEV_RELEASE)))
+        else:
+            out.append(Line(cx, cxi, W(1.0, 0.0, lv + s.d_y, BEV_PRESS)))
+            out.append(Line(cx, cxi, W(-1.0, 0.0, -lv, BEV_EXIT)))
+        out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0, TO_FACE)))          # d_b - d_x
+        out.append(Line(cx, cxi - side * rho * p.r,                               # d_b - rho d_f
+                        W(1.0, 0.0, lv - side * rho * p.r * edge, TO_FLANK)))
+    return out
+
+
+def slots(s, p, up, down, upper, second):
+    """
+    Return the automaton's slots as chamfered teeth arm them: ``(up, down, upper, second)``.
+
+    In l1 the band's ends x0 + c (and x0 + x_fed) are stage boundaries, and inside the band
+    the bevels (:func:`lines`) take the flanks' place; on the face (l2) the bevels take g6's;
+    in l5 only the stage boundary x0 + x_fed is armed besides the lines.
+    """
+    W, x = ha.Witness, s.x
+    xfed = p.x0 + p.x_fed
+    if s.loc == ha.L1 and x >= p.x0:
+        lo, hi = sorted((p.x0 + p.chamfer_depth, xfed))
+        above = lo if x < lo else (hi if x < hi else None)
+        below = hi if x >= hi else (lo if x >= lo else p.x0)
+        up = W(1.0, 0.0, above, ha.BOUNDARY) if above is not None else W(1.0, 0.0, 0.0, 0)
+        down = W(-1.0, 0.0, -below, ha.BOUNDARY)
+        if x < p.x0 + p.chamfer_depth:
+            upper, second = upper._replace(tag=0), second._replace(tag=0)
+    elif s.loc == ha.L2:
+        upper = upper._replace(tag=0)
+    elif s.loc == L5:
+        up = W(1.0, 0.0, xfed, ha.BOUNDARY if x < xfed else 0)
+        down = W(-1.0, 0.0, -xfed, ha.BOUNDARY if x >= xfed else 0)
+        upper, second = upper._replace(tag=0), second._replace(tag=0)
+    return up, down, upper, second
+
+
+def channels(s, p, u):
+    """
+    ``(Axial, Relative)`` of an l5 state: pressed, a parabola plus kappa e(t) each.
+
+    With ``g = d_b``, ``mob = n.M^-1 n`` and ``b = n.M^-1 f`` (``f`` the actuator force
+    and the shaft torques): ``g'' + mob d g' + mob k g = b``, ``g = g_eq + e(t)`` with
+    ``g_eq = b / (mob k)``, and ``q = q0 + q0' t + M^-1 f t^2 / 2 - M^-1 n / mob (b t^2 / 2
+    - g + g0 + g0' t)``: x_s's kappa is ``cos(alpha) / (m mob)``, xi's ``side sin(alpha) r /
+    (J_red mob)``.  Not pressed, both are free parabolas (Eq. 22-24).
+    """
+    F, a_rel = u.F, u.a_rel
+    if not s.ax_on:
+        return (ha.Axial(s.x, s.v, 0.5 * F / p.m, 0.0, 0.0, 0.0, 0.0),
+                ha.Relative(s.xi, s.dw, 0.5 * a_rel, 0.0, 0.0, 0.0, 0.0))
+    cx, cxi = _n(p, s.side)
+    mob = mobility(p)
+    b = cx * F / p.m + cxi * a_rel            # n.M^-1 f [m/s^2]: r xi'' = r a_rel free
+    e0 = depth(s, p, s.side, s.xi_c0) - b / (mob * p.k)
+    ed0 = depth_rate(s, p, s.side)
+    kx = cx / (p.m * mob)
+    kxi = cxi / (p.J_red * mob)
+    return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.5 * (F / p.m - kx * b), kx, e0, ed0, 0.0),
+            ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.5 * (a_rel - kxi * b), kxi, 0.0,
+                        0.0, 0.0))
+
+
+def jump(s, tag, p, u):
+    """
+    Jump of a bevel witness ``tag`` at s: ``(state, guard or 0)``.
+
+    A bevel met from free flight starts at zero depth (g12); a switch to the nearer feature
+    (g14) keeps the spring's energy: pressed if it was and the new contact's force is >= 0,
+    else its surface is kept at the depth the sleeve is at (``d_y``, ``y_t``).
+    """
+    if tag in (BEV_IN_A, BEV_IN_B):
+        side = 1 if tag == BEV_IN_A else -1
+        base = gap_base(s.xi, p)
+        edge = base + p.Phi_b if side > 0 else base
+        return s._replace(loc=L5, ax_on=True, rel_on=False, side=side, xi_c0=edge,
+                          d_y=0.0, y_t=0.0), G12
+    if tag == BEV_RELEASE:
+        return s._replace(ax_on=False, d_y=depth(s, p, s.side, s.xi_c0)), 0
+    if tag == BEV_PRESS:
+        return s._replace(ax_on=True), 0
+    if tag == BEV_EXIT:
+        return s._replace(loc=ha.L1, ax_on=False, d_y=0.0), G13
+    # a switch to the nearer feature of the corner (side, edge)
+    if tag in (TO_BEVEL_A, TO_BEVEL_B):
+        side = 1 if tag == TO_BEVEL_A else -1
+        if s.loc == ha.L2:
+            edge = tooth_base(s.xi, p) + (p.Phi_b if side > 0 else p.phi)
+            src, pressed = 'face', s.ax_on
+        else:
+            edge, src, pressed = s.xi_c0, 'flank', s.rel_on
+        to = 'bevel'
+    else:
+        side, edge, src, pressed = s.side, s.xi_c0, 'bevel', s.ax_on
+        to = 'face' if tag == TO_FACE else 'flank'
+    return _enter(s, p, u, _nearest(s, p, side, edge, to, src), side, edge, pressed), G14
+
+
+def _nearest(s, p, side, edge, to, src):
+    """
+    Return the feature of the corner (side, edge) to switch to: ``to``, or one nearer still.
+
+    Nearest in energy (module doc) among those the sleeve is inside of, the one it leaves
+    (``src``) aside: a soft flank pressed deep can have the face nearer than the bevel.
+    """
+    D = {'face': s.x - p.x0, 'bevel': depth(s, p, side, edge),
+         'flank': _rho(p) * side * p.r * (s.xi - edge)}
+    best = to
+    for f in ('face', 'bevel', 'flank'):
+        if f not in (src, best) and 0.0 <= D[f] < D[best]:
+            best = f
+    return best
+
+
+def _enter(s, p, u, feature, side, edge, pressed):
+    """
+    Return the state in contact with ``feature`` of the corner (side, edge) (g14).
+
+    Pressed if it was and the new contact's force is >= 0, else its surface kept at the
+    depth the sleeve is at (``d_y``, ``y_t``): no spring energy appears.
+    """
+    if feature == 'face':
+        on = pressed and ha.face_force(s.x, s.v, p) >= 0.0
+        slip = 0 if s.dw != 0.0 else ha.rest_side(s, p, u)
+        return s._replace(loc=ha.L2, ax_on=on, side=slip, rel_on=False, y_t=0.0,
+                          d_y=0.0 if on else max(0.0, s.x - p.x0))
+    if feature == 'bevel':
+        new = s._replace(loc=L5, side=side, xi_c0=edge, rel_on=False, y_t=0.0)
+        on = pressed and normal_force(new, p) >= 0.0
+        return new._replace(ax_on=on, d_y=0.0 if on else max(0.0, depth(new, p, side, edge)))
+    T = side * ha.side_torque(s.xi, s.dw, edge, p)
+    on = pressed and T >= 0.0
+    return s._replace(loc=ha.L3, side=side, xi_c0=edge, ax_on=False, d_y=0.0, rel_on=on,
+                      y_t=0.0 if on else max(0.0, side * (s.xi - edge)))
+
+
+def energy(s, p):
+    """Spring energy [J] of an l5 state: the pressed bevel's, or its kept surface's."""
+    d = depth(s, p, s.side, s.xi_c0) if s.ax_on else s.d_y
+    return 0.5 * p.k * d * d
+
+
+def excess(s, p):
+    """
+    How far [m] the sleeve is inside the tooth's bevels beyond the active contact.
+
+    ``min`` of both bevels' depths less what the l5 contact allows on its own (its depth
+    while pressed, its kept surface else); with the face and flank depths of
+    automaton.penetration it is inside the tooth only where all are > 0.
+    """
+    xw = ha.wrap(s.xi, p.phi)
+    base = s.xi - xw                              # the tooth is (base + Phi_b, base + phi)
+    out = math.inf
+    for side, edge in ((1, base + p.Phi_b), (-1, base + p.phi)):
+        dep = depth(s, p, side, edge)
+        if s.loc == L5 and s.side == side and abs(s.xi_c0 - edge) < 0.5 * p.phi:
+            dep -= dep if s.ax_on else s.d_y
+        out = min(out, dep)
+    return out
+
+
+def contact_outputs(s, p):
+    """``(F_c, T_c, T_s)`` of l5: N's axial part [N] and its torque [N m] on the relative."""
+    if not s.ax_on:
+        return 0.0, 0.0, 0.0
+    N = normal_force(s, p)
+    cx, cxi = _n(p, s.side)
+    return N * cx, N * cxi, N * cxi

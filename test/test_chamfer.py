@@ -1,0 +1,148 @@
+"""Chamfered tips (issue 14): the bevel contact l5, its guards, invariants and step size."""
+import math
+
+from conftest import case_params
+from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import batch, bevel, ParameterError, Simulator
+from dogclutch_ros.core.params import DEG
+from engagements import draws, TICK
+import numpy as np
+import pytest
+from test_invariants import _same, run_ticked
+
+
+def chamfer_draws(seed, n):
+    """
+    Random engagements (test/engagements.py) with beveled tips, knife-edges among them.
+
+    Angles 10 to 70 deg, depths up to the tooth's face (bevel.width) and below h_t; the
+    corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead.
+    """
+    rng = np.random.default_rng(seed + 9_000)
+    out = []
+    for d in draws(seed, n):
+        p = d.p
+        a = float(rng.uniform(10.0, 70.0)) * DEG
+        c_most = min(0.9 * p.h_t, 0.45 * (p.phi - p.Phi_b) * p.r * math.tan(a))
+        over = {'chamfer': a, 'chamfer_depth': float(rng.uniform(0.02, 1.0)) * c_most,
+                'mu_flank': 0.0, 'k_t': p.k * p.r ** 2}
+        if d.kind == 'corner' and rng.random() < 0.7:
+            gap = p.x0 - p.x_s_i
+            t_arr = math.sqrt(2.0 * gap * p.m / d.u.F)
+            dl = over['chamfer_depth'] / (p.r * math.tan(a))
+            corner = p.Phi_b + dl if rng.random() < 0.5 else p.phi - dl
+            over['xi0'] = (corner - p.dw0 * t_arr) % p.phi
+        q = p.replace(**over)
+        out.append(d._replace(p=q, u=ha.inputs(q, d.u.F, d.u.T_s, d.u.T_g)))
+    return out
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_invariants_over_random_chamfered_engagements(seed):
+    # no interpenetration (bevels included), no energy from nowhere, stops hold: at every
+    # event and tick end of 500 random chamfered engagements per seed
+    bad, met = [], 0
+    for d in chamfer_draws(seed, 500):
+        problems, trs = run_ticked(d)
+        met += any(t.dst == bevel.L5 for t in trs)
+        if problems:
+            bad.append(f'{problems[0]}  ({d.p})')
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
+    assert met > 100                                # the bevel is exercised
+
+
+@pytest.mark.parametrize('seed', range(400, 404))
+def test_step_size_does_not_change_chamfered_transitions(seed):
+    rng = np.random.default_rng(seed)
+    bad = []
+    for d in chamfer_draws(seed, 250):
+        p, u = d.p, d.u
+        t_end = d.ticks * TICK
+        _, ticked = run_ticked(d)
+        one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
+        sim, rand = Simulator(p), []
+        while sim.state.t < t_end:
+            dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
+            rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
+        n = min(len(one), 40)
+        if not (_same(one[:n], ticked[:n]) and _same(one[:n], rand[:n])):
+            bad.append(f'{d.kind}: {[t.guard for t in one][:12]} vs '
+                       f'{[t.guard for t in ticked][:12]} vs {[t.guard for t in rand][:12]}')
+    assert not bad, f'{len(bad)} of 250: ' + '\n'.join(bad[:5])
+
+
+def bevel_start(alpha_deg=45.0, depth=0.001, over_bevel=0.5, **over):
+    """
+    Params (case2.yaml) of a sleeve that reaches x0 at dw = 0 over bevel +1.
+
+    ``over_bevel`` [-] is where across the bevel's width xi'+ lies at x0 (0: the flank's
+    edge Phi_b, 1: the face's); the sleeve starts at x0 - 0.1 mm moving at 0.5 m/s.
+    """
+    p = case_params('case2', chamfer_deg=alpha_deg, chamfer_depth=depth, dw0_rpm=0.0,
+                    v_s0=0.5, x_s_i=0.0099, F_act=0.0, **over)
+    return p.replace(xi0=p.Phi_b + over_bevel * bevel.width(p))
+
+
+@pytest.mark.parametrize('alpha', [15.0, 45.0, 70.0])
+def test_an_axial_hit_on_the_bevel_is_turned_partly_into_rotation(alpha):
+    # the bevel's normal (cos alpha, sin alpha) in (x_s, r xi): the impulse it passes turns
+    # the sleeve tooth towards the gap, J_red dw / r against m dv as tan(alpha)
+    p = bevel_start(alpha)
+    sim = Simulator(p)
+    s0 = sim.state
+    tr = sim.run(0.002, until_done=False)
+    assert [t.guard for t in tr][:2] == [bevel.G12, bevel.G13]     # met, and left
+    out = tr[1].state
+    assert out.dw < 0.0 and out.v < s0.v
+    ratio = (p.J_red * (out.dw - s0.dw) / p.r) / (p.m * (out.v - s0.v))
+    assert ratio == pytest.approx(math.tan(alpha * DEG), rel=1e-9)
+
+
+def test_an_undamped_bevel_hit_keeps_the_energy_a_damped_one_loses_some():
+    for d, kept in ((0.0, True), (3e5, False)):
+        p = bevel_start(45.0, d=d, d_t=d * 0.0473 ** 2)
+        sim = Simulator(p)
+        E0 = ha.energy(sim.state, p)
+        tr = sim.run(0.002, until_done=False)
+        assert [t.guard for t in tr][:2] == [bevel.G12, bevel.G13]
+        for t in tr[:2]:
+            E = ha.energy(t.state, p)
+            assert E <= E0 * (1.0 + 1e-12)
+        E1 = ha.energy(tr[1].state, p)
+        assert (abs(E1 - E0) <= 1e-9 * E0) == kept
+
+
+def test_the_face_between_the_bevels_is_still_a_face():
+    p = bevel_start(45.0, over_bevel=1.5)          # past the bevel, on the face
+    tr = Simulator(p).run(0.002, until_done=False)
+    assert tr[0].guard == 1 and tr[0].dst == ha.L2
+
+
+def test_flat_tips_take_the_flat_path():
+    p = case_params('case2')
+    assert not bevel.chamfered(p) and p.chamfer == p.chamfer_depth == 0.0
+    assert Simulator(p)._osc_b is None
+
+
+@pytest.mark.parametrize('over,why', [
+    ({'chamfer_deg': 30.0}, 'needs both > 0'), ({'chamfer_depth': 0.001}, 'needs both > 0'),
+    ({'chamfer_deg': -1.0, 'chamfer_depth': 0.001}, 'out of range'),
+    ({'chamfer_deg': 81.0, 'chamfer_depth': 0.001}, 'out of range'),
+    ({'chamfer_deg': 45.0, 'chamfer_depth': -0.001}, 'out of range'),
+    ({'chamfer_deg': 45.0, 'chamfer_depth': 0.005}, 'must be < h_t'),
+    ({'chamfer_deg': 10.0, 'chamfer_depth': 0.004}, 'must leave a face'),
+    ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'contact': 'printed'}, 'unilateral'),
+    ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'mu_flank': 0.1}, 'mu_flank'),
+    ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'k_t': 1e6}, 'k r\\^2'),
+    ({'chamfer_deg': 80.0, 'chamfer_depth': 0.001, 'k': 1e11, 'k_t': 1e11 * 0.0473 ** 2,
+      'J_g': 1e-7}, 'natural frequency')])
+def test_the_bevel_is_validated_in_one_line(over, why):
+    with pytest.raises(ParameterError, match=why) as e:
+        case_params('case2', **over)
+    assert '\n' not in str(e.value)
+
+
+def test_the_batch_refuses_chamfered_tips():
+    p = case_params('case2', chamfer_deg=45.0, chamfer_depth=0.001)
+    with pytest.raises(ParameterError, match='scalar engine'):
+        batch.run(p, np.zeros(2), p.dw0, p.F_act)
