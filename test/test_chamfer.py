@@ -146,3 +146,30 @@ def test_the_batch_refuses_chamfered_tips():
     p = case_params('case2', chamfer_deg=45.0, chamfer_depth=0.001)
     with pytest.raises(ParameterError, match='scalar engine'):
         batch.run(p, np.zeros(2), p.dw0, p.F_act)
+
+
+def _ratchet(dw_rpm, samples=4):
+    """config/chamfer.yaml at dw0: (engaged fraction, bevel hits per run) over xi0."""
+    p = case_params('chamfer', dw0_rpm=dw_rpm)
+    engaged = hits = 0
+    for j in range(samples):
+        sim = Simulator(p.replace(xi0=(j + 0.5) * p.phi / samples))
+        tr = sim.run(p.t_end)
+        engaged += sim.outcome() == 'engaged'
+        hits += sum(t.guard == bevel.G12 for t in tr)
+    return engaged / samples, hits / samples
+
+
+def test_the_shipped_config_ratchets_above_150_rpm_and_engages_below():
+    # config/chamfer.yaml and the README: 30 deg bevels 1 mm deep ratchet above 150 rpm
+    # (the sweep's 25 rpm steps: engaged at 150, pushed back out through 0.5 s from 175)
+    for dw in (50.0, 100.0, 150.0):
+        assert _ratchet(dw)[0] == 1.0, dw
+    for dw in (175.0, 300.0, 600.0):
+        engaged, hits = _ratchet(dw)
+        assert engaged == 0.0 and hits >= 5, dw
+    # flat tips: the same shift engages at 300 rpm
+    p = case_params('chamfer', dw0_rpm=300.0, chamfer_deg=0.0, chamfer_depth=0.0)
+    sim = Simulator(p)
+    sim.run(p.t_end)
+    assert sim.outcome() == 'engaged'
