@@ -65,8 +65,8 @@ def main(out):
     ax.annotate('', xy=(B[0] - 2.2 * ca, B[1] - 2.2 * sa), xytext=B,
                 arrowprops={'arrowstyle': '->', 'color': 'tab:orange', 'lw': 2})
     ax.plot([], [], color='tab:orange', lw=2,
-            label=f'-n: bevel force on the sleeve tooth (alpha = {math.degrees(pc.chamfer):g} deg): '
-                  'back out and into the gap')
+            label=f'-n: bevel force on the sleeve tooth (alpha = '
+                  f'{math.degrees(pc.chamfer):g} deg): back out and into the gap')
     mid = (x0 + 0.2 * depth, top - 0.5 * w)     # the pull-in acts on the whole tooth
     ax.annotate('', xy=(mid[0] + 2.5, mid[1]), xytext=mid,
                 arrowprops={'arrowstyle': '->', 'color': 'tab:purple', 'lw': 1.5, 'ls': '--'})

@@ -1,0 +1,48 @@
+"""
+Break the chamfered tips one way at a time; show the first test of test_chamfer.py to catch it.
+
+Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
+Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
+test/test_chamfer.py up to its first failure, prints it and restores the file.  A mutant no
+test catches prints "survived".
+"""
+import sys
+
+import mutants
+
+B = 'dogclutch_ros/core/bevel.py'
+S = 'dogclutch_ros/core/simulator.py'
+P = 'dogclutch_ros/core/params.py'
+MUTANTS = (
+    ('no bevel in the band', B,
+     'if loc == ha.L1 and p.x0 <= s.x < p.x0 + p.chamfer_depth:',
+     'if False:'),
+    ('the bevel does not turn the sleeve', B,
+     'kxi = cxi / (p.J_red * mob)',
+     'kxi = 0.0 * cxi'),
+    ('the face oscillator on the bevel', S,
+     'osc = self._osc_b if s.loc == bevel.L5 else self._osc[0]',
+     'osc = self._osc[0]'),
+    ('the kept surface forgotten', B,
+     'return s._replace(ax_on=False, d_y=depth(s, p, s.side, s.xi_c0)), 0',
+     'return s._replace(ax_on=False, d_y=0.0), 0'),
+    ('switch at unequal energy', B,
+     'return math.sqrt(p.k_t / p.k) / p.r',
+     'return 1.5 * math.sqrt(p.k_t / p.k) / p.r'),
+    ('no corner rule at x0', B,
+     'if abs(xw - corner) <= ha.CORNER:',
+     'if False:'),
+    ('a face over the bevels', B,
+     "return 'face' if p.Phi_b + dl < xw < p.phi - dl else None",
+     "return 'face' if p.Phi_b < xw < p.phi else None"),
+    ('switch not to the nearest', B,
+     'if f not in (src, best) and 0.0 <= D[f] < D[best]:',
+     'if False:'),
+    ('no face-width check', P,
+     'if width >= p.phi - p.Phi_b:',
+     'if False:'),
+)
+
+
+if __name__ == '__main__':
+    sys.exit(mutants.run(MUTANTS, ['test/test_chamfer.py'], sys.argv[1:], first=True))
