@@ -40,6 +40,7 @@ def snapshots():
     """States in each location, taken where the node would step them."""
     out = {}
     pull = {'F_act': -700.0}          # beyond the pull-out force of back_taper.yaml: sliding
+    flat = {'chamfer_deg': 0.0, 'chamfer_depth': 0.0}
     for name, t, what, over in (
             ('case1', 0.010, 'l1 free flight', {}),
             ('case1', 0.02830, 'l2 face impact (transient)', {}),
@@ -51,7 +52,12 @@ def snapshots():
             ('back_taper', 0.010, 'l4 held under 200 N m, flat flanks', {'back_taper_deg': 0.0}),
             ('back_taper', 0.010, 'l4 held under 200 N m, back-taper 3 deg', {}),
             ('back_taper', 0.010, 'l4 sliding out, flat flanks', {'back_taper_deg': 0.0, **pull}),
-            ('back_taper', 0.010, 'l4 sliding out, back-taper 3 deg', pull)):
+            ('back_taper', 0.010, 'l4 sliding out, back-taper 3 deg', pull),
+            # chamfered tips (issue 14): the inclined bevel contact l5 and the lines it arms
+            ('chamfer', 0.015, 'l2 resting on a chamfered face', {}),
+            ('chamfer', 0.015, 'l2 resting on the same face, flat tips', flat),
+            ('chamfer', 0.0052, 'l5 bevel hit (l1 -> l5 -> l1 in the step)', {}),
+            ('chamfer', 0.00555, 'l1 thrown back from a bevel onto the back stop', {})):
         p = params(name, **over)
         sim = Simulator(p)
         sim.advance(t, p.F_act, T_s=p.T_s, T_g=p.T_g)
