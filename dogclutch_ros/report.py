@@ -299,7 +299,8 @@ class StreamSummary:
         self._pending = None
         if loc == self.loc:
             return
-        self.time_in[self.loc] += t - self._t_loc
+        # l5 (chamfered tips) only where a run has it
+        self.time_in[self.loc] = self.time_in.get(self.loc, 0.0) + t - self._t_loc
         self._t_loc = t
         if g == 0:                   # a (re)start in loc (l4 with start_engaged): no jump
             self.loc = loc
@@ -323,7 +324,7 @@ class StreamSummary:
     def result(self):
         """Return the summary dict (keys as :func:`summary`)."""
         time_in = dict(self.time_in)
-        time_in[self.loc] += self.t_end - self._t_loc
+        time_in[self.loc] = time_in.get(self.loc, 0.0) + self.t_end - self._t_loc
         return {
             'outcome': outcome_of(self.loc, self.dw),
             't_engaged': next((tr['t'] for tr in self.trans if tr['to'] == 4), None),

@@ -2,13 +2,14 @@
 import math
 
 from conftest import case_params
+from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import batch, bevel, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, run_ticked
+from test_invariants import _same, _work, run_ticked
 
 
 def chamfer_draws(seed, n):
@@ -173,3 +174,51 @@ def test_the_shipped_config_ratchets_above_150_rpm_and_engages_below():
     sim = Simulator(p)
     sim.run(p.t_end)
     assert sim.outcome() == 'engaged'
+
+
+@pytest.mark.parametrize('seed', range(500, 503))
+def test_undamped_frictionless_bevels_close_the_energy_balance(seed):
+    # no damping, no friction: every contact lets go at zero compression and a switch over a
+    # corner keeps the spring's energy, so E = E0 + W at every event and tick until the lock
+    # (g10, which dissipates by design).  Only a switch that goes on past the feature its
+    # witness named (a soft flank pressed so deep that the face is nearer) lets energy go,
+    # and then at that jump alone
+    bad, met, cascades = [], 0, 0
+    for d in chamfer_draws(seed, 300):
+        p = d.p.replace(d=0.0, d_t=0.0, mu=0.0)
+        u = ha.inputs(p, d.u.F, d.u.T_s, d.u.T_g)
+        sim = Simulator(p)
+        E0, W, lost, prev = ha.energy(sim.state, p), 0.0, 0.0, sim.state
+        stop = False
+        for _ in range(d.ticks):
+            trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
+            for tr, s in [(t, t.state) for t in trs] + [(None, sim.state)]:
+                met += s.loc == bevel.L5
+                if s.loc == ha.L4 or (s.ax_on and s.loc in (ha.L1, ha.L3)):
+                    # an end stop: left out (an undamped stop grazed at a tick's end can
+                    # stay pressed past its level on flat teeth too; reported)
+                    stop = True
+                    break
+                W += _work(prev, s, p, u)
+                prev = s
+                err = ha.energy(s, p) - E0 - W + lost
+                tol = 1e-9 * (E0 + abs(W)) + 1e-12
+                if tr is not None and tr.guard == bevel.G14 and err < -tol:
+                    lost -= err
+                    cascades += 1
+                elif abs(err) > tol:
+                    bad.append(f'{d.kind} t={s.t:.9f} l{s.loc}: {err:.3g} J')
+                    break
+            if bad or stop:
+                break
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
+    assert met > 50 and cascades <= 3
+
+
+def test_simulate_dt_out_is_node_stepping_with_bevels():
+    # `dogclutch simulate --dt-out 1e-3` steps chamfered tips as sim_node's 1 kHz ticks do
+    for d in chamfer_draws(600, 60):
+        p = d.p.replace(F_act=d.u.F, T_s=d.u.T_s, T_g=d.u.T_g, t_end=d.ticks * TICK)
+        _, ticked = run_ticked(d)
+        _, trans, _ = report.simulate(p, dt_out=TICK)
+        assert _same(trans, ticked[:len(trans)]), d
