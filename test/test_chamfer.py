@@ -1,7 +1,11 @@
 """Chamfered tips (issue 14): the bevel contact l5, its guards, invariants and step size."""
+import json
 import math
+import os
+import subprocess
+import sys
 
-from conftest import case_params
+from conftest import case_params, CONFIG
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import batch, bevel, ParameterError, Simulator
@@ -222,3 +226,20 @@ def test_simulate_dt_out_is_node_stepping_with_bevels():
         _, ticked = run_ticked(d)
         _, trans, _ = report.simulate(p, dt_out=TICK)
         assert _same(trans, ticked[:len(trans)]), d
+
+
+def test_the_command_line_refuses_a_bad_bevel_in_one_line_and_runs_a_good_one(tmp_path):
+    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+    src = open(os.path.join(CONFIG, 'chamfer.yaml')).read()
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(src.replace('chamfer_depth: 0.001', 'chamfer_depth: 0.0'))
+    r = subprocess.run([exe, 'simulate', '--params', str(bad)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert 'chamfer_depth' in r.stderr and 'Traceback' not in r.stderr
+    r = subprocess.run([exe, 'simulate', '--params', os.path.join(CONFIG, 'chamfer.yaml'),
+                        '--json'], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out['outcome'] == 'not_engaged' and out['time_in_location_s']['l5'] > 0.0
+    assert {t['guard'] for t in out['transitions']} >= {bevel.G12, bevel.G13, bevel.G14}
