@@ -21,7 +21,9 @@ def chamfer_draws(seed, n):
     Random engagements (test/engagements.py) with beveled tips, knife-edges among them.
 
     Angles 10 to 70 deg, depths up to the tooth's face (bevel.width) and below h_t; the
-    corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead.
+    corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead,
+    and some x0-on-tick draws without mismatch on a flank's edge, which they follow to the
+    bevel's other corner.
     """
     rng = np.random.default_rng(seed + 9_000)
     out = []
@@ -37,6 +39,9 @@ def chamfer_draws(seed, n):
             dl = over['chamfer_depth'] / (p.r * math.tan(a))
             corner = p.Phi_b + dl if rng.random() < 0.5 else p.phi - dl
             over['xi0'] = (corner - p.dw0 * t_arr) % p.phi
+        if d.kind == 'x0_on_tick' and rng.random() < 0.3:
+            # no mismatch, on a flank's edge: along it to the bevel's flank-end corner
+            over['dw0'], over['xi0'] = 0.0, (p.Phi_b if rng.random() < 0.5 else 0.0)
         q = p.replace(**over)
         out.append(d._replace(p=q, u=ha.inputs(q, d.u.F, d.u.T_s, d.u.T_g)))
     return out

@@ -33,6 +33,7 @@ L5 = 5
 (BEV_IN_A, BEV_IN_B, TO_BEVEL_A, TO_BEVEL_B, BEV_RELEASE, BEV_PRESS, BEV_EXIT, TO_FACE,
  TO_FLANK) = range(30, 39)
 G12, G13, G14 = 12, 13, 14    # l1 -> l5 bevel met, l5 -> l1 left, over a tooth corner
+X_CORNER = 1e-12              # m: a bevel met this close to x0 + c is met at its corner
 
 
 class Line(NamedTuple):
@@ -241,6 +242,14 @@ def jump(s, tag, p, u):
         side = 1 if tag == BEV_IN_A else -1
         base = gap_base(s.xi, p)
         edge = base + p.Phi_b if side > 0 else base
+        if s.x >= p.x0 + p.chamfer_depth - X_CORNER:
+            # the flank-end corner, where the line meets the band's end (x0 + c): which of
+            # the two events comes first is rounding, so the flank's direction decides, as
+            # the band's end would (automaton.jump, FLANK_IN): into it a side contact
+            if side * s.dw > 0.0:
+                return s._replace(loc=ha.L3, rel_on=True, side=side, xi_c0=edge,
+                                  y_t=0.0), (2 if side > 0 else 3)
+            return s._replace(x=p.x0 + p.chamfer_depth), 0       # past it: the band's end
         return s._replace(loc=L5, ax_on=True, rel_on=False, side=side, xi_c0=edge,
                           d_y=0.0, y_t=0.0), G12
     if tag == BEV_RELEASE:
