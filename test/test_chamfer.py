@@ -23,7 +23,7 @@ def chamfer_draws(seed, n):
     Angles 10 to 70 deg, depths up to the tooth's face (bevel.width) and below h_t; the
     corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead,
     and some x0-on-tick draws without mismatch on a flank's edge, which they follow to the
-    bevel's other corner.
+    bevel's other corner, or over a bevel, whose line they meet exactly on a tick.
     """
     rng = np.random.default_rng(seed + 9_000)
     out = []
@@ -39,9 +39,18 @@ def chamfer_draws(seed, n):
             dl = over['chamfer_depth'] / (p.r * math.tan(a))
             corner = p.Phi_b + dl if rng.random() < 0.5 else p.phi - dl
             over['xi0'] = (corner - p.dw0 * t_arr) % p.phi
-        if d.kind == 'x0_on_tick' and rng.random() < 0.3:
+        pick = rng.random()
+        if d.kind == 'x0_on_tick' and pick < 0.3:
             # no mismatch, on a flank's edge: along it to the bevel's flank-end corner
             over['dw0'], over['xi0'] = 0.0, (p.Phi_b if rng.random() < 0.5 else 0.0)
+        elif d.kind == 'x0_on_tick' and pick < 0.6:
+            # no mismatch, over a bevel: its line met exactly on the tick x0 would have been
+            f = float(rng.uniform(0.1, 0.9))
+            dl = over['chamfer_depth'] / (p.r * math.tan(a))
+            rise = over['chamfer_depth'] * (1.0 - f)           # the line's x above x0
+            if p.x_s_i + rise < p.x0:
+                over['dw0'], over['x_s_i'] = 0.0, p.x_s_i + rise
+                over['xi0'] = p.Phi_b + f * dl if rng.random() < 0.5 else p.phi - f * dl
         q = p.replace(**over)
         out.append(d._replace(p=q, u=ha.inputs(q, d.u.F, d.u.T_s, d.u.T_g)))
     return out
