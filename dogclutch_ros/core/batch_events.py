@@ -15,7 +15,8 @@ import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
 from .channel import (_REFINE_MOST, Channel, EV_ARRAY, Fast, horizon, moving_in, nudge,
-                      on_boundary, refine, root_bracket, T_TOL, upcross, witness_parts)
+                      on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
+                      upcross, witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
@@ -114,8 +115,12 @@ class _Pairs:
         qdd, qddd = self.ch.derivs()             # the start rule of Channel.first_event
         up = A * qd0 + B * qdd
         at_zero = on_boundary(g0, A, B, self.c, q0, qd0, up)
-        self.now = at_zero & moving_in(up, A * qdd + B * qddd)
+        curv = A * qdd + B * qddd
+        self.now = at_zero & moving_in(up, curv)
         self.g0 = np.where(at_zero, 0.0, g0)
+        with np.errstate(all='ignore'):          # the unseen dips (Channel.first_event)
+            self.dip = np.where(at_zero & ~self.now,
+                                returns_at(self._g(slice(None)), up, curv, EV_ARRAY), np.inf)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         f = self.ch.fast
         self.grid = None if f is None else \
@@ -143,6 +148,7 @@ class _Pairs:
         G0, G1, G2, T = (v[k] for v in (*self.G, self.T))
         with np.errstate(all='ignore'):
             t = upcross((G0, G1, G2), 0.0, T, self.g0[k] < 0.0, EV_ARRAY)
+            t = reached(self._g(np.nonzero(k)[0]), t, (G0, G1, G2), T, EV_ARRAY)
         end = np.isinf(t) & (self.g0[k] < 0.0)
         if end.any():                            # evaluated as the state will be
             end[end] = self._g(np.nonzero(k)[0][end])(T[end]) >= 0.0
@@ -176,6 +182,7 @@ class _Pairs:
         mem = members[tr]
         lim = np.minimum(bound[mem], T)
         found, armed = self._scan(tr, np.minimum(t_h, lim), bound, mem)
+        found = np.minimum(found, np.where(self.dip[tr] <= lim, self.dip[tr], np.inf))
         out[tr] = np.minimum(out[tr], found)
         lim = np.minimum(np.minimum(bound[mem], T), found)
         late = np.nonzero(t_h < lim)[0]          # only the polynomial can cross past t_h
@@ -186,8 +193,9 @@ class _Pairs:
             g_h = g(th)
             at_h = armed[late] & (g_h >= 0.0)
             with np.errstate(all='ignore'):
-                t = upcross([v[late] for v in G], th, lim[late], armed[late] | (g_h < 0.0),
-                            EV_ARRAY)
+                Gl = [v[late] for v in G]
+                t = reached(g, upcross(Gl, th, lim[late], armed[late] | (g_h < 0.0), EV_ARRAY),
+                            Gl, lim[late], EV_ARRAY)
             lo, hi = root_bracket(t, th, T[late], EV_ARRAY)
             ok = np.isfinite(t)
             glo = np.where(ok, g(np.where(ok, lo, 0.0)), 0.0)

@@ -334,6 +334,7 @@ class Channel:
         for w in ws:
             a, b, c = w.a, w.b, w.c
             g0 = a * q0 + b * qd0 - c
+            dip = None
             # with b = 0, g'(0) = a q'(0): the derivatives are needed only near zero
             if b != 0.0 or on_boundary(g0, a, b, c, q0, qd0, a * qd0):
                 if derivs is None:
@@ -345,6 +346,7 @@ class Channel:
                         best_t, best_w = 0.0, w      # and moving in: now
                         break
                     g0 = 0.0
+                    dip = (up, a * qdd + b * qddd)
             lim = T if best_t is None else best_t
             G, gf, matters = witness_parts(a, b, c, self)
             if monotone:
@@ -355,12 +357,17 @@ class Channel:
                     if g1 >= 0.0:
                         t = _refine(g, 0.0, g0, lim, g1)
             elif not matters:
-                t = _upcross(G, 0.0, lim, g0 < 0.0, None)
+                t = _reached(self._g(a, b, c), _upcross(G, 0.0, lim, g0 < 0.0, None), G, lim,
+                             None)
                 if t == math.inf:
                     # the root rounded just past the end (g as the state will be computed)
                     t = lim if g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0 else None
             else:
                 t = self._transient_event(a, b, c, G, gf, g0, T, lim)
+                if dip is not None:
+                    td = _returns_at(self._g(a, b, c), *dip, None)
+                    if td <= lim and (t is None or td < t):
+                        t = td
             if t is not None and (best_t is None or t < best_t):
                 best_t, best_w = t, w
         if best_t is None:
@@ -407,7 +414,7 @@ class Channel:
         g_h = g(t_h)
         if armed and g_h >= 0.0:                  # crossed exactly at the horizon
             return t_h
-        tr = _upcross(G, t_h, lim, armed or g_h < 0.0, None)
+        tr = _reached(g, _upcross(G, t_h, lim, armed or g_h < 0.0, None), G, lim, None)
         if tr == math.inf:
             return None
         lo, hi = _root_bracket(tr, t_h, T, None)
@@ -481,6 +488,23 @@ def on_boundary(g0, a, b, c, q0, qd0, up):
 def moving_in(up, curv):
     """Tell whether g's first non-zero derivative at 0 (g', then g'') points up (second half)."""
     return (up > 0.0) | ((up == 0.0) & (curv > 0.0))
+
+
+@rule
+def returns_at(g, up, curv, xp):
+    """
+    Time [s] a witness on its boundary comes back to zero, where it dips below it unseen.
+
+    It moves out (``up = g'(0) < 0``) and curves back in (``curv = g''(0) > 0``), and at the
+    dip's bottom ``-up / curv`` g, as the state will be computed, is not below zero: the dip
+    is lost in the rounding of g's parts (a spring's static deflection against its
+    transient), so no sample can show it; it touched from below, and crosses at
+    ``-2 up / curv`` (an end stop grazed under a push away from it is left at once).  inf
+    where it does not dip, or its dip shows (the search brackets that one).
+    """
+    dips = (up < 0.0) & (curv > 0.0)
+    t_b = xp.where(dips, -up / xp.where(dips, curv, 1.0), 0.0)
+    return xp.where(dips, xp.where(g(t_b) >= 0.0, 2.0 * t_b, math.inf), math.inf)
 
 
 @rule
@@ -611,6 +635,26 @@ def nudge(g, t, T, xp):
     return t
 
 
+@rule
+def reached(g, t, G, lim, xp):
+    """
+    Up-crossings t [s] of the parabola G that g, evaluated as the state will be, reaches.
+
+    Where the parabola turns down inside (t, lim] (at its vertex tv), g as computed from the
+    channel's coordinates may not rise above zero on the way (a grazing contact whose peak
+    is within the rounding of the coordinate: an end stop only just reached, say): the
+    crossing is then in G's coefficients only.  A nudge past such a root would run to the
+    step's end and jump there with the surfaces apart.  So such a root is nudged here,
+    no further than tv: where g > 0 there it is the event, else there is none (inf).
+    """
+    G0, G1, G2 = G
+    turns = (G2 < 0.0) & (t < math.inf)
+    tv = xp.where(turns, -G1 / xp.where(turns, 2.0 * G2, 1.0), t)
+    inside = turns & (t <= tv) & (tv <= lim)
+    tn = xp.where(inside, nudge(g, t, tv, xp), t)          # at tv if not before
+    return xp.where(inside, xp.where(g(tn) > 0.0, tn, math.inf), t)
+
+
 def _piece(parts, g, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
@@ -642,7 +686,8 @@ def _piece(parts, g, lo, hi, armed, depth=0):
 
 # the rules on floats, for Channel
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
-_refine_floats, _nudge = refine.scalar, nudge.scalar
+_refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
+_returns_at = returns_at.scalar
 
 
 def _refine(g, lo, glo, hi, ghi):

@@ -1,0 +1,77 @@
+"""
+A sleeve that turns round just at an end stop: a grazing contact below the rounding of x.
+
+An undamped sleeve flying back onto the back stop against a forward push can reach it with
+a speed that turns round within a rounding error of x_s,i.  The parabola's coefficients then
+have roots where x, as the state is computed, never reaches the stop: that is no contact
+(channel.reached).  Before, the root was nudged to the step's end and the stop's spring
+engaged there with the sleeve clear of it: 0.0146 J from nowhere in the case found.
+"""
+import random
+
+from conftest import case_params
+from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import batch, Simulator
+import numpy as np
+import pytest
+from test_invariants import _work, violations
+
+TICK = 1e-3
+FOUND = {'k': 475385668.17121065, 'd': 0.0, 'm': 1.035167130949917, 'mu': 0.0, 'd_t': 0.0,
+         'k_t': 1063575.601542768, 'x_s_i': 0.00872188479690515, 'xi0': 0.5418249432738426,
+         'dw0': 22.055795525998636}
+
+
+def ticked(p, s, F, ticks):
+    """Step state s in 1 ms ticks under F [N]; return the problems seen at each tick end."""
+    sim = Simulator(p, state=s)
+    u = ha.inputs(p, F)
+    E0, W, bad = ha.energy(s, p), 0.0, []
+    for _ in range(ticks):
+        prev = sim.state
+        sim.advance(TICK, F)
+        W += _work(prev, sim.state, p, u)
+        s = sim.state
+        if s.ax_on and s.x > p.x_s_i and s.loc == ha.L1:
+            bad.append(f't={s.t:.6f}: the back stop pressed {s.x - p.x_s_i:.3g} m clear of it')
+        bad += [f't={s.t:.6f}: {v}' for v in violations(s, p, E0, W, u)]
+    return bad
+
+
+def test_the_case_found_keeps_its_energy():
+    p = case_params('default').replace(**FOUND)
+    assert ticked(p, ha.initial_state(p), 333.7704780711523, 40) == []
+
+
+def grazing(rng):
+    """Parameters and a state whose return to the back stop turns round at it (x in [m])."""
+    p = case_params('default').replace(d=0.0, d_t=0.0, k=10 ** rng.uniform(7, 10),
+                                       m=rng.uniform(0.5, 10.0))
+    F = rng.uniform(20.0, 800.0)
+    a = F / p.m
+    t_v = rng.uniform(0.05, 0.95) * TICK                  # the turn, inside a tick
+    h = 0.5 * a * t_v ** 2 * (1.0 + rng.choice((0.0, 1.0, -1.0)) * rng.uniform(0, 4e-16))
+    s = ha.initial_state(p)._replace(x=p.x_s_i + h, v=-a * t_v)
+    return p, s, F
+
+
+@pytest.mark.xfail(strict=True, reason='open (issue 9): about 3 in 1,000 grazing returns '
+                   'still keep the stop pressed to the end of the tick (a release lost after a '
+                   'contact entered one ulp deep); 120 in 500 did before channel.reached '
+                   'and channel.returns_at')
+def test_grazing_returns_to_the_back_stop_create_no_energy():
+    rng = random.Random(0)
+    bad = []
+    for _ in range(2000):
+        p, s, F = grazing(rng)
+        bad += ticked(p, s, F, 3)
+    assert bad == []
+
+
+def test_the_batch_takes_the_case_found_as_the_simulator_does():
+    p = case_params('default').replace(**FOUND, F_act=333.7704780711523, t_end=0.04)
+    sim = Simulator(p)
+    sim.run(p.t_end, until_done=False)
+    r = batch.run(p, np.array([p.xi0]), np.array([p.dw0]), np.array([p.F_act]))
+    assert (r.face_impacts[0], r.side_impacts[0]) == (sim.tally.face_impacts,
+                                                      sim.tally.side_impacts)
