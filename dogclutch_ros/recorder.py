@@ -3,6 +3,13 @@ Recorder: sends each of sim_node's messages to its publisher and, when recording
 
 Messages are recorded at simulated time (the bag's log time), so a recording replays the
 engagement as the plant stepped it, however late DDS delivered it.
+
+A message of a volatile topic is published only while a subscriber is matched: DDS gives a
+volatile sample only to the readers matched when it is written, so one written to none
+reaches no one, however soon a reader joins.  The count costs 0.6 to 2 us, a publish 2.5
+us in a tight loop and about 10 us on a 1 kHz tick (cold caches): a plant nobody listens to
+on its six Float64 topics and /clock saves most of its publishing.  The bag records every
+message either way.
 """
 import json
 import os
@@ -14,13 +21,15 @@ from .bag import BagError, BagWriter
 
 
 class Recorder:
-    """Publishers of ``topics`` on ``node``; the bag at ``path`` (none if empty) of them all."""
+    """Publishers of ``topics`` and ``unrecorded``; the bag at ``path`` of topics, inputs."""
 
-    def __init__(self, node, path, topics, inputs=()):
+    def __init__(self, node, path, topics, inputs=(), unrecorded=()):
         self._node = node
         self.bag = BagWriter(path) if path else None
-        # keyed by name: a str hashes once, a frozen dataclass on every lookup (8 a tick)
-        self._pubs = {t.name: t.publisher(node) for t in topics}
+        # keyed by name: a str hashes once, a frozen dataclass on every lookup (8 a tick);
+        # each with whether it is volatile (published only to matched subscribers)
+        self._pubs = {t.name: (t.publisher(node), not t.qos.transient_local)
+                      for t in (*topics, *unrecorded)}
         self._cids = {} if self.bag is None else {
             t.name: self.bag.add_topic(node.resolve_topic_name(t.name), t.type_name,
                                        t.qos.rosbag2())
@@ -28,20 +37,22 @@ class Recorder:
         self._error_logged = False
 
     def publisher(self, topic):
-        return self._pubs[topic.name]
+        return self._pubs[topic.name][0]
 
     def publish(self, topic, msg, t):
-        """Publish ``msg`` on ``topic`` and record it at simulated time ``t`` [s]."""
-        self._pubs[topic.name].publish(msg)
+        """Publish ``msg`` on ``topic`` (if anyone can get it) and record it at ``t`` [s]."""
+        pub, volatile = self._pubs[topic.name]
+        if not volatile or pub.get_subscription_count():
+            pub.publish(msg)
         if self.bag is not None:
             self.record(topic, msg, t)
 
     def record(self, topic, msg, t):
         """Record ``msg`` (one the node received, say) at simulated time ``t`` [s]."""
-        if self.bag is None:
+        cid = self._cids.get(topic.name)
+        if cid is None:                                  # not recording, or unrecorded
             return
-        if not self.bag.write(self._cids[topic.name], serialize_message(msg),
-                              int(round(t * 1e9))) \
+        if not self.bag.write(cid, serialize_message(msg), int(round(t * 1e9))) \
                 and not self._error_logged:
             self._error_logged = True               # once: the node simulates on
             self._node.get_logger().error(f'recording stopped: {self.bag.error}; simulating on')
@@ -63,7 +74,7 @@ class Recorder:
             if more is not None:
                 _write_json(path, {**summary, **more(self.bag.path)})
         for t in flush:
-            self._pubs[t.name].wait_for_all_acked(Duration(seconds=1.0))
+            self.publisher(t).wait_for_all_acked(Duration(seconds=1.0))
 
 
 def _write_json(path, obj):

@@ -75,10 +75,11 @@ class SimNode(Node):
         self._stats = diagnostics.new_stats(time.monotonic())
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
-        self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
-                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS)
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
-        self._clock_pub = ifc.CLOCK.publisher(self) if self.cfg['publish_clock'] else None
+        self._clock = self.cfg['publish_clock']
+        self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
+                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS,
+                            unrecorded=(ifc.CLOCK,) if self._clock else ())
         self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
                       (ifc.JOINT_COMMANDS, self._on_joint_command),
@@ -357,9 +358,9 @@ class SimNode(Node):
             msg.data = value              # published (and recorded) at once: reused
             out.publish(topic, msg, t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
-        if self._clock_pub is not None:
+        if self._clock:
             self._clock_msg.clock = js.header.stamp
-            self._clock_pub.publish(self._clock_msg)
+            out.publish(ifc.CLOCK, self._clock_msg, t)
 
     def _publish_diagnostics(self):
         if self._stopping():                   # a paused plant has no tick timer
