@@ -3,10 +3,14 @@ Benchmark of sim_node in real time over DDS, with a controller commanding it at 
 
 Run:  bash tools/bench.sh node [--seconds 60] [--rates 1000,2000,4000]
 Prints one table row per rate: achieved rate, tick period median/p99/max (seen by the
-subscriber), overruns (a tick's work longer than its period), late ticks (started more than a
-period late, caught up) and worst tick (from the node's diagnostics), CPU % of the node
-process, and command-to-state latency median/p99 (a command's send time to the first
-state whose effort carries that command's unique value).
+subscriber), overruns (a tick's work longer than its period in wall time), CPU overruns (of
+those, the ticks whose thread CPU time was longer too: the rest were preempted), late ticks
+(started more than a period late, caught up) and worst tick (from the node's diagnostics),
+CPU % of the node process, and command-to-state latency median/p99 (a command's send time to
+the first state whose effort carries that command's unique value).
+
+``--fifo`` also runs each rate under ``chrt -f 50`` (every thread of the process SCHED_FIFO),
+``--priority N`` with sim_node's ``realtime_priority:=N`` (its tick thread only).
 """
 import argparse
 import os
@@ -40,9 +44,10 @@ def pct(xs, q):
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
-def run(rate, seconds, log_dir, prefix=()):
+def run(rate, seconds, log_dir, prefix=(), priority=0):
     proc = rosutil.sim_node(log_dir, rate_hz=float(rate), idle_force=150.0, t_end=0.0,
-                            command_timeout=1.0, max_force=5000.0, prefix=prefix)
+                            command_timeout=1.0, max_force=5000.0, prefix=prefix,
+                            realtime_priority=priority)
     node = rclpy.create_node('bench_controller')
     sent, arrivals, lat = {}, [], []
     pub = node.create_publisher(Float64, 'actuator_force', 10)
@@ -77,15 +82,19 @@ def run(rate, seconds, log_dir, prefix=()):
 
     def diag(key):
         return [kv.value for m in diags for kv in m.status[0].values if kv.key == key]
-    overruns = int(diag('tick_overruns')[-1]) - int(diag('tick_overruns')[0])
-    late = int(diag('late_ticks')[-1]) - int(diag('late_ticks')[0])
+
+    def grown(key):
+        return int(diag(key)[-1]) - int(diag(key)[0])
+    overruns, cpu_overruns = grown('tick_overruns'), grown('tick_cpu_overruns')
+    late = grown('late_ticks')
     worst = max(float(v) for v in diag('worst_tick_ms'))
     proc.stop()
     node.destroy_node()
     periods = [(b - a) * 1e3 for a, b in zip(arrivals, arrivals[1:])]
-    return (f'| {rate} | {len(arrivals) / wall:.1f} | {statistics.median(periods):.3f} | '
-            f'{pct(periods, 0.99):.3f} | {max(periods):.3f} | {overruns} | {late} | {worst:.3f} | '
-            f'{cpu:.0f} | {statistics.median(lat) * 1e3:.3f} | {pct(lat, 0.99) * 1e3:.3f} |')
+    return (f'{len(arrivals) / wall:.1f} | {statistics.median(periods):.3f} | '
+            f'{pct(periods, 0.99):.3f} | {max(periods):.3f} | {overruns} | {cpu_overruns} | '
+            f'{late} | {worst:.3f} | {cpu:.0f} | {statistics.median(lat) * 1e3:.3f} | '
+            f'{pct(lat, 0.99) * 1e3:.3f} |')
 
 
 def main():
@@ -94,21 +103,26 @@ def main():
     ap.add_argument('--rates', default='1000,2000,4000')
     ap.add_argument('--fifo', action='store_true',
                     help='also run each rate under chrt -f 50 (SCHED_FIFO)')
+    ap.add_argument('--priority', type=int, default=0,
+                    help="also run each rate with sim_node's realtime_priority:=N")
     args = ap.parse_args()
+    scheds = [('normal', (), 0)]
+    if args.fifo:
+        scheds.append(('fifo', ('chrt', '-f', '50'), 0))
+    if args.priority:
+        scheds.append((f'prio {args.priority}', (), args.priority))
     rclpy.init()
     log_dir = os.path.join(HERE, '..', 'out')
     os.makedirs(log_dir, exist_ok=True)
     print('| rate_hz | sched | achieved [Hz] | period median [ms] | p99 [ms] | max [ms] | '
-          'overruns | late ticks | worst tick [ms] | node CPU [%] | cmd->state median [ms] | '
-          'p99 [ms] |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|')
+          'overruns | CPU overruns | late ticks | worst tick [ms] | node CPU [%] | '
+          'cmd->state median [ms] | p99 [ms] |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     for k, rate in enumerate(int(r) for r in args.rates.split(',')):
         secs = args.seconds if k == 0 else min(args.seconds, 15.0)
-        for prefix in ((), ('chrt', '-f', '50')) if args.fifo else ((),):
-            print(run(rate, secs, log_dir, prefix).replace(
-                '| ', f'| {"fifo" if prefix else "normal"} | ', 1).replace(
-                f'| {"fifo" if prefix else "normal"} | {rate} ', f'| {rate} | '
-                f'{"fifo" if prefix else "normal"} ', 1), flush=True)
+        for name, prefix, priority in scheds:
+            print(f'| {rate} | {name} | ' + run(rate, secs, log_dir, prefix, priority),
+                  flush=True)
     rclpy.shutdown()
 
 

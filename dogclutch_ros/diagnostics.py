@@ -6,15 +6,23 @@ node's state into the DiagnosticArray published once a second (``/diagnostics``)
 the node's full name (two plants in one domain: ``-r __ns:=/r1``).
 """
 import gc
+import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 
 def new_stats(now):
-    """Return the tick counters, the window starting at wall time ``now``."""
-    return {'ticks': 0, 'overruns': 0, 'late': 0, 'last_late': None, 'worst': 0.0,
-            'rejected': 0, 't_wall': now, 't_sim': 0.0, 'window_ticks': 0}
+    """
+    Return the tick counters, the window starting at wall time ``now``.
+
+    An overrun is a tick whose wall time exceeded its period; a CPU overrun one whose thread
+    CPU time did too (the work itself was too long).  The overruns that are not CPU overruns
+    were the thread preempted (or its CPU taken by the VM's host) in the tick.
+    """
+    return {'ticks': 0, 'overruns': 0, 'cpu_overruns': 0, 'late': 0, 'last_late': None,
+            'worst': 0.0, 'worst_cpu': 0.0, 'rejected': 0, 't_wall': now, 't_sim': 0.0,
+            'window_ticks': 0}
 
 
 def collect_garbage():
@@ -27,6 +35,15 @@ def collect_garbage():
     t0 = time.perf_counter()
     gc.collect(1)
     return time.perf_counter() - t0
+
+
+def scheduler():
+    """Return the calling thread's scheduler: ``SCHED_FIFO 50`` or ``SCHED_OTHER``, say."""
+    policy = os.sched_getscheduler(0)
+    name = {os.SCHED_OTHER: 'SCHED_OTHER', os.SCHED_FIFO: 'SCHED_FIFO',
+            os.SCHED_RR: 'SCHED_RR'}.get(policy, str(policy))
+    prio = os.sched_getparam(0).sched_priority
+    return f'{name} {prio}' if prio else name
 
 
 def status(st, now, *, name, state, paused, command_stale, fault, bag, gate, gc_s, started):
@@ -54,13 +71,16 @@ def status(st, now, *, name, state, paused, command_stale, fault, bag, gate, gc_
     if st['late']:
         msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
     values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
-              'tick_overruns': str(st['overruns']), 'late_ticks': str(st['late']),
+              'tick_overruns': str(st['overruns']),
+              'tick_cpu_overruns': str(st['cpu_overruns']), 'late_ticks': str(st['late']),
               'last_late_tick_sim_s': '' if st['last_late'] is None else
               f'{st["last_late"]:.3f}',
               'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',
+              'worst_tick_cpu_ms': f'{st["worst_cpu"] * 1e3:.3f}',
               'rejected_commands': str(st['rejected']), 'command_stale': str(command_stale),
               'lockstep_misses': str(gate.misses) if gate else '',
               'lockstep_stale_commands': str(gate.stale) if gate else '',
+              'tick_thread_scheduler': scheduler(),
               'sim_time_s': f'{state.t:.6f}', 'location': str(state.loc),
               'paused': str(paused), 'gc_ms': f'{gc_s * 1e3:.3f}',
               'diagnostics_ms': f'{(time.perf_counter() - started) * 1e3:.3f}',
@@ -70,5 +90,5 @@ def status(st, now, *, name, state, paused, command_stale, fault, bag, gate, gc_
         level=level, name=name, hardware_id=f'dogclutch_sim:{name}',
         message='; '.join(msgs) or 'running',
         values=[KeyValue(key=k, value=v) for k, v in values.items()])])
-    st.update(t_wall=now, t_sim=state.t, window_ticks=0, worst=0.0)
+    st.update(t_wall=now, t_sim=state.t, window_ticks=0, worst=0.0, worst_cpu=0.0)
     return arr

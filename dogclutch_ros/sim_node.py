@@ -10,6 +10,7 @@ and the node's own settings (NODE_SPECS) are declared ROS parameters.
 """
 import gc
 import math
+import os
 import signal
 import sys
 import time
@@ -31,7 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 from . import diagnostics, interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
-from .core.params import check_value, from_values, NODE_SPEC, NODE_SPECS, ParameterError, SPECS
+from .core.params import check_value, from_values, NODE_SPECS, ParameterError, Spec, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .pacer import Pacer, Ticker
@@ -39,7 +40,12 @@ from .recorder import Recorder
 from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
-DECLARED = {s.name: s for s in MODEL + list(NODE_SPECS)}
+# sim_node's own, after core.params.NODE_SPECS (where it belongs: core/ was others' work here)
+PRIORITY = Spec('realtime_priority', 0, '-', 1, 0, 99, False,
+                'SCHED_FIFO priority 1-99 of the tick thread (preemption by normal processes '
+                'ends); 0 = the normal scheduler', read_only=True)
+NODE = {s.name: s for s in NODE_SPECS + (PRIORITY,)}
+DECLARED = {s.name: s for s in MODEL + list(NODE.values())}
 NO_FIGURES = {'figures': None, 'shift_phases_s': {}}     # summary.json without a read-back
 
 
@@ -60,8 +66,8 @@ class SimNode(Node):
             self.declare_parameter(s.name, s.default, ros_args.descriptor(s))
         vals = {s.name: self.get_parameter(s.name).value for s in MODEL}
         self.p = from_values(vals)                       # ParameterError ends start-up
-        self.cfg = {s.name: check_value(s.name, self.get_parameter(s.name).value, NODE_SPEC)
-                    for s in NODE_SPECS}
+        self.cfg = {name: check_value(name, self.get_parameter(name).value, NODE)
+                    for name in NODE}
         self.sim = Simulator(self.p)
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']   # 1e5: a stuck tick ends in < 1 s
         self._fault = None
@@ -99,9 +105,11 @@ class SimNode(Node):
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._publish_start()
+        fifo = _realtime(int(self.cfg['realtime_priority']), self.get_logger())
         self.get_logger().info(
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
+            (f', SCHED_FIFO priority {fifo}' if fifo else '') +
             (', in lockstep with joint_commands' if self._gate else '') +
             (f', recording to {self.out.bag.path}' if self.out.bag else ''))
 
@@ -111,8 +119,8 @@ class SimNode(Node):
         node = {}
         try:
             for prm in params:
-                if prm.name in NODE_SPEC:
-                    node[prm.name] = check_value(prm.name, prm.value, NODE_SPEC)
+                if prm.name in NODE:
+                    node[prm.name] = check_value(prm.name, prm.value, NODE)
                 elif prm.name in model:
                     model[prm.name] = prm.value
             from_values(model)
@@ -293,7 +301,7 @@ class SimNode(Node):
                 gate.published(self._js_ns, time.monotonic())
 
     def _tick(self):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         u = self._inputs()
         try:
             self.sim.advance(self.dt, u.F, T_s=u.T_s, T_g=u.T_g)
@@ -317,9 +325,13 @@ class SimNode(Node):
         st['ticks'] += 1
         st['window_ticks'] += 1
         work = time.perf_counter() - t0
+        cpu = time.thread_time() - c0                    # the part this thread ran
         st['worst'] = max(st['worst'], work)
+        st['worst_cpu'] = max(st['worst_cpu'], cpu)
         if work > self.pacer.budget:
             st['overruns'] += 1                          # the tick's work exceeded its period
+            if cpu > self.pacer.budget:                  # in CPU time too: not preempted
+                st['cpu_overruns'] += 1
         t_end = self.cfg['t_end']
         if (t_end > 0 and s.t >= t_end - 1e-12) or self._exit_now(s, engaged):
             self.done.set_result(True)
@@ -397,6 +409,26 @@ class SimNode(Node):
             self.get_logger().error(f'no shift-quality figures in summary.json: {e}')
             return NO_FIGURES
         return {k: summ[k] for k in ('figures', 'shift_phases_s')}
+
+
+def _realtime(priority, log):
+    """
+    Run the calling (tick) thread at SCHED_FIFO ``priority``; return it, or 0 if none.
+
+    Only this thread: DDS's threads and the bag's writer keep the scheduler they started
+    with (``chrt -f`` on the process moves them all).  Refused: one warning, and the node
+    ticks on at the normal scheduler.
+    """
+    if priority == 0:
+        return 0
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as e:
+        log.warning(f'realtime_priority {priority}: cannot set SCHED_FIFO ({e.strerror}); '
+                    'ticking at the normal scheduler (it needs root, CAP_SYS_NICE or an '
+                    'rtprio limit: ulimit -r)')
+        return 0
+    return priority
 
 
 def spin(node):
