@@ -83,8 +83,8 @@ def run(rate, seconds, log_dir, prefix=(), priority=0):
     def diag(key):
         return [kv.value for m in diags for kv in m.status[0].values if kv.key == key]
 
-    def grown(key):
-        return int(diag(key)[-1]) - int(diag(key)[0])
+    def grown(key):                 # '-' from a node without the key (an older commit)
+        return int(diag(key)[-1]) - int(diag(key)[0]) if diag(key) else '-'
     overruns, cpu_overruns = grown('tick_overruns'), grown('tick_cpu_overruns')
     late = grown('late_ticks')
     worst = max(float(v) for v in diag('worst_tick_ms'))
