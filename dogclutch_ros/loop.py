@@ -10,6 +10,11 @@ runs (``spin_once(timeout_sec=0)``) only when a service, client or timer of the 
 ready, and every ``EXECUTOR_PERIOD`` wall seconds for the rest (QoS events, guard
 conditions: a wait here would take their trigger from the executor).  Entities the node
 makes while the loop runs join its wait set at the next of those turns.
+
+A plant whose commands only matter at its next tick sleeps (``time.sleep``) instead: the
+wait set's wake-up costs about 50 us of CPU on this VM, a sleep's 20 to 30 us (a fifth of
+a 5 kHz tick).  It looks at its services, clients and timers every ``POLL_PERIOD`` then (a
+wait of none), so a service call is answered up to that much later.
 """
 from contextlib import ExitStack
 import time
@@ -17,6 +22,7 @@ import time
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 EXECUTOR_PERIOD = 0.1         # [wall s]; also how late a signal is seen while paused
+POLL_PERIOD = 0.01            # [wall s]; how late a service is seen while the loop sleeps
 MAX_TAKEN = 100               # messages taken from a subscription in one go
 
 
@@ -26,19 +32,24 @@ def spin(node, executor, ticker, on_tick, stopping, wake_on_messages=lambda: Tru
 
     ``on_tick()`` is called when ``ticker`` is due, the executor for the node's services,
     clients and timers, each subscription's callback on its messages: as they arrive if
-    ``wake_on_messages()``, else just before the next tick.  A wake-up costs about 40 us of
-    CPU on this VM, so a plant whose commands only matter at its next tick sleeps through
-    their arrivals.
+    ``wake_on_messages()``, else just before the next tick (the loop sleeps through their
+    arrivals and sees services, clients and timers every ``POLL_PERIOD``).
     """
     with _Entities(node) as ents:
-        next_executor = time.monotonic()
+        next_executor = next_poll = time.monotonic()
         while not stopping():
             now = time.monotonic()
             timeout = ticker.timeout(now)
             timeout = min(max(0.0, next_executor - now),
                           EXECUTOR_PERIOD if timeout is None else timeout)
-            ready = ents.wait(timeout, wake_on_messages())
+            wake = wake_on_messages()
+            if not wake:
+                timeout = min(timeout, max(0.0, next_poll - now))
+            ready = ents.wait(timeout, wake)
             now = time.monotonic()
+            if not wake and now >= next_poll:
+                ready += ents.poll()
+                next_poll = now + POLL_PERIOD
             if ready or now >= next_executor:
                 for _ in range(ready or 1):
                     executor.spin_once(timeout_sec=0)
@@ -85,27 +96,48 @@ class _Entities:
         """
         Wait up to ``timeout`` [s]; take the messages of the subscriptions that have some.
 
-        Without ``on_arrival`` the subscriptions are not waited on, only taken from.
-        Return how many services, clients and timers are ready (for the executor).
+        With ``on_arrival`` in the wait set of all, returning how many services, clients
+        and timers are ready (for the executor); without, asleep (0 ready: see ``poll``),
+        then taking from each subscription.
         """
+        if not on_arrival:
+            time.sleep(timeout)
+            for s in self.subs:
+                _take(s)
+            return 0
+        if not (self.subs or self.services or self.clients or self.timers):
+            time.sleep(timeout)                          # rcl refuses an empty wait set
+            return 0
+        ws = self._fill(self.subs)
+        ws.wait(int(timeout * 1e9))
+        for i, s in enumerate(self.subs):
+            if ws.is_ready('subscription', i):
+                _take(s)
+        return self._ready(ws)
+
+    def poll(self):
+        """Return how many services, clients and timers are ready now (no wait)."""
+        if not (self.services or self.clients or self.timers):
+            return 0
+        ws = self._fill(())
+        ws.wait(0)
+        return self._ready(ws)
+
+    def _fill(self, subs):
         ws = self._ws
         ws.clear_entities()
-        if on_arrival:
-            for s in self.subs:
-                ws.add_subscription(s.handle)
+        for s in subs:
+            ws.add_subscription(s.handle)
         for s in self.services:
             ws.add_service(s.handle)
         for c in self.clients:
             ws.add_client(c.handle)
         for t in self.timers:
             ws.add_timer(t.handle)
-        if on_arrival and self.subs or self.services or self.clients or self.timers:
-            ws.wait(int(timeout * 1e9))
-        else:
-            time.sleep(timeout)
-        for i, s in enumerate(self.subs):
-            if not on_arrival or ws.is_ready('subscription', i):
-                _take(s)
+        return ws
+
+    @staticmethod
+    def _ready(ws):
         return sum(len(ws.get_ready_entities(k)) for k in ('service', 'client', 'timer'))
 
 

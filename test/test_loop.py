@@ -77,16 +77,18 @@ def test_commands_are_taken_by_the_loop_and_services_answered(nodes, wake):
     assert answers[0].result().success and ticks[0] >= 50
 
 
-def test_a_timer_of_the_node_runs(nodes):
+@pytest.mark.parametrize('wake', [True, False], ids=['on arrival', 'before the tick'])
+def test_a_timer_of_the_node_runs(nodes, wake):
     plant, _ = nodes
     calls, ticks = [], [0]
     plant.create_timer(0.02, lambda: calls.append(ticks[0]))
     run(plant, lambda: ticks.__setitem__(0, ticks[0] + 1), lambda: len(calls) >= 3,
-        lambda: f'{len(calls)} timer calls in {ticks[0]} ticks')
+        lambda: f'{len(calls)} timer calls in {ticks[0]} ticks', wake)
     assert calls == sorted(calls) and ticks[0] >= calls[-1]
 
 
-def test_a_client_of_the_node_gets_its_response(nodes):
+@pytest.mark.parametrize('wake', [True, False], ids=['on arrival', 'before the tick'])
+def test_a_client_of_the_node_gets_its_response(nodes, wake):
     from std_srvs.srv import Trigger
     plant, peer = nodes
     peer.create_service(Trigger, 'loop_peer_srv',
@@ -97,7 +99,7 @@ def test_a_client_of_the_node_gets_its_response(nodes):
     def on_tick():
         if not calls and cli.service_is_ready():
             calls.append(cli.call_async(Trigger.Request()))
-    run(plant, on_tick, lambda: calls and calls[0].done(), lambda: f'{calls}')
+    run(plant, on_tick, lambda: calls and calls[0].done(), lambda: f'{calls}', wake)
     assert calls[0].result().message == 'from the peer'
 
 
