@@ -6,18 +6,22 @@ engagement as the plant stepped it, however late DDS delivered it.
 
 A message of a volatile topic is published only while a subscriber is matched: DDS gives a
 volatile sample only to the readers matched when it is written, so one written to none
-reaches no one, however soon a reader joins.  The count costs 0.6 to 2 us, a publish 2.5
-us in a tight loop and about 10 us on a 1 kHz tick (cold caches): a plant nobody listens to
-on its six Float64 topics and /clock saves most of its publishing.  The bag records every
-message either way.
+reaches no one, however soon a reader joins.  A publish costs 2.5 us in a tight loop and
+about 10 us on a 1 kHz tick (cold caches): a plant nobody listens to on its six Float64
+topics and /clock saves most of its publishing.  The count (2 us on a tick) is taken again
+after ``MATCH_PERIOD``: a new subscriber may miss that much more of the stream than DDS's
+own matching makes it miss.  The bag records every message either way.
 """
 import json
 import os
+import time
 
 from rclpy.duration import Duration
 from rclpy.serialization import serialize_message
 
 from .bag import BagError, BagWriter
+
+MATCH_PERIOD = 0.01           # [wall s] a topic's count of matched subscribers is trusted
 
 
 class Recorder:
@@ -34,15 +38,26 @@ class Recorder:
             t.name: self.bag.add_topic(node.resolve_topic_name(t.name), t.type_name,
                                        t.qos.rosbag2())
             for t in (*topics, *inputs)}                 # inputs: recorded, not published
+        self._matched = {}                # name: (wall time to count again, matched)
         self._error_logged = False
 
     def publisher(self, topic):
         return self._pubs[topic.name][0]
 
+    def listened(self, topic, fresh=False):
+        """Whether a subscriber is matched to ``topic``: counted now if ``fresh``."""
+        name = topic.name
+        now = time.monotonic()
+        until, matched = self._matched.get(name, (0.0, False))
+        if fresh or now >= until:
+            matched = self._pubs[name][0].get_subscription_count() > 0
+            self._matched[name] = (now + MATCH_PERIOD, matched)
+        return matched
+
     def publish(self, topic, msg, t):
         """Publish ``msg`` on ``topic`` (if anyone can get it) and record it at ``t`` [s]."""
         pub, volatile = self._pubs[topic.name]
-        if not volatile or pub.get_subscription_count():
+        if not volatile or self.listened(topic):
             pub.publish(msg)
         if self.bag is not None:
             self.record(topic, msg, t)

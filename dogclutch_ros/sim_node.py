@@ -287,7 +287,7 @@ class SimNode(Node):
         now = time.monotonic()
         gate = self._gate
         if gate.awaiting is None:         # the state of tick k goes out before it is answered
-            if self.out.publisher(ifc.JOINT_STATES).get_subscription_count() == 0:
+            if not self.out.listened(ifc.JOINT_STATES, fresh=True):
                 return                    # no controller yet: it would miss tick k
             self._publish_state(self.sim.state, self._inputs())
             gate.published(self._js_ns, now)
