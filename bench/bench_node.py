@@ -2,11 +2,12 @@
 Benchmark of sim_node in real time over DDS, with a controller commanding it at 1 kHz.
 
 Run:  bash tools/bench.sh node [--seconds 60] [--rates 1000,2000,4000]
-Prints one table row per rate: achieved rate, tick period median/p99/max (seen by the
-subscriber), overruns (a tick's work longer than its period in wall time), CPU overruns (of
+Prints one table row per rate: achieved rate (seen by the subscriber, and the node's own
+from its diagnostics: a starved subscriber drops states), tick period median/p99/max (seen
+by the subscriber), overruns (a tick's work longer than its period in wall time), CPU overruns (of
 those, the ticks whose thread CPU time was longer too: the rest were preempted), late ticks
 (started more than a period late, caught up) and worst tick (from the node's diagnostics),
-CPU % of the node process, and command-to-state latency median/p99 (a command's send time to
+CPU % of the node process and its CPU time per tick, and command-to-state latency median/p99 (a command's send time to
 the first state whose effort carries that command's unique value).
 
 ``--fifo`` also runs each rate under ``chrt -f 50`` (every thread of the process SCHED_FIFO),
@@ -88,13 +89,14 @@ def run(rate, seconds, log_dir, prefix=(), priority=0):
     overruns, cpu_overruns = grown('tick_overruns'), grown('tick_cpu_overruns')
     late = grown('late_ticks')
     worst = max(float(v) for v in diag('worst_tick_ms'))
+    node_rate = statistics.mean(float(v) for v in diag('achieved_rate_hz')[1:])
     proc.stop()
     node.destroy_node()
     periods = [(b - a) * 1e3 for a, b in zip(arrivals, arrivals[1:])]
-    return (f'{len(arrivals) / wall:.1f} | {statistics.median(periods):.3f} | '
+    return (f'{len(arrivals) / wall:.1f} | {node_rate:.1f} | {statistics.median(periods):.3f} | '
             f'{pct(periods, 0.99):.3f} | {max(periods):.3f} | {overruns} | {cpu_overruns} | '
-            f'{late} | {worst:.3f} | {cpu:.0f} | {statistics.median(lat) * 1e3:.3f} | '
-            f'{pct(lat, 0.99) * 1e3:.3f} |')
+            f'{late} | {worst:.3f} | {cpu:.0f} | {cpu / 100 / node_rate * 1e6:.0f} | '
+            f'{statistics.median(lat) * 1e3:.3f} | {pct(lat, 0.99) * 1e3:.3f} |')
 
 
 def main():
@@ -114,10 +116,10 @@ def main():
     rclpy.init()
     log_dir = os.path.join(HERE, '..', 'out')
     os.makedirs(log_dir, exist_ok=True)
-    print('| rate_hz | sched | achieved [Hz] | period median [ms] | p99 [ms] | max [ms] | '
-          'overruns | CPU overruns | late ticks | worst tick [ms] | node CPU [%] | '
-          'cmd->state median [ms] | p99 [ms] |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    print('| rate_hz | sched | achieved [Hz] | node [Hz] | period median [ms] | p99 [ms] | '
+          'max [ms] | overruns | CPU overruns | late ticks | worst tick [ms] | node CPU [%] | '
+          'CPU per tick [us] | cmd->state median [ms] | p99 [ms] |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     for k, rate in enumerate(int(r) for r in args.rates.split(',')):
         secs = args.seconds if k == 0 else min(args.seconds, 15.0)
         for name, prefix, priority in scheds:

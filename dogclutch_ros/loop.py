@@ -101,7 +101,8 @@ class _Entities:
         then taking from each subscription.
         """
         if not on_arrival:
-            time.sleep(timeout)
+            if timeout > 0:               # a sleep of 0 yields the CPU to whoever waits
+                time.sleep(timeout)
             for s in self.subs:
                 _take(s)
             return 0
