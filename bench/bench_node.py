@@ -4,11 +4,12 @@ Benchmark of sim_node in real time over DDS, with a controller commanding it at 
 Run:  bash tools/bench.sh node [--seconds 60] [--rates 1000,2000,4000]
 Prints one table row per rate: achieved rate (seen by the subscriber, and the node's own
 from its diagnostics: a starved subscriber drops states), tick period median/p99/max (seen
-by the subscriber), overruns (a tick's work longer than its period in wall time), CPU overruns (of
-those, the ticks whose thread CPU time was longer too: the rest were preempted), late ticks
-(started more than a period late, caught up) and worst tick (from the node's diagnostics),
-CPU % of the node process and its CPU time per tick, and command-to-state latency median/p99 (a command's send time to
-the first state whose effort carries that command's unique value).
+by the subscriber), overruns (a tick's work longer than its period in wall time), CPU
+overruns (of those, the ticks whose thread CPU time was longer too: the rest were
+preempted), late ticks (started more than a period late, caught up) and worst tick (from
+the node's diagnostics), CPU % of the node process and its CPU time per tick, and
+command-to-state latency median/p99 (a command's send time to the first state whose effort
+carries that command's unique value).
 
 ``--fifo`` also runs each rate under ``chrt -f 50`` (every thread of the process SCHED_FIFO),
 ``--priority N`` with sim_node's ``realtime_priority:=N`` (its tick thread only).
