@@ -6,6 +6,7 @@ tick thread's CPU time too (diagnostics.py).  ``realtime_priority`` runs the tic
 SCHED_FIFO, or says in one warning why it cannot.
 """
 import os
+import shutil
 import signal
 
 import pytest
@@ -66,7 +67,16 @@ def test_realtime_priority_runs_the_tick_thread_at_sched_fifo(probe, procs):
 
 def test_a_refused_priority_is_one_warning_and_the_node_ticks_on(probe, procs):
     """Without CAP_SYS_NICE (and no rtprio limit) the kernel refuses SCHED_FIFO."""
-    proc = procs(realtime_priority=10, prefix=('setpriv', '--bounding-set=-sys_nice'))
+    import resource
+    if resource.getrlimit(resource.RLIMIT_RTPRIO)[0] != 0:
+        pytest.skip('an rtprio limit lets any process here set SCHED_FIFO')
+    if os.geteuid() == 0:                       # root: drop the capability for the node
+        if shutil.which('setpriv') is None:
+            pytest.skip('no setpriv to drop CAP_SYS_NICE with')
+        prefix = ('setpriv', '--bounding-set=-sys_nice')
+    else:
+        prefix = ()
+    proc = procs(realtime_priority=10, prefix=prefix)
     spin_until(probe.node, lambda: probe.diag('tick_thread_scheduler') is not None and
                len(probe.msgs['joint_states']) > 10, proc=proc)
     assert probe.diag('tick_thread_scheduler') == 'SCHED_OTHER'
