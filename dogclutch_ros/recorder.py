@@ -9,8 +9,9 @@ volatile sample only to the readers matched when it is written, so one written t
 reaches no one, however soon a reader joins.  A publish costs 2.5 us in a tight loop and
 about 10 us on a 1 kHz tick (cold caches): a plant nobody listens to on its six Float64
 topics and /clock saves most of its publishing.  The count (2 us on a tick) is taken again
-after ``MATCH_PERIOD``: a new subscriber may miss that much more of the stream than DDS's
-own matching makes it miss.  The bag records every message either way.
+after ``MATCH_EVERY`` messages of the topic or ``MATCH_PERIOD``, whichever comes first: a
+new subscriber may miss that much more of the stream than DDS's own matching makes it
+miss.  The bag records every message either way.
 """
 import json
 import os
@@ -21,7 +22,8 @@ from rclpy.serialization import serialize_message
 
 from .bag import BagError, BagWriter
 
-MATCH_PERIOD = 0.01           # [wall s] a topic's count of matched subscribers is trusted
+MATCH_EVERY = 8               # messages of a topic between two counts of its subscribers
+MATCH_PERIOD = 0.01           # [wall s] and at most this long
 
 
 class Recorder:
@@ -38,7 +40,7 @@ class Recorder:
             t.name: self.bag.add_topic(node.resolve_topic_name(t.name), t.type_name,
                                        t.qos.rosbag2())
             for t in (*topics, *inputs)}                 # inputs: recorded, not published
-        self._matched = {}                # name: (wall time to count again, matched)
+        self._matched = {}                # name: (messages, wall time to count again, matched)
         self._error_logged = False
 
     def publisher(self, topic):
@@ -48,10 +50,11 @@ class Recorder:
         """Whether a subscriber is matched to ``topic``: counted now if ``fresh``."""
         name = topic.name
         now = time.monotonic()
-        until, matched = self._matched.get(name, (0.0, False))
-        if fresh or now >= until:
+        left, until, matched = self._matched.get(name, (0, 0.0, False))
+        if fresh or left <= 0 or now >= until:
             matched = self._pubs[name][0].get_subscription_count() > 0
-            self._matched[name] = (now + MATCH_PERIOD, matched)
+            left, until = MATCH_EVERY, now + MATCH_PERIOD
+        self._matched[name] = (left - 1, until, matched)
         return matched
 
     def publish(self, topic, msg, t):
