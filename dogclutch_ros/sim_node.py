@@ -82,10 +82,10 @@ class SimNode(Node):
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
-        self._clock = self.cfg['publish_clock']
+        self._publishes_clock = self.cfg['publish_clock']   # not Node._clock
         self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
                             (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS,
-                            unrecorded=(ifc.CLOCK,) if self._clock else ())
+                            unrecorded=(ifc.CLOCK,) if self._publishes_clock else ())
         self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
                       (ifc.JOINT_COMMANDS, self._on_joint_command),
@@ -370,7 +370,7 @@ class SimNode(Node):
             msg.data = value              # published (and recorded) at once: reused
             out.publish(topic, msg, t)
         self.summary.sample(t, sim.step_peak_F, sim.step_peak_T, s.dw)
-        if self._clock:
+        if self._publishes_clock:
             self._clock_msg.clock = js.header.stamp
             out.publish(ifc.CLOCK, self._clock_msg, t)
 
