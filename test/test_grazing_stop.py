@@ -55,10 +55,6 @@ def grazing(rng):
     return p, s, F
 
 
-@pytest.mark.xfail(strict=True, reason='open (issue 9): about 3 in 1,000 grazing returns '
-                   'still keep the stop pressed to the end of the tick (a release lost after a '
-                   'contact entered one ulp deep); 120 in 500 did before channel.reached '
-                   'and channel.returns_at')
 def test_grazing_returns_to_the_back_stop_create_no_energy():
     rng = random.Random(0)
     bad = []
@@ -66,6 +62,18 @@ def test_grazing_returns_to_the_back_stop_create_no_energy():
         p, s, F = grazing(rng)
         bad += ticked(p, s, F, 3)
     assert bad == []
+
+
+@pytest.mark.xfail(strict=True, reason='open (issue 9): 1 of 4,000 grazing returns (seeds 0 '
+                   'to 3) keeps the stop pressed to the end of the tick: the contact is '
+                   'entered 1e-23 m deep, its release witness starts at 0.0 moving out, and '
+                   'its dip, which g as computed shows, rounds away in the parts the search '
+                   'bounds pieces with')
+def test_the_grazing_return_still_open():
+    rng = random.Random(1)
+    for _ in range(224):
+        p, s, F = grazing(rng)
+    assert ticked(p, s, F, 3) == []
 
 
 def test_the_batch_takes_the_case_found_as_the_simulator_does():

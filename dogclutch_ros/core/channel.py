@@ -669,7 +669,9 @@ def _piece(parts, g, lo, hi, armed, depth=0):
     if max(P0, P1) + max(H0, H1) < 0.0:
         return None, True
     if min(P0, P1) + min(H0, H1) >= 0.0:
-        return None, armed
+        # armed, g was below zero before lo (as the state computes it) though its parts
+        # round to >= 0 here: it crossed at lo (the nudge finds where g, computed, is past)
+        return (t0 if armed else None), armed
     if (P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL:
         if g1 >= 0.0 and (g0 < 0.0 or armed):
             if g0 >= 0.0:
