@@ -32,7 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 from . import diagnostics, interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
-from .core.params import check_value, from_values, NODE_SPECS, ParameterError, Spec, SPECS
+from .core.params import check_value, from_values, NODE_SPECS, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .pacer import Pacer, Ticker
@@ -40,11 +40,7 @@ from .recorder import Recorder
 from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
-# sim_node's own, after core.params.NODE_SPECS (where it belongs: core/ was others' work here)
-PRIORITY = Spec('realtime_priority', 0, '-', 1, 0, 99, False,
-                'SCHED_FIFO priority 1-99 of the tick thread (preemption by normal processes '
-                'ends); 0 = the normal scheduler', read_only=True)
-NODE = {s.name: s for s in NODE_SPECS + (PRIORITY,)}
+NODE = {s.name: s for s in NODE_SPECS}
 DECLARED = {s.name: s for s in MODEL + list(NODE.values())}
 NO_FIGURES = {'figures': None, 'shift_phases_s': {}}     # summary.json without a read-back
 

@@ -160,6 +160,9 @@ NODE_SPECS = (
        "summary.json's shift-quality figures (read back from the finished bag, about 0.13 ms "
        'a tick) only for a recording of at most this many ticks; longer: dogclutch replay',
        read_only=True),
+    _s('realtime_priority', 0, '-', 1, 0, 99, False,
+       'SCHED_FIFO priority 1-99 of the tick thread (preemption by normal processes ends); '
+       '0 = the normal scheduler', read_only=True),
 )
 NODE_SPEC = {s.name: s for s in NODE_SPECS}
 
