@@ -7,7 +7,7 @@ from dogclutch_ros.core.channel import EV_ARRAY
 import numpy as np
 
 RULES = ('witness_parts', 'on_boundary', 'moving_in', 'returns_at', 'horizon', 'upcross',
-         'reached', 'root_bracket', 'refine', 'nudge')
+         'turn_after', 'reached', 'root_bracket', 'refine', 'nudge')
 
 
 def test_the_batch_defines_no_rule_or_tolerance_of_its_own():

@@ -16,7 +16,7 @@ import numpy as np
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
 from .channel import (_REFINE_MOST, Channel, EV_ARRAY, Fast, horizon, moving_in, nudge,
                       on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
-                      upcross, witness_parts)
+                      turn_after, upcross, witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
@@ -118,9 +118,10 @@ class _Pairs:
         curv = A * qdd + B * qddd
         self.now = at_zero & moving_in(up, curv)
         self.g0 = np.where(at_zero, 0.0, g0)
-        with np.errstate(all='ignore'):          # the unseen dips (Channel.first_event)
-            self.dip = np.where(at_zero & ~self.now,
-                                returns_at(self._g(slice(None)), up, curv, EV_ARRAY), np.inf)
+        self.dip = np.full(g0.size, np.inf)     # the unseen dips (Channel.first_event)
+        d = np.nonzero(at_zero & ~self.now & (up < 0.0) & (curv > 0.0))[0]
+        if d.size:                               # (the rule on those rows only: speed)
+            self.dip[d] = returns_at(self._g(d), up[d], curv[d], EV_ARRAY)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         f = self.ch.fast
         self.grid = None if f is None else \
@@ -148,7 +149,7 @@ class _Pairs:
         G0, G1, G2, T = (v[k] for v in (*self.G, self.T))
         with np.errstate(all='ignore'):
             t = upcross((G0, G1, G2), 0.0, T, self.g0[k] < 0.0, EV_ARRAY)
-            t = reached(self._g(np.nonzero(k)[0]), t, (G0, G1, G2), T, EV_ARRAY)
+            t = self._reached(np.nonzero(k)[0], t, (G0, G1, G2), T)
         end = np.isinf(t) & (self.g0[k] < 0.0)
         if end.any():                            # evaluated as the state will be
             end[end] = self._g(np.nonzero(k)[0][end])(T[end]) >= 0.0
@@ -194,8 +195,8 @@ class _Pairs:
             at_h = armed[late] & (g_h >= 0.0)
             with np.errstate(all='ignore'):
                 Gl = [v[late] for v in G]
-                t = reached(g, upcross(Gl, th, lim[late], armed[late] | (g_h < 0.0), EV_ARRAY),
-                            Gl, lim[late], EV_ARRAY)
+                t = self._reached(k, upcross(Gl, th, lim[late], armed[late] | (g_h < 0.0),
+                                             EV_ARRAY), Gl, lim[late])
             lo, hi = root_bracket(t, th, T[late], EV_ARRAY)
             ok = np.isfinite(t)
             glo = np.where(ok, g(np.where(ok, lo, 0.0)), 0.0)
@@ -249,6 +250,14 @@ class _Pairs:
         if b.size:
             found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
         return found, armed
+
+    def _reached(self, k, t, G, lim):
+        """channel.reached of pairs k, on the rows where it can change t (speed)."""
+        r = np.nonzero(turn_after(t, G, lim, EV_ARRAY)[1])[0]
+        if r.size:
+            t = t.copy()
+            t[r] = reached(self._g(k[r]), t[r], [v[r] for v in G], lim[r], EV_ARRAY)
+        return t
 
     def past_root(self, k, t):
         """Nudge each root of pairs k up until its witness is > 0 there (channel.nudge)."""

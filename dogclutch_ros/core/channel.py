@@ -580,6 +580,15 @@ def nudge(g, t, T, xp):
 
 
 @rule
+def turn_after(t, G, lim, xp):
+    """``(tv, inside)``: the vertex tv [s] of parabola G, and whether it turns down in [t, lim]."""
+    G0, G1, G2 = G
+    turns = (G2 < 0.0) & (t < math.inf)
+    tv = xp.where(turns, -G1 / xp.where(turns, 2.0 * G2, 1.0), t)
+    return tv, turns & (t <= tv) & (tv <= lim)
+
+
+@rule
 def reached(g, t, G, lim, xp):
     """
     Up-crossings t [s] of the parabola G that g, evaluated as the state will be, reaches.
@@ -591,10 +600,7 @@ def reached(g, t, G, lim, xp):
     step's end and jump there with the surfaces apart.  So such a root is nudged here,
     no further than tv: where g > 0 there it is the event, else there is none (inf).
     """
-    G0, G1, G2 = G
-    turns = (G2 < 0.0) & (t < math.inf)
-    tv = xp.where(turns, -G1 / xp.where(turns, 2.0 * G2, 1.0), t)
-    inside = turns & (t <= tv) & (tv <= lim)
+    tv, inside = turn_after(t, G, lim, xp)
     tn = xp.where(inside, nudge(g, t, tv, xp), t)          # at tv if not before
     return xp.where(inside, xp.where(g(tn) > 0.0, tn, math.inf), t)
 
