@@ -13,7 +13,7 @@ from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, _work, run_ticked
+from test_invariants import _same, _work, run_ticked, three_ways
 
 
 def chamfer_draws(seed, n):
@@ -73,20 +73,7 @@ def test_invariants_over_random_chamfered_engagements(seed):
 @pytest.mark.parametrize('seed', range(400, 404))
 def test_step_size_does_not_change_chamfered_transitions(seed):
     rng = np.random.default_rng(seed)
-    bad = []
-    for d in chamfer_draws(seed, 250):
-        p, u = d.p, d.u
-        t_end = d.ticks * TICK
-        _, ticked = run_ticked(d)
-        one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
-        sim, rand = Simulator(p), []
-        while sim.state.t < t_end:
-            dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
-            rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
-        n = min(len(one), 40)
-        if not (_same(one[:n], ticked[:n]) and _same(one[:n], rand[:n])):
-            bad.append(f'{d.kind}: {[t.guard for t in one][:12]} vs '
-                       f'{[t.guard for t in ticked][:12]} vs {[t.guard for t in rand][:12]}')
+    bad = [m for m in (three_ways(d, rng) for d in chamfer_draws(seed, 250)) if m]
     assert not bad, f'{len(bad)} of 250: ' + '\n'.join(bad[:5])
 
 

@@ -91,22 +91,25 @@ def _same(a, b):
 @pytest.mark.parametrize('seed', range(100, 104))
 def test_step_size_does_not_change_the_transitions(seed):
     rng = np.random.default_rng(seed)
-    bad = []
-    for d in draws(seed, N_STEPPED // 4):
-        p, u = d.p, d.u
-        t_end = d.ticks * TICK
-        _, ticked = run_ticked(d)
-        one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
-        sim = Simulator(p)
-        rand = []
-        while sim.state.t < t_end:
-            dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
-            rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
-        n = min(len(one), 40)            # long light bouncing is chaotic (docs/model.md)
-        if not (_same(one[:n], ticked[:n]) and _same(one[:n], rand[:n])):
-            bad.append(f'{d.kind}: {[t.guard for t in one][:12]} vs '
-                       f'{[t.guard for t in ticked][:12]} vs {[t.guard for t in rand][:12]}')
+    bad = [m for m in (three_ways(d, rng) for d in draws(seed, N_STEPPED // 4)) if m]
     assert not bad, f'{len(bad)} of {N_STEPPED // 4}: ' + '\n'.join(bad[:5])
+
+
+def three_ways(d, rng):
+    """Step draw d in one shot, in 1 ms ticks and in random steps; return how they differ."""
+    p, u = d.p, d.u
+    t_end = d.ticks * TICK
+    _, ticked = run_ticked(d)
+    one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
+    sim, rand = Simulator(p), []
+    while sim.state.t < t_end:
+        dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
+        rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
+    n = min(len(one), 40)            # long light bouncing is chaotic (docs/model.md)
+    if _same(one[:n], ticked[:n]) and _same(one[:n], rand[:n]):
+        return ''
+    return (f'{d.kind}: {[t.guard for t in one][:12]} vs {[t.guard for t in ticked][:12]} '
+            f'vs {[t.guard for t in rand][:12]}')
 
 
 @pytest.mark.parametrize('seed', range(200, 202))

@@ -9,7 +9,7 @@ from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, _work, run_ticked, violations
+from test_invariants import _same, _work, run_ticked, three_ways, violations
 
 
 def engaged_start(beta_deg=3.0, mu_flank=0.0, T_s=100.0, T_g=-20.0, **over):
@@ -224,17 +224,8 @@ def test_invariants_over_random_tapered_engagements(seed):
 @pytest.mark.parametrize('seed', range(300, 302))
 def test_step_size_does_not_change_tapered_transitions(seed):
     rng = np.random.default_rng(seed)
-    for d in _taper_draws(seed, 150):
-        p, u = d.p, d.u
-        t_end = d.ticks * TICK
-        _, ticked = run_ticked(d)
-        one = Simulator(p).advance(t_end, u.F, T_s=u.T_s, T_g=u.T_g)
-        sim, rand = Simulator(p), []
-        while sim.state.t < t_end:
-            dt = min(t_end - sim.state.t, float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
-            rand += sim.advance(dt, u.F, T_s=u.T_s, T_g=u.T_g)
-        n = min(len(one), 40)
-        assert _same(one[:n], ticked[:n]) and _same(one[:n], rand[:n]), d
+    bad = [m for m in (three_ways(d, rng) for d in _taper_draws(seed, 150)) if m]
+    assert not bad, f'{len(bad)} of 150: ' + '\n'.join(bad[:5])
 
 
 def test_simulate_runs_an_engaged_start_to_its_pull_out():
