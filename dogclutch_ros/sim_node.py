@@ -32,7 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 from . import diagnostics, interface as ifc, loop, ros_args
 from .bag import BagError
 from .core import automaton as ha
-from .core.params import check_value, from_values, NODE_SPECS, ParameterError, SPECS
+from .core.params import check_value, from_values, NODE_SPEC, ParameterError, SPECS
 from .core.simulator import Simulator, StageChange, ZenoError
 from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .pacer import Pacer, Ticker
@@ -40,8 +40,7 @@ from .recorder import Recorder
 from .report import StreamSummary
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
-NODE = {s.name: s for s in NODE_SPECS}
-DECLARED = {s.name: s for s in MODEL + list(NODE.values())}
+DECLARED = {s.name: s for s in MODEL + list(NODE_SPEC.values())}
 NO_FIGURES = {'figures': None, 'shift_phases_s': {}}     # summary.json without a read-back
 
 
@@ -62,8 +61,8 @@ class SimNode(Node):
             self.declare_parameter(s.name, s.default, ros_args.descriptor(s))
         vals = {s.name: self.get_parameter(s.name).value for s in MODEL}
         self.p = from_values(vals)                       # ParameterError ends start-up
-        self.cfg = {name: check_value(name, self.get_parameter(name).value, NODE)
-                    for name in NODE}
+        self.cfg = {name: check_value(name, self.get_parameter(name).value, NODE_SPEC)
+                    for name in NODE_SPEC}
         self.sim = Simulator(self.p)
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']   # 1e5: a stuck tick ends in < 1 s
         self._fault = None
@@ -115,8 +114,8 @@ class SimNode(Node):
         node = {}
         try:
             for prm in params:
-                if prm.name in NODE:
-                    node[prm.name] = check_value(prm.name, prm.value, NODE)
+                if prm.name in NODE_SPEC:
+                    node[prm.name] = check_value(prm.name, prm.value, NODE_SPEC)
                 elif prm.name in model:
                     model[prm.name] = prm.value
             from_values(model)
