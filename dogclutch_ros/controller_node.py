@@ -229,55 +229,56 @@ class ControllerNode(Node):
             cli.call_async(SetBool.Request(data=False))
 
     def _command(self, s):
-        """``(names, efforts)`` the law gives for the joint_states message ``s``."""
+        """``(names, efforts, phase)`` the law gives for the joint_states message ``s``."""
         # xi and dw from the same message as x and v (Eq. 3, 6): one consistent sample
         t = ifc.seconds(s.header.stamp)
         xi_w = wrap(s.position[I_GEAR] - s.position[I_SLEEVE], self.phi)
         dw = s.velocity[I_GEAR] - s.velocity[I_SLEEVE]
         obs = (t, s.position[I_AXIAL], s.velocity[I_AXIAL], xi_w, dw, self.loc)
         if not self.shift:
-            return [AXIAL], [float(self.law.force(*obs))]
+            return [AXIAL], [float(self.law.force(*obs))], ''
         out = self.law.command(*obs)      # gear left out: the plant's load T_g holds
-        self._announce()
+        names = self._announce()
         if self.law.done(self.loc) and not self._reported:
             self._reported = True
             self._phase_pub.publish(_header(self.law.phases[-1].t1, 'done'))
+            names.append('done')
             self.get_logger().info('shift phases [s]: ' + ', '.join(
                 f'{k} {v:.4f}' for k, v in self.law.phase_times().items()))
-        return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)]
+        if not names:                                 # the phase it was in goes on
+            names = ['done' if self._reported else self.law.phases[-1].name]
+        return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)], ifc.phase_frame(names)
 
     def _announce(self):
-        """Publish each phase the law entered since the last command (before the command)."""
-        for ph in self.law.phases[self._announced:]:
+        """Publish each phase the law entered since the last command; return their names."""
+        new = self.law.phases[self._announced:]
+        for ph in new:
             self._phase_pub.publish(_header(ph.t0, ph.name))
         self._announced = len(self.law.phases)
+        return [ph.name for ph in new]
 
     def _on_timer(self):
-        if self.state is None:
-            return
-        names, efforts = self._command(self.state)
-        if self.shift:
-            self.pub.publish(JointState(header=self._stamped(self.state), name=names,
-                                        effort=efforts))
-        else:
-            self.pub.publish(Float64(data=efforts[0]))
+        if self.state is not None:
+            self._send(self.state)
 
     def _answer(self, s):
         """Lockstep: the command answering the tick of ``s`` carries its stamp."""
-        names, efforts = self._command(s)
-        self.pub.publish(JointState(header=self._stamped(s), name=names, effort=efforts))
+        self._send(s)
 
-    def _stamped(self, s):
+    def _send(self, s):
         """
-        Header of the command answering ``s``: its stamp; a shift law's phase as frame_id.
+        Command for the state ``s``: a JointState stamped like ``s``, its phases as frame_id.
 
-        The phase ('done' once finished) rides on the command itself, so sim_node decides
-        when the run ends from the stream it steps on, which DDS does not order with
-        shift_phase.
+        The phases ride on the command itself (interface.phase_frame): sim_node records them
+        and decides when the run ends from the stream it steps on, which DDS does not order
+        with shift_phase.
         """
-        phase = ('done' if self._reported else self.law.phases[-1].name) \
-            if self.shift and self.law.phases else ''
-        return Header(stamp=s.header.stamp, frame_id=phase)
+        names, efforts, phase = self._command(s)
+        if self.shift or self.lockstep:
+            self.pub.publish(JointState(header=Header(stamp=s.header.stamp, frame_id=phase),
+                                        name=names, effort=efforts))
+        else:
+            self.pub.publish(Float64(data=efforts[0]))
 
 
 def _header(t, name):

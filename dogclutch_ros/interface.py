@@ -94,15 +94,35 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray')
 ACTUATOR_FORCE = Topic('actuator_force', 'std_msgs/msg/Float64')
 JOINT_COMMANDS = Topic('joint_commands', 'sensor_msgs/msg/JointState')
-# controller_node's shift law (speed_sync, recover, full_shift), one message per phase
-# entered: stamp [s, sim time] when it began, frame_id its name; 'done' when the law is
+# A shift law's phases (speed_sync, recover, full_shift), one message per phase entered:
+# stamp [s, sim time] when it began, frame_id its name; 'done' once the law has finished.
+# controller_node publishes it live; the recording's are sim_node's, from the phases the
+# joint_commands headers carry (phase_names), at the tick each answers: one source, and
+# stamps that do not depend on when DDS delivers a second topic.
 SHIFT_PHASE = Topic('shift_phase', 'std_msgs/msg/Header', EVENTS)
+PHASE_SEP = ','
+
+
+def phase_frame(names):
+    """
+    Return a command's header frame_id: the phases its law was in while answering, in order.
+
+    The phase it answers in comes last ('done' once finished); the ones before it were
+    entered and left in that same tick, so none is lost to a tick's resolution.
+    """
+    return PHASE_SEP.join(names)
+
+
+def phase_names(frame_id):
+    """Return the phases a command's header frame_id names (none for a plain controller)."""
+    return frame_id.split(PHASE_SEP) if frame_id else []
+
 
 STATE = (JOINT_STATES, XI_WRAPPED, DW, CONTACT_FORCE, CONTACT_TORQUE, CONTACT_FORCE_PEAK,
          CONTACT_TORQUE_PEAK)                       # published every tick
 CHANGES = (LOCATION, GUARD, STAGE)                  # published when they change
 COMMANDS = (ACTUATOR_FORCE, JOINT_COMMANDS)         # sim_node's inputs
-REPORTS = (SHIFT_PHASE,)                            # the controller's, recorded by sim_node
+REPORTS = (SHIFT_PHASE,)                # recorded by sim_node, from joint_commands' phases
 TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + REPORTS + (CLOCK, DIAGNOSTICS)}
 
 

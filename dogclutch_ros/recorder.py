@@ -24,6 +24,7 @@ from .bag import BagError, BagWriter
 
 MATCH_EVERY = 8               # messages of a topic between two counts of its subscribers
 MATCH_PERIOD = 0.01           # [wall s] and at most this long
+FLUSH_S = 2.0                 # [wall s] the wait at close for readers of the last messages
 
 
 class Recorder:
@@ -81,8 +82,9 @@ class Recorder:
 
         ``more(path)``, if given, adds entries read from the finished bag at ``path``.
 
-        Then wait (up to 1 s each) until reliable subscribers of the topics ``flush`` have
-        the last messages, so a peer gets the final location however fast the node exits.
+        Then wait (up to FLUSH_S in all) until reliable subscribers of the topics ``flush``
+        have the last messages, so a peer gets the final state and location however fast
+        the node exits: what a reader has not acknowledged dies with the process.
         """
         if self.bag is not None:
             self.bag.close()
@@ -91,8 +93,12 @@ class Recorder:
             _write_json(path, summary)
             if more is not None:
                 _write_json(path, {**summary, **more(self.bag.path)})
+        end = time.monotonic() + FLUSH_S
         for t in flush:
-            self.publisher(t).wait_for_all_acked(Duration(seconds=1.0))
+            left = end - time.monotonic()
+            if left <= 0.0:                  # a reader that stopped acknowledging: go
+                break
+            self.publisher(t).wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
 def _write_json(path, obj):

@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, UInt8
+from std_msgs.msg import Float64, Header, UInt8
 from std_srvs.srv import SetBool, Trigger
 
 from . import diagnostics, interface as ifc, loop, ros_args
@@ -82,9 +82,9 @@ class SimNode(Node):
                             (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS,
                             unrecorded=(ifc.CLOCK,) if self._publishes_clock else ())
         self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
+        self._phase = None            # and the phase its last command answered in
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
-                      (ifc.JOINT_COMMANDS, self._on_joint_command),
-                      (ifc.SHIFT_PHASE, self._on_shift_phase)):
+                      (ifc.JOINT_COMMANDS, self._on_joint_command)):
             t.subscription(self, cb)
         self.create_service(Trigger, '~/' + ifc.RESET.name, self._on_reset)
         self.create_service(SetBool, '~/' + ifc.PAUSE.name, self._on_pause)
@@ -144,7 +144,7 @@ class SimNode(Node):
         t = self.sim.state.t
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']
-        self._guard, self._cmd, self._law_done = 0, None, None
+        self._guard, self._cmd, self._law_done, self._phase = 0, None, None, None
         if self._gate is not None:
             self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
@@ -181,17 +181,28 @@ class SimNode(Node):
         if not answers:                  # a late or repeated answer: not this tick's input
             return
         self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
-        if msg.header.frame_id:                      # a shift law's phase (controller_node)
-            self._law_done = ifc.seconds(st) if msg.header.frame_id == 'done' \
-                else math.inf
+        self._phases(msg.header)
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
             self._lockstep()
 
-    def _on_shift_phase(self, msg):
-        """shift_phase: recorded (the run's end follows the phase its commands carry)."""
-        self.out.record(ifc.SHIFT_PHASE, msg, self.sim.state.t)
+    def _phases(self, header):
+        """
+        Record on shift_phase each phase a command's header names anew, at its stamp.
+
+        A shift law's phases (interface.phase_frame): entered at the tick the command
+        answers, so the record is as deterministic as the commands themselves.
+        """
+        names = ifc.phase_names(header.frame_id)
+        if not names:                                    # not a shift law
+            return
+        if names != [self._phase]:
+            for name in names:
+                self.out.record(ifc.SHIFT_PHASE, Header(stamp=header.stamp, frame_id=name),
+                                self.sim.state.t)
+            self._phase = names[-1]
+            self._law_done = ifc.seconds(header.stamp) if self._phase == 'done' else math.inf
 
     def _exit_now(self, s, engaged):
         """
@@ -384,7 +395,8 @@ class SimNode(Node):
     def close(self):
         """Finish the recording, then let reliable subscribers get the last events."""
         # a signal wants out now: no waiting for acknowledgements
-        flush = ifc.CHANGES if self.context.ok() and not self._stop_requested else ()
+        flush = ifc.STATE + ifc.CHANGES if self.context.ok() and not self._stop_requested \
+            else ()
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):

@@ -85,9 +85,11 @@ def spin_until(node, cond, timeout=30.0, proc=None):
             return
         rclpy.spin_once(node, timeout_sec=0.05)
         if proc is not None and proc.p.poll() is not None and not cond():
-            rclpy.spin_once(node, timeout_sec=0.2)
-            if cond():
-                return
+            grace = time.monotonic() + 2.0        # what it sent last may still be on its way
+            while time.monotonic() < grace:
+                rclpy.spin_once(node, timeout_sec=0.05)
+                if cond():
+                    return
             raise AssertionError(f'process ended ({proc.p.returncode}):\n{proc.output()}')
     raise AssertionError('timed out' + (f':\n{proc.output()}' if proc else ''))
 
@@ -107,7 +109,15 @@ class Probe:
         def sub(topic, cb, depth=None):       # sim_node's QoS; deeper where it floods
             return topic.subscription(self.node, cb, depth and dataclasses.replace(
                 topic.qos, depth=depth))
-        sub(ifc.JOINT_STATES, self.msgs['joint_states'].append, 1000)
+        self.on_state = []             # more callbacks of the one joint_states reader
+
+        def on_state(m):
+            self.msgs['joint_states'].append(m)
+            for cb in self.on_state:
+                cb(m)
+        # One reader: sim_node's lockstep waits for a matched subscriber, which a second
+        # reader of the same node would not be yet (it would miss the first state).
+        sub(ifc.JOINT_STATES, on_state, 1000)
         sub(ifc.DW, lambda m: self.msgs['dw'].append(m.data), 1000)
         self.subs = {t.name: sub(t, lambda m, k=t.name: self.msgs[k].append(m.data))
                      for t in ifc.CHANGES}

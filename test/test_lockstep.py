@@ -104,7 +104,7 @@ def answer(probe, F=150.0, **torques):
             seen.add(key)
             pub.publish(JointState(header=m.header, name=names,
                                    effort=[F, *torques.values()]))
-    probe.node.create_subscription(JointState, ifc.JOINT_STATES.name, on_state, 10)
+    probe.on_state.append(on_state)
     return pub
 
 
@@ -121,7 +121,7 @@ def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs
         from std_srvs.srv import SetBool
         probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
-                   proc.p.poll() is not None, timeout=60)      # the probe answers meanwhile
+                   proc.p.poll() is not None, timeout=60, proc=proc)   # answering meanwhile
         assert proc.wait() == 0, proc.output()
     finally:
         probe.destroy()
@@ -150,7 +150,8 @@ def test_each_message_goes_to_the_subscriber_and_the_bag_alike(ros, procs, tmp_p
         from std_srvs.srv import SetBool
         probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
-                   len(probe.msgs['dw']) == 51 and proc.p.poll() is not None, timeout=60)
+                   len(probe.msgs['dw']) == 51 and proc.p.poll() is not None, timeout=60,
+                   proc=proc)
         assert proc.wait() == 0, proc.output()
     finally:
         probe.destroy()
@@ -304,9 +305,16 @@ def test_the_full_shift_recording_goes_on_until_the_reload_is_done(tmp_path):
     reload = summ['shift_phases_s']['reload']
     assert reload > 0.0                                   # 20 N m at 20000 N m/s: a tick
     # stopped a tick after the law's 'done': its last command (the drive torque) was stepped
-    marks = [(m.stamp.sec + m.stamp.nanosec * 1e-9, m.frame_id)
-             for topic, _, _, m in read_messages(bag) if topic.endswith('/shift_phase')]
-    assert [n for _, n in marks] == FULL + ['done']
+    marks = [(t_ns, m.stamp.sec * 10**9 + m.stamp.nanosec, m.frame_id)
+             for topic, _, t_ns, m in read_messages(bag) if topic.endswith('/shift_phase')]
+    assert [n for _, _, n in marks] == FULL + ['done']
+    # sim_node's record of the phases its commands carry: at the tick each was entered,
+    # the offline law's to the nanosecond, whenever the controller's own topic arrived
+    law, _ = offline_shift('shift', start_engaged=True)
+    entered = [(ph.t0, ph.name) for ph in law.phases] + [(law.phases[-1].t1, 'done')]
+    assert [(round(t * 1e9), n) for t, n in entered] == [(st, n) for _, st, n in marks]
+    assert all(t_ns == st for t_ns, st, _ in marks)
+    marks = [(st * 1e-9, n) for _, st, n in marks]
     assert summ['t_end'] == pytest.approx(marks[-1][0] + 1e-3, abs=1e-9)
     assert summ['t_end'] >= t_eng + reload
     last = [m for topic, _, _, m in read_messages(bag) if topic.endswith('/joint_commands')][-1]

@@ -147,7 +147,8 @@ NODE_SPECS = (
     _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False,
        'stop the node once it engages (g10 into l4; not an engaged start); while a shift '
-       "law announces its phases (shift_phase), engaged one tick after its 'done'"),
+       "law's commands carry its phases (joint_commands frame_id), engaged one tick after "
+       "its 'done'"),
     _s('start_paused', False, '-', 1, None, None, False,
        'start paused; ~/pause false starts the engagement (lets peers connect first)',
        read_only=True),
