@@ -13,7 +13,6 @@ switches the law to the hold force.
 import math
 import sys
 
-from builtin_interfaces.msg import Time
 from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -120,8 +119,7 @@ class ControllerNode(Node):
             self.law = ShiftLaw(g['mode'], plant, shift_config(
                 {s.name: g[s.name] for s in SHIFT_SPECS}), latency=g['latency'])
             self._reported = False
-            self._announced = 0                  # phases published on shift_phase so far
-            self._phase_pub = ifc.SHIFT_PHASE.publisher(self)
+            self._named = 0                  # phases named on a command so far
         else:
             self.law = ForceLaw(g['mode'], F=g['F'], ramp_rate=g['ramp_rate'],
                                 ramp_limit=g['ramp_limit'],
@@ -238,10 +236,9 @@ class ControllerNode(Node):
         if not self.shift:
             return [AXIAL], [float(self.law.force(*obs))], ''
         out = self.law.command(*obs)      # gear left out: the plant's load T_g holds
-        names = self._announce()
+        names = self._entered()
         if self.law.done(self.loc) and not self._reported:
             self._reported = True
-            self._phase_pub.publish(_header(self.law.phases[-1].t1, 'done'))
             names.append('done')
             self.get_logger().info('shift phases [s]: ' + ', '.join(
                 f'{k} {v:.4f}' for k, v in self.law.phase_times().items()))
@@ -249,12 +246,10 @@ class ControllerNode(Node):
             names = ['done' if self._reported else self.law.phases[-1].name]
         return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)], ifc.phase_frame(names)
 
-    def _announce(self):
-        """Publish each phase the law entered since the last command; return their names."""
-        new = self.law.phases[self._announced:]
-        for ph in new:
-            self._phase_pub.publish(_header(ph.t0, ph.name))
-        self._announced = len(self.law.phases)
+    def _entered(self):
+        """Return the names of the phases the law entered since the last command."""
+        new = self.law.phases[self._named:]
+        self._named = len(self.law.phases)
         return [ph.name for ph in new]
 
     def _on_timer(self):
@@ -269,9 +264,9 @@ class ControllerNode(Node):
         """
         Command for the state ``s``: a JointState stamped like ``s``, its phases as frame_id.
 
-        The phases ride on the command itself (interface.phase_frame): sim_node records them
-        and decides when the run ends from the stream it steps on, which DDS does not order
-        with shift_phase.
+        The phases ride on the command itself (interface.phase_frame): sim_node publishes and
+        records them on shift_phase and decides when the run ends from the stream it steps
+        on; a second topic would not be ordered with it.
         """
         names, efforts, phase = self._command(s)
         if self.shift or self.lockstep:
@@ -279,12 +274,6 @@ class ControllerNode(Node):
                                         name=names, effort=efforts))
         else:
             self.pub.publish(Float64(data=efforts[0]))
-
-
-def _header(t, name):
-    """Return the shift_phase message: ``name`` began at sim time ``t`` [s]."""
-    ns = int(round(t * 1e9))
-    return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id=name)
 
 
 def main(args=None):

@@ -96,9 +96,8 @@ ACTUATOR_FORCE = Topic('actuator_force', 'std_msgs/msg/Float64')
 JOINT_COMMANDS = Topic('joint_commands', 'sensor_msgs/msg/JointState')
 # A shift law's phases (speed_sync, recover, full_shift), one message per phase entered:
 # stamp [s, sim time] when it began, frame_id its name; 'done' once the law has finished.
-# controller_node publishes it live; the recording's are sim_node's, from the phases the
-# joint_commands headers carry (phase_names), at the tick each answers: one source, and
-# stamps that do not depend on when DDS delivers a second topic.
+# sim_node publishes (and records) it from the phases the joint_commands headers carry
+# (phase_names), at the tick each answers: one source, in the stream the plant steps on.
 SHIFT_PHASE = Topic('shift_phase', 'std_msgs/msg/Header', EVENTS)
 PHASE_SEP = ','
 
@@ -122,8 +121,9 @@ STATE = (JOINT_STATES, XI_WRAPPED, DW, CONTACT_FORCE, CONTACT_TORQUE, CONTACT_FO
          CONTACT_TORQUE_PEAK)                       # published every tick
 CHANGES = (LOCATION, GUARD, STAGE)                  # published when they change
 COMMANDS = (ACTUATOR_FORCE, JOINT_COMMANDS)         # sim_node's inputs
-REPORTS = (SHIFT_PHASE,)                # recorded by sim_node, from joint_commands' phases
+REPORTS = (SHIFT_PHASE,)                # sim_node's, from the phases joint_commands carry
 TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + REPORTS + (CLOCK, DIAGNOSTICS)}
+LAST = CHANGES + REPORTS + STATE + (CLOCK,)     # whose last message a peer waits for at exit
 
 
 def recorded(name):

@@ -82,9 +82,8 @@ class Recorder:
 
         ``more(path)``, if given, adds entries read from the finished bag at ``path``.
 
-        Then wait (up to FLUSH_S in all) until reliable subscribers of the topics ``flush``
-        have the last messages, so a peer gets the final state and location however fast
-        the node exits: what a reader has not acknowledged dies with the process.
+        Then wait until reliable subscribers of the topics ``flush`` (those it publishes)
+        have the last messages (:func:`wait_acked`).
         """
         if self.bag is not None:
             self.bag.close()
@@ -93,12 +92,22 @@ class Recorder:
             _write_json(path, summary)
             if more is not None:
                 _write_json(path, {**summary, **more(self.bag.path)})
-        end = time.monotonic() + FLUSH_S
-        for t in flush:
-            left = end - time.monotonic()
-            if left <= 0.0:                  # a reader that stopped acknowledging: go
-                break
-            self.publisher(t).wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        wait_acked([self.publisher(t) for t in flush if t.name in self._pubs])
+
+
+def wait_acked(pubs, budget=FLUSH_S):
+    """
+    Wait (``budget`` [wall s] in all) until reliable readers of ``pubs`` have the last messages.
+
+    So a peer gets the final location and state however fast the node exits: what a reader
+    has not acknowledged dies with the process.  In the order given: the first matter most.
+    """
+    end = time.monotonic() + budget
+    for pub in pubs:
+        left = end - time.monotonic()
+        if left <= 0.0:                      # a reader that stopped acknowledging: go
+            return
+        pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
 def _write_json(path, obj):

@@ -218,9 +218,9 @@ def publish(path, rate, delay=2.0):
     started first get everything; with nobody listening it starts after ``delay``.
     """
     import rclpy
-    from rclpy.duration import Duration
     from rosgraph_msgs.msg import Clock
 
+    from .recorder import wait_acked
     from .sim_node import _stamp
     msgs = sorted(read_messages(path, raw=True), key=lambda m: m[2])
     rclpy.init()
@@ -252,9 +252,8 @@ def publish(path, rate, delay=2.0):
                 clock.publish(Clock(clock=_stamp(t_ns * 1e-9)))
                 t_clock = t_ns
             pubs[topic].publish(data)
-        for topic, pub in everyone:                  # let the last messages arrive
-            if ifc.recorded(topic) in ifc.CHANGES + (ifc.CLOCK,):
-                pub.wait_for_all_acked(Duration(seconds=1.0))
+        wait_acked([pub for last in ifc.LAST for topic, pub in everyone
+                    if ifc.recorded(topic) == last])
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -78,8 +78,8 @@ class SimNode(Node):
         self.summary = StreamSummary()        # what a replay of the recording will say
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
         self._publishes_clock = self.cfg['publish_clock']   # not Node._clock
-        self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES +
-                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS + ifc.REPORTS,
+        self.out = Recorder(self, self.cfg['record'], ifc.STATE + ifc.CHANGES + ifc.REPORTS +
+                            (ifc.DIAGNOSTICS,), inputs=ifc.COMMANDS,
                             unrecorded=(ifc.CLOCK,) if self._publishes_clock else ())
         self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
         self._phase = None            # and the phase its last command answered in
@@ -177,11 +177,11 @@ class SimNode(Node):
     def _on_joint_command(self, msg):
         """joint_commands: efforts by joint name; in lockstep its stamp names the tick."""
         st = msg.header.stamp
+        self._phases(msg.header)         # also a late answer's: entered at its stamp
         answers = self._gate is None or self._gate.answers(st.sec * 1_000_000_000 + st.nanosec)
         if not answers:                  # a late or repeated answer: not this tick's input
             return
         self.out.record(ifc.JOINT_COMMANDS, msg, self.sim.state.t)
-        self._phases(msg.header)
         self._accept(lambda held, t: joint_command(
             msg.name, msg.effort, held, t, self.cfg['max_force'], self.cfg['max_torque']))
         if self._gate is not None:
@@ -189,7 +189,7 @@ class SimNode(Node):
 
     def _phases(self, header):
         """
-        Record on shift_phase each phase a command's header names anew, at its stamp.
+        Publish on shift_phase each phase a command's header names anew, at its stamp.
 
         A shift law's phases (interface.phase_frame): entered at the tick the command
         answers, so the record is as deterministic as the commands themselves.
@@ -199,8 +199,8 @@ class SimNode(Node):
             return
         if names != [self._phase]:
             for name in names:
-                self.out.record(ifc.SHIFT_PHASE, Header(stamp=header.stamp, frame_id=name),
-                                self.sim.state.t)
+                self.out.publish(ifc.SHIFT_PHASE, Header(stamp=header.stamp, frame_id=name),
+                                 self.sim.state.t)
             self._phase = names[-1]
             self._law_done = ifc.seconds(header.stamp) if self._phase == 'done' else math.inf
 
@@ -395,8 +395,7 @@ class SimNode(Node):
     def close(self):
         """Finish the recording, then let reliable subscribers get the last events."""
         # a signal wants out now: no waiting for acknowledgements
-        flush = ifc.STATE + ifc.CHANGES if self.context.ok() and not self._stop_requested \
-            else ()
+        flush = ifc.LAST if self.context.ok() and not self._stop_requested else ()
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):

@@ -117,13 +117,23 @@ class Probe:
                 cb(m)
         # One reader: sim_node's lockstep waits for a matched subscriber, which a second
         # reader of the same node would not be yet (it would miss the first state).
-        sub(ifc.JOINT_STATES, on_state, 1000)
-        sub(ifc.DW, lambda m: self.msgs['dw'].append(m.data), 1000)
         self.subs = {t.name: sub(t, lambda m, k=t.name: self.msgs[k].append(m.data))
                      for t in ifc.CHANGES}
-        sub(ifc.CLOCK, lambda m: self.msgs['clock'].append(m.clock), 1000)
-        sub(ifc.DIAGNOSTICS, self.msgs['diagnostics'].append)
+        self.subs.update({
+            ifc.JOINT_STATES.name: sub(ifc.JOINT_STATES, on_state, 1000),
+            ifc.DW.name: sub(ifc.DW, lambda m: self.msgs['dw'].append(m.data), 1000),
+            'clock': sub(ifc.CLOCK, lambda m: self.msgs['clock'].append(m.clock), 1000),
+            'diagnostics': sub(ifc.DIAGNOSTICS, self.msgs['diagnostics'].append)})
         self.force = ifc.ACTUATOR_FORCE.publisher(self.node)
+
+    def matched(self, *names):
+        """
+        Whether each of the probe's readers ``names`` has matched a publisher.
+
+        The graph can list a publisher before this reader has matched it; what is
+        published meanwhile does not reach it.
+        """
+        return all(self.subs[k].get_publisher_count() >= 1 for k in names)
 
     def send(self, F):
         self.force.publish(self.force.msg_type(data=F))

@@ -91,9 +91,10 @@ def test_lockstep_recording_is_the_same_on_a_busy_machine(tmp_path):
     assert [t['t'] for t in live] == pytest.approx([t.t for t in offline], abs=1e-9)
 
 
-def answer(probe, F=150.0, **torques):
+def answer(probe, F=150.0, phases=None, **torques):
     """Answer every joint_states message once with joint_commands of its stamp."""
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Header
     pub = probe.node.create_publisher(JointState, ifc.JOINT_COMMANDS.name, 10)
     names = [AXIAL, *torques]
     seen = set()
@@ -102,8 +103,9 @@ def answer(probe, F=150.0, **torques):
         key = (m.header.stamp.sec, m.header.stamp.nanosec)
         if key not in seen:
             seen.add(key)
-            pub.publish(JointState(header=m.header, name=names,
-                                   effort=[F, *torques.values()]))
+            frame = phases[len(seen) - 1] if phases else ''
+            pub.publish(JointState(header=Header(stamp=m.header.stamp, frame_id=frame),
+                                   name=names, effort=[F, *torques.values()]))
     probe.on_state.append(on_state)
     return pub
 
@@ -116,8 +118,8 @@ def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs
     try:
         pub = answer(probe, -10.0, sleeve=100.0, gear=-4.0)   # against the stop
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and n.count_publishers('/guard'),
-                   proc=proc)
+        spin_until(n, lambda: pub.get_subscription_count() and
+                   probe.matched('joint_states', 'dw', 'guard'), proc=proc)
         from std_srvs.srv import SetBool
         probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
@@ -145,8 +147,8 @@ def test_each_message_goes_to_the_subscriber_and_the_bag_alike(ros, procs, tmp_p
     try:
         pub = answer(probe, 150.0)          # the plant waits for each answer: nothing dropped
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and n.count_publishers('/guard'),
-                   proc=proc)
+        spin_until(n, lambda: pub.get_subscription_count() and
+                   probe.matched('joint_states', 'dw', 'guard'), proc=proc)
         from std_srvs.srv import SetBool
         probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
@@ -161,6 +163,38 @@ def test_each_message_goes_to_the_subscriber_and_the_bag_alike(ros, procs, tmp_p
     assert live == [(t, m[3]) for t, m in rec['/joint_states']]
     assert probe.msgs['dw'] == [m for _, m in rec['/dw']]
     assert len(rec['/joint_commands']) == 50
+
+
+PHASES = ['a', 'a', 'b,c', 'c', 'c', 'd', 'done', 'done', 'done', 'done', 'done']
+
+
+def test_the_phases_commands_carry_are_published_and_recorded_at_their_ticks(
+        ros, procs, tmp_path):
+    """Each phase a command names anew: on shift_phase and in the bag, at its tick."""
+    bag = tmp_path / 'phases'
+    proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=30.0, t_end=0.01,
+                 start_paused=True, record=str(bag), idle_force=150.0)
+    probe = Probe()
+    live = []
+    probe.subs['shift_phase'] = ifc.SHIFT_PHASE.subscription(probe.node, live.append)
+    try:
+        pub = answer(probe, 150.0, phases=PHASES)
+        n = probe.node
+        spin_until(n, lambda: pub.get_subscription_count() and
+                   probe.matched('joint_states', 'shift_phase'), proc=proc)
+        from std_srvs.srv import SetBool
+        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+        spin_until(n, lambda: len(live) == 5 and proc.p.poll() is not None, timeout=60,
+                   proc=proc)
+        assert proc.wait() == 0, proc.output()
+    finally:
+        probe.destroy()
+    want = [(0, 'a'), (2, 'b'), (2, 'c'), (5, 'd'), (6, 'done')]
+    assert [(m.stamp.nanosec // 1_000_000, m.frame_id) for m in live] == want
+    rec = [(t_ns, m.stamp.nanosec, m.frame_id) for topic, _, t_ns, m in read_messages(str(bag))
+           if topic.endswith('/shift_phase')]
+    assert [(st // 1_000_000, n) for _, st, n in rec] == want
+    assert all(t_ns == st for t_ns, st, _ in rec)          # logged at the tick it answers
 
 
 def test_an_unanswered_tick_times_out_and_counts_a_miss(ros, procs):

@@ -35,7 +35,7 @@ def start_when_connected(probe, proc):
         '/guard', '/location', '/joint_states', '/clock')), proc=proc)
     # the latched location is in, and the (volatile) guard stream is matched
     spin_until(n, lambda: probe.msgs['location'][:1] == [1] and
-               probe.subs['guard'].get_publisher_count() >= 1, proc=proc)
+               probe.matched('guard', 'joint_states', 'clock'), proc=proc)
     probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
 
 
