@@ -141,7 +141,9 @@ class SimNode(Node):
             return response
         self.p = from_values({s.name: self.get_parameter(s.name).value for s in MODEL})
         # Simulated time runs on: /clock and the stamps never go back for use_sim_time peers.
-        t = self.sim.state.t
+        # A tick on, so the restarted state's stamp is new: in lockstep an answer to the last
+        # state still on its way is not taken for the restart's.
+        t = self.sim.state.t + self.dt
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']
         self._guard, self._cmd, self._law_done, self._phase = 0, None, None, None

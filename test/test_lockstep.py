@@ -197,6 +197,33 @@ def test_the_phases_commands_carry_are_published_and_recorded_at_their_ticks(
     assert all(t_ns == st for t_ns, st, _ in rec)          # logged at the tick it answers
 
 
+def test_a_reset_in_lockstep_restarts_a_tick_on_with_a_new_stamp(ros, procs):
+    """Every state's stamp is new across ~/reset: no answer to the last one is the restart's."""
+    from std_srvs.srv import SetBool, Trigger
+    proc = procs(lockstep=True, real_time_factor=1.0, lockstep_timeout=30.0,
+                 start_paused=True, idle_force=150.0)
+    probe = Probe()
+    try:
+        pub = answer(probe, 150.0)
+        n = probe.node
+        spin_until(n, lambda: pub.get_subscription_count() and
+                   probe.matched('joint_states'), proc=proc)
+        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+        js = probe.msgs['joint_states']
+        spin_until(n, lambda: len(js) > 30, proc=proc)
+        assert probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc).success
+        k = len(js)
+        spin_until(n, lambda: len(js) > k + 30, proc=proc)
+        assert probe.diag('lockstep_misses') in (None, '0')
+    finally:
+        probe.destroy()
+    ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in js]
+    assert all(b - a == 1_000_000 for a, b in zip(ns, ns[1:])), ns   # one tick apart, also
+    back = next(i for i in range(k - 1, len(js)) if js[i].position[I_AXIAL] <          # there
+                js[i - 1].position[I_AXIAL])
+    assert js[back].position[I_AXIAL] == js[0].position[I_AXIAL]     # the restarted state
+
+
 def test_an_unanswered_tick_times_out_and_counts_a_miss(ros, procs):
     proc = procs(lockstep=True, real_time_factor=0.0, lockstep_timeout=0.05, idle_force=150.0)
     probe = Probe()                                # listens, never answers
