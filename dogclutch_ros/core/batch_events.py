@@ -14,8 +14,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_REFINE_MOST, Channel, EV_ARRAY, Fast, horizon, moving_in, nudge,
-                      on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
+from .channel import (_REFINE_MOST, Channel, dipping, EV_ARRAY, Fast, horizon, moving_in,
+                      nudge, on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
                       turn_after, upcross, witness_parts)
 from .xp import ARRAY
 
@@ -119,7 +119,7 @@ class _Pairs:
         self.now = at_zero & moving_in(up, curv)
         self.g0 = np.where(at_zero, 0.0, g0)
         self.dip = np.full(g0.size, np.inf)     # the unseen dips (Channel.first_event)
-        d = np.nonzero(at_zero & ~self.now & (up < 0.0) & (curv > 0.0))[0]
+        d = np.nonzero(at_zero & dipping(up, curv))[0]
         if d.size:                               # (the rule on those rows only: speed)
             self.dip[d] = returns_at(self._g(d), up[d], curv[d], EV_ARRAY)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)

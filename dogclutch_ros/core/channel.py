@@ -434,6 +434,11 @@ def moving_in(up, curv):
     return (up > 0.0) | ((up == 0.0) & (curv > 0.0))
 
 
+def dipping(up, curv):
+    """Tell whether g at 0 moves out (``up = g'(0) < 0``) and curves back in (``g''(0) > 0``)."""
+    return (up < 0.0) & (curv > 0.0)
+
+
 @rule
 def returns_at(g, up, curv, xp):
     """
@@ -446,7 +451,7 @@ def returns_at(g, up, curv, xp):
     ``-2 up / curv`` (an end stop grazed under a push away from it is left at once).  inf
     where it does not dip, or its dip shows (the search brackets that one).
     """
-    dips = (up < 0.0) & (curv > 0.0)
+    dips = dipping(up, curv)
     t_b = xp.where(dips, -up / xp.where(dips, curv, 1.0), 0.0)
     return xp.where(dips, xp.where(g(t_b) >= 0.0, 2.0 * t_b, math.inf), math.inf)
 
