@@ -135,7 +135,7 @@ def test_a_strangers_location_does_not_drive_the_controller(ros, procs, tmp_path
                      '-p', 'F:=150.0', '-p', 'hold_force:=20.0')
     try:
         spin_until(stranger, lambda: fake.get_subscription_count() >= 2, proc=ctl)   # + probe
-        n = probe.node        # the plant's first state waits for the controller, not the probe
+        n = probe.node        # the controller's endpoints on the graph before the start
         spin_until(n, lambda: n.count_publishers('/joint_commands') and
                    n.count_subscribers('/joint_states') >= 2, proc=ctl)
         probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), plant)
