@@ -1,16 +1,17 @@
 """
 The machine's own share of sim_node's overrun counts: fixed Python work on a tick cadence.
 
-Run:  bash tools/bench.sh stall [--seconds 60] [--rates 1000,2000,5000] [--work-us 300,250,150]
+Run:  bash tools/bench.sh stall [--seconds 60] [--rates 1000,2000,5000] [--work-us 140,140,100]
 
 Each period it sleeps to the next deadline, as sim_node's loop does out of lockstep, then
-runs a pure-Python workload calibrated to ``--work-us`` of CPU (about sim_node's CPU a tick
-at each rate, ``bench.sh node``'s column) and counts, as sim_node's diagnostics count its
-ticks, the periods whose work took longer than the period: in wall time (overruns) and in
-thread CPU time too (CPU overruns).  No ROS, no model, no allocation: a workload that
-cannot be slower by itself, so what it counts is what the machine (the hypervisor, the
-kernel, other tenants) does to a tick.  The first rate runs ``--seconds``, the others at
-most 15 s, as in ``bench.sh node``.  Steal is the kernel's count (/proc/stat) over the run.
+runs a pure-Python workload calibrated to ``--work-us`` of CPU (about the CPU of sim_node's
+tick thread a tick; calibrated warm, it runs somewhat longer after a sleep) and counts, as
+sim_node's diagnostics count its ticks, the periods whose work took longer than the
+period: in wall time (overruns) and in thread CPU time too (CPU overruns).  No ROS, no
+model, no allocation: a workload that cannot be slower by itself, so what it counts is
+what the machine (the hypervisor, the kernel, other tenants) does to a tick.  The first
+rate runs ``--seconds``, the others at most 15 s, as in ``bench.sh node``.  Steal is the
+kernel's count (/proc/stat) over the run.
 """
 import argparse
 import math
@@ -80,7 +81,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--rates', default='1000,2000,5000')
-    ap.add_argument('--work-us', default='300,250,150',
+    ap.add_argument('--work-us', default='140,140,100',
                     help='CPU [us] of the work a period, one per rate (the last repeats)')
     args = ap.parse_args()
     rates = [int(r) for r in args.rates.split(',')]

@@ -32,7 +32,8 @@
     t_end: 0.5
 /**/controller_node:    # controller_node in any namespace
   ros__parameters:
-    mode: constant      # constant, ramp, profile or synchronized (dogclutch demo --mode)
+    mode: constant      # constant, ramp, profile, synchronized, speed_sync, recover or
+                        # full_shift (dogclutch demo --mode)
     F: 150.0            # push force [N]
     hold_force: 20.0    # once engaged [N]
     rate_hz: 1000.0

@@ -201,6 +201,9 @@ def namespace(params):
 
 def main(args):
     """Run the two-node demo; return the exit code (1: the bag is damaged)."""
+    if not args.timeout > 0.0 or args.timeout == float('inf'):    # nan too
+        raise ParameterError(f'--timeout {args.timeout:g} is not a positive, finite '
+                             'number of wall seconds')
     params = os.path.abspath(args.params)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     bag = bag_path(args.out, args.mode)

@@ -49,8 +49,8 @@ sum.
 The energy uses the state at the start and the end only (the works telescope over ticks);
 replay knows no spring compression, so it counts springs pressing at the run's end as
 dissipated (nothing when the run ends engaged).  Replay takes T_s and T_g from the
-parameters (torques commanded over ``joint_commands`` are not recorded), and gives None for
-impulses and energy without the parameters (``--params``).
+parameters and from each recorded ``joint_commands`` that names them (held from its tick),
+and gives None for impulses and energy without the parameters (``--params``).
 """
 from dataclasses import dataclass
 from typing import NamedTuple

@@ -14,7 +14,7 @@ DEFAULT = os.path.join(rosutil.ROOT, 'config', 'default.yaml')
 
 def demo(*args, out):
     """Run ``dogclutch demo ARGS --out OUT`` (a hang fails it); return the CompletedProcess."""
-    return subprocess.run([EXE, 'demo', *args, '--out', str(out), '--timeout', '120'],
+    return subprocess.run([EXE, 'demo', '--timeout', '120', *args, '--out', str(out)],
                           capture_output=True, text=True, timeout=100, cwd=rosutil.ROOT)
 
 
@@ -55,12 +55,16 @@ def test_full_shift_with_printed_contact_is_refused_before_any_node(tmp_path):
     assert not os.path.exists(tmp_path / 'out') or os.listdir(tmp_path / 'out') == []
 
 
-@pytest.mark.parametrize('rtf', ['-1', 'nan'])
-def test_a_bad_real_time_factor_is_one_line_and_leaves_nothing(tmp_path, rtf):
-    r = demo(f'--real-time-factor={rtf}', out=tmp_path / 'out')
+@pytest.mark.parametrize('arg,name', [('--real-time-factor=-1', 'real_time_factor'),
+                                      ('--real-time-factor=nan', 'real_time_factor'),
+                                      ('--timeout=nan', '--timeout'),
+                                      ('--timeout=-5', '--timeout'),
+                                      ('--timeout=inf', '--timeout')])
+def test_a_bad_real_time_factor_or_timeout_is_one_line_and_leaves_nothing(tmp_path, arg, name):
+    r = demo(arg, out=tmp_path / 'out')
     assert r.returncode == 2
     lines = errors(r)
-    assert len(lines) == 1 and 'real_time_factor' in lines[0], lines
+    assert len(lines) == 1 and name in lines[0], lines
     assert r.stdout == '' and not os.path.exists(tmp_path / 'out')
 
 
