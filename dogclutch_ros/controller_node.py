@@ -243,7 +243,7 @@ class ControllerNode(Node):
             self.get_logger().info('shift phases [s]: ' + ', '.join(
                 f'{k} {v:.4f}' for k, v in self.law.phase_times().items()))
         if not names:                                 # the phase it was in goes on
-            names = ['done' if self._reported else self.law.phases[-1].name]
+            names = [self.law.phase or 'done']
         return [AXIAL, SLEEVE], [float(out.F_act), float(out.T_s)], ifc.phase_frame(names)
 
     def _entered(self):

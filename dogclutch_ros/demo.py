@@ -6,6 +6,7 @@ sim_node and controller_node run as two processes over DDS in a namespace of the
 stops (engaged, a shift law's last phase done, or t_end) the replay summary is printed and
 the plot written.
 """
+import math
 import os
 import shutil
 import signal
@@ -201,7 +202,7 @@ def namespace(params):
 
 def main(args):
     """Run the two-node demo; return the exit code (1: the bag is damaged)."""
-    if not args.timeout > 0.0 or args.timeout == float('inf'):    # nan too
+    if not 0.0 < args.timeout < math.inf:                         # nan too
         raise ParameterError(f'--timeout {args.timeout:g} is not a positive, finite '
                              'number of wall seconds')
     params = os.path.abspath(args.params)

@@ -196,15 +196,14 @@ class SimNode(Node):
         A shift law's phases (interface.phase_frame): entered at the tick the command
         answers, so the record is as deterministic as the commands themselves.
         """
-        names = ifc.phase_names(header.frame_id)
-        if not names:                                    # not a shift law
+        frame = header.frame_id
+        if not frame or frame == self._phase:            # no shift law, or its phase goes on
             return
-        if names != [self._phase]:
-            for name in names:
-                self.out.publish(ifc.SHIFT_PHASE, Header(stamp=header.stamp, frame_id=name),
-                                 self.sim.state.t)
-            self._phase = names[-1]
-            self._law_done = ifc.seconds(header.stamp) if self._phase == 'done' else math.inf
+        for name in ifc.phase_names(frame):
+            self.out.publish(ifc.SHIFT_PHASE, Header(stamp=header.stamp, frame_id=name),
+                             self.sim.state.t)
+            self._phase = name
+        self._law_done = ifc.seconds(header.stamp) if self._phase == 'done' else math.inf
 
     def _exit_now(self, s, engaged):
         """

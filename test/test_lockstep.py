@@ -110,18 +110,29 @@ def answer(probe, F=150.0, phases=None, **torques):
     return pub
 
 
+def start_answering(probe, proc, *readers, **answered):
+    """
+    Answer every state (:func:`answer`), then start the paused plant once it hears us.
+
+    Started only once the plant's reader of our commands and our readers of joint_states
+    and ``readers`` are matched: what is sent before that is lost.
+    """
+    from std_srvs.srv import SetBool
+    pub = answer(probe, **answered)
+    spin_until(probe.node, lambda: pub.get_subscription_count() and
+               probe.matched('joint_states', *readers), proc=proc)
+    probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
+
+
 @pytest.mark.parametrize('rtf', [0.0, 1.0])                # as fast as possible; paced
 def test_each_tick_applies_the_command_that_answered_the_state_before(ros, procs, rtf):
     proc = procs(lockstep=True, real_time_factor=rtf, lockstep_timeout=30.0, t_end=0.05,
                  start_paused=True)
     probe = Probe()
     try:
-        pub = answer(probe, -10.0, sleeve=100.0, gear=-4.0)   # against the stop
+        start_answering(probe, proc, 'dw', 'guard', F=-10.0, sleeve=100.0,
+                        gear=-4.0)                                  # against the stop
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and
-                   probe.matched('joint_states', 'dw', 'guard'), proc=proc)
-        from std_srvs.srv import SetBool
-        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
                    proc.p.poll() is not None, timeout=60, proc=proc)   # answering meanwhile
         assert proc.wait() == 0, proc.output()
@@ -145,12 +156,8 @@ def test_each_message_goes_to_the_subscriber_and_the_bag_alike(ros, procs, tmp_p
                  start_paused=True, record=str(bag), idle_force=150.0)
     probe = Probe()
     try:
-        pub = answer(probe, 150.0)          # the plant waits for each answer: nothing dropped
+        start_answering(probe, proc, 'dw', 'guard')   # each answer awaited: nothing dropped
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and
-                   probe.matched('joint_states', 'dw', 'guard'), proc=proc)
-        from std_srvs.srv import SetBool
-        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(probe.msgs['joint_states']) == 51 and
                    len(probe.msgs['dw']) == 51 and proc.p.poll() is not None, timeout=60,
                    proc=proc)
@@ -178,12 +185,8 @@ def test_the_phases_commands_carry_are_published_and_recorded_at_their_ticks(
     live = []
     probe.subs['shift_phase'] = ifc.SHIFT_PHASE.subscription(probe.node, live.append)
     try:
-        pub = answer(probe, 150.0, phases=PHASES)
+        start_answering(probe, proc, 'shift_phase', phases=PHASES)
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and
-                   probe.matched('joint_states', 'shift_phase'), proc=proc)
-        from std_srvs.srv import SetBool
-        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         spin_until(n, lambda: len(live) == 5 and proc.p.poll() is not None, timeout=60,
                    proc=proc)
         assert proc.wait() == 0, proc.output()
@@ -199,16 +202,13 @@ def test_the_phases_commands_carry_are_published_and_recorded_at_their_ticks(
 
 def test_a_reset_in_lockstep_restarts_a_tick_on_with_a_new_stamp(ros, procs):
     """Every state's stamp is new across ~/reset: no answer to the last one is the restart's."""
-    from std_srvs.srv import SetBool, Trigger
+    from std_srvs.srv import Trigger
     proc = procs(lockstep=True, real_time_factor=1.0, lockstep_timeout=30.0,
                  start_paused=True, idle_force=150.0)
     probe = Probe()
     try:
-        pub = answer(probe, 150.0)
+        start_answering(probe, proc)
         n = probe.node
-        spin_until(n, lambda: pub.get_subscription_count() and
-                   probe.matched('joint_states'), proc=proc)
-        probe.call(SetBool, '/sim_node/pause', SetBool.Request(data=False), proc)
         js = probe.msgs['joint_states']
         spin_until(n, lambda: len(js) > 30, proc=proc)
         assert probe.call(Trigger, '/sim_node/reset', Trigger.Request(), proc).success
