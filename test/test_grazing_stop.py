@@ -7,11 +7,15 @@ have roots where x, as the state is computed, never reaches the stop: that is no
 (channel.reached).  Before, the root was nudged to the step's end and the stop's spring
 engaged there with the sleeve clear of it: 0.0146 J from nowhere in the case found.
 """
+import math
 import random
 
 from conftest import case_params
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import batch, Simulator
+from dogclutch_ros.core.batch_events import next_events
+from dogclutch_ros.core.channel import Channel, Fast
+from dogclutch_ros.core.xp import ARRAY
 import numpy as np
 import pytest
 from test_invariants import _work, violations
@@ -64,16 +68,63 @@ def test_grazing_returns_to_the_back_stop_create_no_energy():
     assert bad == []
 
 
-@pytest.mark.xfail(strict=True, reason='open (issue 9): 1 of 4,000 grazing returns (seeds 0 '
-                   'to 3) keeps the stop pressed to the end of the tick: the contact is '
-                   'entered 1e-23 m deep, its release witness starts at 0.0 moving out, and '
-                   'its dip, which g as computed shows, rounds away in the parts the search '
-                   'bounds pieces with')
-def test_the_grazing_return_still_open():
-    rng = random.Random(1)
-    for _ in range(224):
+@pytest.mark.parametrize('seed, draw', [(1, 223), (2, 618)])
+def test_the_grazing_returns_entered_below_the_rounding_are_left_at_once(seed, draw):
+    # 2 of 4,000 grazing returns (seeds 0 to 3): the stop's contact is entered 1e-23 (1e-22)
+    # m deep, its release witness starts at 0.0 moving out, and its dip, which g as computed
+    # shows, rounds away in the parts the search bounds pieces with; it kept the stop
+    # pressed to the tick's end, 45 nm (2.5 um) clear of the sleeve (channel.returns_at)
+    rng = random.Random(seed)
+    for _ in range(draw + 1):
         p, s, F = grazing(rng)
     assert ticked(p, s, F, 3) == []
+
+
+def entered(rng):
+    """Draw an undamped back stop contact just entered, below the rounding of x_s,i + F/k."""
+    p = case_params('default').replace(d=0.0, d_t=0.0, k=10 ** rng.uniform(7, 10),
+                                       m=rng.uniform(0.5, 10.0))
+    F = rng.uniform(20.0, 800.0)
+    ulp = math.ulp(p.x_s_i + F / p.k)     # the static deflection against its transient
+    depth = rng.uniform(0.0, 1.0) * ulp
+    v = -math.sqrt(2.0 * F / p.m * rng.uniform(0.0, 4.0) * ulp)    # the dip 0 to 4 ulp deep
+    return p, ha.initial_state(p)._replace(x=p.x_s_i - depth, v=v, ax_on=True), F
+
+
+def starts_dipping(p, s, F):
+    """Tell whether the release witness k (x - x_s,i) starts at 0.0 and g shows its dip."""
+    ax, _ = ha.channels(s, p, ha.inputs(p, F))
+    ch = Channel(ax.p0, ax.p1, ax.p2, ax.kappa, Fast(ax.e0, ax.ed0, *ha.oscillators(p)[0]))
+    q0, qd0 = ch.at(0.0)
+    qdd, _ = ch.derivs()
+    return q0 == p.x_s_i and qd0 < 0.0 < qdd and ch.at(-qd0 / qdd)[0] < p.x_s_i
+
+
+def test_contacts_entered_below_the_rounding_let_go_on_their_return():
+    # the class of the cases above over 4,000 draws: 30 kept the stop pressed to the tick's
+    # end before returns_at took the dips within the rounding of the witness's parts
+    rng = random.Random(5)
+    bad, edges = [], 0
+    for _ in range(4000):
+        p, s, F = entered(rng)
+        edges += starts_dipping(p, s, F)
+        bad += ticked(p, s, F, 1)
+    assert bad == []
+    assert edges > 1000                   # the knife-edge: at 0.0, and g shows the dip
+
+
+def test_the_batch_lets_go_of_a_contact_entered_below_the_rounding_as_the_simulator():
+    rng = random.Random(6)
+    for _ in range(500):
+        p, s, F = entered(rng)
+        sim = Simulator(p, state=s)
+        sim.advance(1e-9, F)
+        rows = ha.State(*(np.array([f]) for f in s))
+        u = ha.inputs(p, np.array([F]))
+        ax, rel = ha.channels(rows, p, u, ARRAY)
+        t, w = next_events(ax, rel, ha.witnesses(rows, p, u, ARRAY), np.array([1e-9]),
+                           ha.oscillators(p))
+        assert not sim.state.ax_on and w.tag[0] == ha.AX_RELEASE and t[0] < 1e-9, (p, s, F)
 
 
 def test_the_batch_takes_the_case_found_as_the_simulator_does():

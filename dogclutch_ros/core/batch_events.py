@@ -118,11 +118,12 @@ class _Pairs:
         curv = A * qdd + B * qddd
         self.now = at_zero & moving_in(up, curv)
         self.g0 = np.where(at_zero, 0.0, g0)
+        self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         self.dip = np.full(g0.size, np.inf)     # the unseen dips (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
         if d.size:                               # (the rule on those rows only: speed)
-            self.dip[d] = returns_at(self._g(d), up[d], curv[d], EV_ARRAY)
-        self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
+            self.dip[d] = returns_at(self._g(d), up[d], curv[d], [v[d] for v in self.G],
+                                     self.gf[d], self.c[d], EV_ARRAY)
         f = self.ch.fast
         self.grid = None if f is None else \
             f.grid(A, B, (self.G[1] == 0.0) & (self.G[2] == 0.0))  # Channel._transient_event

@@ -308,7 +308,7 @@ class Channel:
             else:
                 t = self._transient_event(a, b, c, G, gf, g0, T, lim)
                 if dip is not None:
-                    td = _returns_at(self._g(a, b, c), *dip, None)
+                    td = _returns_at(self._g(a, b, c), *dip, G, gf, c, None)
                     if td <= lim and (t is None or td < t):
                         t = td
             if t is not None and (best_t is None or t < best_t):
@@ -440,20 +440,23 @@ def dipping(up, curv):
 
 
 @rule
-def returns_at(g, up, curv, xp):
+def returns_at(g, up, curv, G, gf, c, xp):
     """
-    Time [s] a witness on its boundary comes back to zero, where it dips below it unseen.
+    Time [s] a witness on its boundary comes back to zero, where its dip is in the rounding.
 
     It moves out (``up = g'(0) < 0``) and curves back in (``curv = g''(0) > 0``), and at the
-    dip's bottom ``-up / curv`` g, as the state will be computed, is not below zero: the dip
-    is lost in the rounding of g's parts (a spring's static deflection against its
-    transient), so no sample can show it; it touched from below, and crosses at
-    ``-2 up / curv`` (an end stop grazed under a push away from it is left at once).  inf
-    where it does not dip, or its dip shows (the search brackets that one).
+    dip's bottom ``-up / curv`` g, as the state will be computed, is within the start rule's
+    ``_REL_ZERO`` of g's parts (``G``, ``gf``, ``c`` of :func:`witness_parts`; a spring's
+    static deflection against its transient): the dip is lost in their rounding, so the
+    pieces the search bounds cannot show it, even where g computed whole does (a contact
+    entered 1e-23 m deep).  It touched from below, and crosses at ``-2 up / curv`` (an end
+    stop grazed under a push away from it is left at once).  inf where it does not dip, or
+    its dip is deeper (the search brackets that one).
     """
     dips = dipping(up, curv)
     t_b = xp.where(dips, -up / xp.where(dips, curv, 1.0), 0.0)
-    return xp.where(dips, xp.where(g(t_b) >= 0.0, 2.0 * t_b, math.inf), math.inf)
+    band = _REL_ZERO * (abs(c) + abs(G[0]) + gf)
+    return xp.where(dips, xp.where(g(t_b) >= -band, 2.0 * t_b, math.inf), math.inf)
 
 
 @rule
