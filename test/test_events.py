@@ -80,3 +80,24 @@ def test_a_line_whose_slope_has_decayed_to_nothing_has_no_root_and_no_warning():
         one = channel.upcross.scalar((np.float64(-1.0), np.float64(1e-320), np.float64(0.0)),
                                      0.0, 1.0, True, None)
     assert up[0] == np.inf and up[1] == 0.5 and one == np.inf
+
+
+def test_returns_at_takes_only_dips_within_the_rounding_on_floats_and_rows():
+    # g = up t + curv t^2 / 2 + j t^3 / 6 at zero, moving out: its parts' size is 1, so a dip
+    # (at t_b = 1) within 1e-12 of it returns at 2 t_b; a deeper dip, one that a cubic turns
+    # over before it is back, or one that rises above zero first is the search's (inf)
+    up = np.array([-2e-13, -2e-11, -2e-13, -2e-13])
+    j = np.array([0.0, 0.0, -1e-12, 1e-11])
+    curv = -up
+
+    def g(t):
+        return t * (up + t * (0.5 * curv + t * j / 6.0))
+
+    G, gf, c = (np.zeros(4), np.zeros(4), np.zeros(4)), np.ones(4), np.zeros(4)
+    rows = channel.returns_at(g, up, curv, G, gf, c, EV_ARRAY)
+    assert list(rows) == [2.0, np.inf, np.inf, np.inf]
+    for i in range(4):
+        def gi(t):
+            return t * (up[i] + t * (0.5 * curv[i] + t * j[i] / 6.0))
+        assert channel.returns_at.scalar(gi, up[i], curv[i], (0.0, 0.0, 0.0), 1.0, 0.0,
+                                         None) == rows[i]

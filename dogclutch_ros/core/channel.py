@@ -446,17 +446,21 @@ def returns_at(g, up, curv, G, gf, c, xp):
 
     It moves out (``up = g'(0) < 0``) and curves back in (``curv = g''(0) > 0``), and at the
     dip's bottom ``-up / curv`` g, as the state will be computed, is within the start rule's
-    ``_REL_ZERO`` of g's parts (``G``, ``gf``, ``c`` of :func:`witness_parts`; a spring's
-    static deflection against its transient): the dip is lost in their rounding, so the
-    pieces the search bounds cannot show it, even where g computed whole does (a contact
-    entered 1e-23 m deep).  It touched from below, and crosses at ``-2 up / curv`` (an end
-    stop grazed under a push away from it is left at once).  inf where it does not dip, or
-    its dip is deeper (the search brackets that one).
+    ``_REL_ZERO`` of the size of g's parts (``G``, ``gf``, ``c`` of :func:`witness_parts`; a
+    spring's static deflection against its transient), and not below that at twice the
+    time: the dip is lost in their rounding, so the pieces the search bounds cannot show it,
+    even where g computed whole does (a contact entered 1e-23 m deep).  It touched from
+    below, and crosses at ``-2 up / curv`` (an end stop grazed under a push away from it is
+    left at once).  inf where it does not dip, or its dip is deeper or is no dip at that
+    scale (the search brackets those).
     """
     dips = dipping(up, curv)
     t_b = xp.where(dips, -up / xp.where(dips, curv, 1.0), 0.0)
     band = _REL_ZERO * (abs(c) + abs(G[0]) + gf)
-    return xp.where(dips, xp.where(g(t_b) >= -band, 2.0 * t_b, math.inf), math.inf)
+    t_r = 2.0 * t_b
+    # a dip, not a witness that only starts like one (its transient turning it over)
+    shallow = (abs(g(t_b)) <= band) & (g(t_r) >= -band)
+    return xp.where(dips, xp.where(shallow, t_r, math.inf), math.inf)
 
 
 @rule
