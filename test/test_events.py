@@ -6,8 +6,8 @@ from dogclutch_ros.core import batch_events, channel
 from dogclutch_ros.core.channel import EV_ARRAY
 import numpy as np
 
-RULES = ('witness_parts', 'on_boundary', 'moving_in', 'dipping', 'returns_at', 'horizon',
-         'upcross', 'turn_after', 'reached', 'root_bracket', 'refine', 'nudge')
+RULES = ('witness_parts', 'on_boundary', 'moving_in', 'now_at', 'dipping', 'returns_at',
+         'horizon', 'upcross', 'turn_after', 'reached', 'root_bracket', 'refine', 'nudge')
 
 
 def test_the_batch_defines_no_rule_or_tolerance_of_its_own():

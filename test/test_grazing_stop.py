@@ -81,9 +81,9 @@ def test_the_grazing_returns_entered_below_the_rounding_are_left_at_once(seed, d
 
 
 def entered(rng):
-    """Draw an undamped back stop contact just entered, below the rounding of x_s,i + F/k."""
-    p = case_params('default').replace(d=0.0, d_t=0.0, k=10 ** rng.uniform(7, 10),
-                                       m=rng.uniform(0.5, 10.0))
+    """Draw a back stop contact just entered, below the rounding of x_s,i + F/k [m]."""
+    p = case_params('default').replace(d=rng.choice((0.0, 10 ** rng.uniform(0, 4))), d_t=0.0,
+                                       k=10 ** rng.uniform(7, 10), m=rng.uniform(0.5, 10.0))
     F = rng.uniform(20.0, 800.0)
     ulp = math.ulp(p.x_s_i + F / p.k)     # the static deflection against its transient
     depth = rng.uniform(0.0, 1.0) * ulp
@@ -92,25 +92,44 @@ def entered(rng):
 
 
 def starts_dipping(p, s, F):
-    """Tell whether the release witness k (x - x_s,i) starts at 0.0 and g shows its dip."""
+    """Tell whether the undamped release witness k (x - x_s,i) starts at 0.0 and dips."""
     ax, _ = ha.channels(s, p, ha.inputs(p, F))
     ch = Channel(ax.p0, ax.p1, ax.p2, ax.kappa, Fast(ax.e0, ax.ed0, *ha.oscillators(p)[0]))
     q0, qd0 = ch.at(0.0)
     qdd, _ = ch.derivs()
-    return q0 == p.x_s_i and qd0 < 0.0 < qdd and ch.at(-qd0 / qdd)[0] < p.x_s_i
+    return p.d == 0.0 and q0 == p.x_s_i and qd0 < 0.0 < qdd and ch.at(-qd0 / qdd)[0] < p.x_s_i
 
 
 def test_contacts_entered_below_the_rounding_let_go_on_their_return():
-    # the class of the cases above over 4,000 draws: 30 kept the stop pressed to the tick's
-    # end before returns_at took the dips within the rounding of the witness's parts
-    rng = random.Random(5)
+    # the class of the cases above over 4,000 draws, half of them damped: before
+    # returns_at took the dips within the rounding of the witness's parts and now_at the
+    # surface met again within the rounding of x (a damped stop lets go still moving into
+    # it), 25 kept the stop pressed to the tick's end (17 undamped, 8 damped)
+    rng = random.Random(7)
     bad, edges = [], 0
     for _ in range(4000):
         p, s, F = entered(rng)
         edges += starts_dipping(p, s, F)
         bad += ticked(p, s, F, 1)
     assert bad == []
-    assert edges > 1000                   # the knife-edge: at 0.0, and g shows the dip
+    assert edges > 500                    # the knife-edge: at 0.0, and g shows the dip
+
+
+def batch_stepped(p, s, F, T):
+    """Step state s to s.t + T [s] event to event as the batch does: the state at the end."""
+    rows = ha.State(*(np.array([f]) for f in s))
+    u, osc, t_end = ha.inputs(p, np.array([F])), ha.oscillators(p), s.t + T
+    for _ in range(100):
+        ax, rel = ha.channels(rows, p, u, ARRAY)
+        t, w = next_events(ax, rel, ha.witnesses(rows, p, u, ARRAY), t_end - rows.t, osc)
+        dt = np.where(w.tag != 0, t, t_end - rows.t)     # at the back stop: no face friction
+        x, v = Channel(ax.p0, ax.p1, ax.p2, ax.kappa, Fast(ax.e0, ax.ed0, *osc[0], ARRAY)).at(dt)
+        xi, dw = Channel(rel.p0, rel.p1, rel.p2).at(dt)
+        rows = rows._replace(t=rows.t + dt, x=x, v=v, xi=xi, dw=dw)
+        if w.tag[0] == 0:
+            return rows
+        rows, _ = ha.jump(rows, w, p, u, ARRAY)
+    raise AssertionError('more than 100 events')
 
 
 def test_the_batch_lets_go_of_a_contact_entered_below_the_rounding_as_the_simulator():
@@ -118,13 +137,10 @@ def test_the_batch_lets_go_of_a_contact_entered_below_the_rounding_as_the_simula
     for _ in range(500):
         p, s, F = entered(rng)
         sim = Simulator(p, state=s)
-        sim.advance(1e-9, F)
-        rows = ha.State(*(np.array([f]) for f in s))
-        u = ha.inputs(p, np.array([F]))
-        ax, rel = ha.channels(rows, p, u, ARRAY)
-        t, w = next_events(ax, rel, ha.witnesses(rows, p, u, ARRAY), np.array([1e-9]),
-                           ha.oscillators(p))
-        assert not sim.state.ax_on and w.tag[0] == ha.AX_RELEASE and t[0] < 1e-9, (p, s, F)
+        sim.advance(TICK, F)
+        rows = batch_stepped(p, s, F, TICK)
+        assert (sim.state.ax_on, sim.state.loc) == (rows.ax_on[0], rows.loc[0]), (p, s, F)
+        assert not sim.state.ax_on and abs(sim.state.x - rows.x[0]) < 1e-15, (p, s, F)
 
 
 def test_the_batch_takes_the_case_found_as_the_simulator_does():

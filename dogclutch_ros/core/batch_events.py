@@ -15,7 +15,7 @@ import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
 from .channel import (_REFINE_MOST, Channel, dipping, EV_ARRAY, Fast, horizon, moving_in,
-                      nudge, on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
+                      now_at, nudge, on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
                       turn_after, upcross, witness_parts)
 from .xp import ARRAY
 
@@ -119,6 +119,12 @@ class _Pairs:
         self.now = at_zero & moving_in(up, curv)
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
+        self.t_now = np.where(self.now, 0.0, np.inf)
+        r = np.nonzero(self.now & ~self.has_tr)[0]
+        if r.size:                               # (the rule on those rows only: speed)
+            self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r],
+                                   self.T[r], EV_ARRAY)
+            self.now[r] = np.isfinite(self.t_now[r])
         self.dip = np.full(g0.size, np.inf)     # the unseen dips (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
         if d.size:                               # (the rule on those rows only: speed)
@@ -155,7 +161,7 @@ class _Pairs:
         if end.any():                            # evaluated as the state will be
             end[end] = self._g(np.nonzero(k)[0][end])(T[end]) >= 0.0
         out[k] = np.where(end, T, t)             # the root rounded just past the end
-        out[self.now] = 0.0
+        out[self.now] = self.t_now[self.now]
         return out
 
     def monotone_events(self, part, lim):
@@ -168,7 +174,8 @@ class _Pairs:
             if b.any():
                 kb = k[b]
                 out[kb] = self._refine(kb, np.zeros(kb.size), self.g0[kb], lim[kb], g1[b])
-        out[part & self.now] = 0.0
+        now = part & self.now
+        out[now] = self.t_now[now]
         return out[part]
 
     def transient_events(self, out, bound, members):

@@ -278,6 +278,7 @@ class Channel:
             a, b, c = w.a, w.b, w.c
             g0 = a * q0 + b * qd0 - c
             dip = None
+            G, gf, matters = witness_parts(a, b, c, self)
             # with b = 0, g'(0) = a q'(0): the derivatives are needed only near zero
             if b != 0.0 or on_boundary(g0, a, b, c, q0, qd0, a * qd0):
                 if derivs is None:
@@ -285,13 +286,15 @@ class Channel:
                 qdd, qddd = derivs
                 up = a * qd0 + b * qdd
                 if on_boundary(g0, a, b, c, q0, qd0, up):
-                    if moving_in(up, a * qdd + b * qddd):
-                        best_t, best_w = 0.0, w      # and moving in: now
-                        break
+                    curv = a * qdd + b * qddd
+                    if moving_in(up, curv):          # and moving in: now
+                        t0 = _now_at(self._g(a, b, c), G, matters, T, None)
+                        if t0 < math.inf:
+                            best_t, best_w = t0, w
+                            break
                     g0 = 0.0
-                    dip = (up, a * qdd + b * qddd)
+                    dip = (up, curv)
             lim = T if best_t is None else best_t
-            G, gf, matters = witness_parts(a, b, c, self)
             if monotone:
                 t = None
                 if g0 < 0.0:
@@ -617,6 +620,21 @@ def reached(g, t, G, lim, xp):
     return xp.where(inside, xp.where(g(tn) > 0.0, tn, math.inf), t)
 
 
+@rule
+def now_at(g, G, matters, T, xp):
+    """
+    Time [s] of the event of a witness at zero at t = 0 and moving in: 0, or inf for none.
+
+    Where it is its parabola G alone (its transient does not ``matter``) and that turns down
+    within the step [0, T], g computed as the state will be may not rise above zero before
+    the vertex (a contact's surface met again within the rounding of x as the sleeve turns
+    away from it): the event is where :func:`reached` nudges it from 0, and none where g is
+    not above zero by the vertex (it only touches).  The nudge past 0 to the step's end
+    would jump there with the surfaces apart.
+    """
+    return xp.where(matters, 0.0, reached(g, 0.0, G, T, xp))
+
+
 def _piece(parts, g, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
@@ -652,7 +670,7 @@ def _piece(parts, g, lo, hi, armed, depth=0):
 # the rules on floats, for Channel
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
 _refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
-_returns_at = returns_at.scalar
+_returns_at, _now_at = returns_at.scalar, now_at.scalar
 
 
 def _refine(g, lo, glo, hi, ghi):
