@@ -1,6 +1,7 @@
 """One event finder: the batch runs the rules the Simulator runs, from the same source."""
 import inspect
 import re
+from types import SimpleNamespace
 
 from dogclutch_ros.core import batch_events, channel
 from dogclutch_ros.core.channel import EV_ARRAY
@@ -85,19 +86,21 @@ def test_a_line_whose_slope_has_decayed_to_nothing_has_no_root_and_no_warning():
 def test_returns_at_takes_only_dips_within_the_rounding_on_floats_and_rows():
     # g = up t + curv t^2 / 2 + j t^3 / 6 at zero, moving out: its parts' size is 1, so a dip
     # (at t_b = 1) within 1e-12 of it returns at 2 t_b; a deeper dip, one that a cubic turns
-    # over before it is back, or one that rises above zero first is the search's (inf)
-    up = np.array([-2e-13, -2e-11, -2e-13, -2e-13])
-    j = np.array([0.0, 0.0, -1e-12, 1e-11])
-    curv = -up
+    # over before it is back, one that rises above zero first, or one longer than the
+    # transient's grid step (here 2.5 s) is the search's (inf)
+    up = np.array([-2e-13, -2e-11, -2e-13, -2e-13, -2e-13])
+    j = np.array([0.0, 0.0, -1e-12, 1e-11, 0.0])
+    curv = np.array([2e-13, 2e-11, 2e-13, 2e-13, 1.5e-13])
+    fast = SimpleNamespace(h=2.5)
 
     def g(t):
         return t * (up + t * (0.5 * curv + t * j / 6.0))
 
-    G, gf, c = (np.zeros(4), np.zeros(4), np.zeros(4)), np.ones(4), np.zeros(4)
-    rows = channel.returns_at(g, up, curv, G, gf, c, EV_ARRAY)
-    assert list(rows) == [2.0, np.inf, np.inf, np.inf]
-    for i in range(4):
+    G, gf = (np.zeros(5), np.zeros(5), np.zeros(5)), np.ones(5)
+    rows = channel.returns_at(g, up, curv, G, gf, fast, EV_ARRAY)
+    assert list(rows) == [2.0, np.inf, np.inf, np.inf, np.inf]
+    for i in range(5):
         def gi(t):
             return t * (up[i] + t * (0.5 * curv[i] + t * j[i] / 6.0))
-        assert channel.returns_at.scalar(gi, up[i], curv[i], (0.0, 0.0, 0.0), 1.0, 0.0,
+        assert channel.returns_at.scalar(gi, up[i], curv[i], (0.0, 0.0, 0.0), 1.0, fast,
                                          None) == rows[i]

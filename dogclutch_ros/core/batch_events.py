@@ -127,10 +127,10 @@ class _Pairs:
             self.now[r] = np.isfinite(self.t_now[r])
         self.dip = np.full(g0.size, np.inf)     # dips in the rounding (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
-        if d.size:                               # (the rule on those rows only: speed)
+        if d.size and self.ch.fast is not None:  # (on those rows only: speed; the scan's)
             with np.errstate(all='ignore'):      # a dip's bottom past any step: inf
                 self.dip[d] = returns_at(self._g(d), up[d], curv[d], [v[d] for v in self.G],
-                                         self.gf[d], self.c[d], EV_ARRAY)
+                                         self.gf[d], self.ch.fast, EV_ARRAY)
         f = self.ch.fast
         self.grid = None if f is None else \
             f.grid(A, B, (self.G[1] == 0.0) & (self.G[2] == 0.0))  # Channel._transient_event

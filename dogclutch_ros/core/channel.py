@@ -311,7 +311,7 @@ class Channel:
             else:
                 t = self._transient_event(a, b, c, G, gf, g0, T, lim)
                 if dip is not None:
-                    td = _returns_at(self._g(a, b, c), *dip, G, gf, c, None)
+                    td = _returns_at(self._g(a, b, c), *dip, G, gf, self.fast, None)
                     if td <= lim and (t is None or td < t):
                         t = td
             if t is not None and (best_t is None or t < best_t):
@@ -443,26 +443,29 @@ def dipping(up, curv):
 
 
 @rule
-def returns_at(g, up, curv, G, gf, c, xp):
+def returns_at(g, up, curv, G, gf, fast, xp):
     """
     Time [s] a witness on its boundary comes back to zero, where its dip is in the rounding.
 
     It moves out (``up = g'(0) < 0``) and curves back in (``curv = g''(0) > 0``), and at the
     dip's bottom ``-up / curv`` g, as the state will be computed, is within the start rule's
-    ``_REL_ZERO`` of the size of g's parts (``G``, ``gf``, ``c`` of :func:`witness_parts`; a
-    spring's static deflection against its transient), and not below that at twice the
-    time: the dip is lost in their rounding, so the pieces the search bounds cannot show it,
-    even where g computed whole does (a contact entered 1e-23 m deep).  It touched from
-    below, and crosses at ``-2 up / curv`` (an end stop grazed under a push away from it is
-    left at once).  inf where it does not dip, or its dip is deeper or is no dip at that
-    scale (the search brackets those).
+    ``_REL_ZERO`` of the size of the two parts the search bounds (``G``, ``gf`` of
+    :func:`witness_parts`; a spring's static deflection against its transient), and not
+    below that at twice the time: the dip is lost in the parts' rounding, so the pieces
+    cannot show it, even where g computed whole does (a contact entered 1e-23 m deep).  It
+    touched from below, and crosses at ``-2 up / curv`` (an end stop grazed under a push
+    away from it is left at once).  Only a dip within the transient's grid step ``fast.h``
+    (1/12 of a period or less) is one: over it the transient is its parabola.  inf where it
+    does not dip, or its dip is deeper, longer or no dip at that scale: the search brackets
+    those (a contact far too stiff for its mass, 1e-32 s against the rounding of ``c = k
+    x0``, spends the step's work budget there).
     """
     dips = dipping(up, curv)
     t_b = xp.where(dips, -up / xp.where(dips, curv, 1.0), 0.0)
-    band = _REL_ZERO * (abs(c) + abs(G[0]) + gf)
+    band = _REL_ZERO * (abs(G[0]) + gf)
     t_r = 2.0 * t_b
     # a dip, not a witness that only starts like one (its transient turning it over)
-    shallow = (abs(g(t_b)) <= band) & (g(t_r) >= -band)
+    shallow = (t_r <= fast.h) & (abs(g(t_b)) <= band) & (g(t_r) >= -band)
     return xp.where(dips, xp.where(shallow, t_r, math.inf), math.inf)
 
 
