@@ -20,7 +20,8 @@ def chamfer_draws(seed, n):
     """
     Random engagements (test/engagements.py) with beveled tips, knife-edges among them.
 
-    Angles 10 to 70 deg, depths up to the tooth's face (bevel.width) and below h_t; the
+    Angles 10 to 70 deg, depths up to the tooth's face (bevel.width), below h_t and with the
+    bevel contact's reach (bevel.reach) below the front stop (at most 0.999 of h_t); the
     corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead,
     and some x0-on-tick draws without mismatch on a flank's edge, which they follow to the
     bevel's other corner, or over a bevel, whose line they meet exactly on a tick.
@@ -30,7 +31,11 @@ def chamfer_draws(seed, n):
     for d in draws(seed, n):
         p = d.p
         a = float(rng.uniform(10.0, 70.0)) * DEG
-        c_most = min(0.9 * p.h_t, 0.45 * (p.phi - p.Phi_b) * p.r * math.tan(a))
+        # the reach is proportional to the depth: per metre of it, from a tiny bevel
+        per = bevel.reach(p.replace(chamfer=a, chamfer_depth=1e-6, mu_flank=0.0,
+                                    k_t=p.k * p.r ** 2)) / 1e-6
+        c_most = min(0.9 * p.h_t, 0.45 * (p.phi - p.Phi_b) * p.r * math.tan(a),
+                     0.999 * p.h_t / per)
         over = {'chamfer': a, 'chamfer_depth': float(rng.uniform(0.02, 1.0)) * c_most,
                 'mu_flank': 0.0, 'k_t': p.k * p.r ** 2}
         if d.kind == 'corner' and rng.random() < 0.7:

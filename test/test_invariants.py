@@ -37,10 +37,14 @@ def violations(s, p, E0, W, u):
         if s.x != p.x_f and not (ha.sliding(p) and p.x0 <= s.x < p.x_f):
             bad.append(f'engaged at x = {s.x!r}')
     else:
-        comp = s.d_y + TOL_X
-        if s.x > p.x_f + TOL_X and not (s.ax_on or s.x - p.x_f <= comp):
+        # an end stop's spring and kept surface (l1, l3); l2's and l5's are the face's, the
+        # bevel's: there no stop may be passed at all
+        stop = s.loc in (ha.L1, ha.L3)
+        comp = (s.d_y if stop else 0.0) + TOL_X
+        pressed = s.ax_on and stop
+        if s.x > p.x_f + TOL_X and not (pressed or s.x - p.x_f <= comp):
             bad.append(f'through the front stop: x = {s.x:.9g} m')
-        if s.x < p.x_s_i - TOL_X and not (s.ax_on or p.x_s_i - s.x <= comp):
+        if s.x < p.x_s_i - TOL_X and not (pressed or p.x_s_i - s.x <= comp):
             bad.append(f'through the back stop: x = {s.x:.9g} m')
     E = ha.energy(s, p)
     lock = 0.5 * u.F ** 2 / p.k if s.loc == ha.L4 else 0.0   # the lock sets x = x0 + h_t

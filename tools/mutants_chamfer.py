@@ -1,10 +1,10 @@
 """
-Break the chamfered tips one way at a time; show the first test of test_chamfer.py to catch it.
+Break the chamfered tips one way at a time; show the first test of test_chamfer*.py to catch it.
 
 Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
 Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
-test/test_chamfer.py up to its first failure, prints it and restores the file.  A mutant no
-test catches prints "survived".
+test/test_chamfer.py and test/test_chamfer_reach.py up to the first failure, prints it and
+restores the file.  A mutant no test catches prints "survived".
 """
 import sys
 
@@ -44,8 +44,18 @@ MUTANTS = (
     ('no face-width check', P,
      'if width >= p.phi - p.Phi_b:',
      'if False:'),
+    ('no reach check', P,
+     'if u >= p.h_t:',
+     'if False:'),
+    ('reach without the flank stiffness', B,
+     'apex = math.sin(a) / _rho(p) - 2.0 * math.sin(0.5 * a) ** 2',
+     'apex = math.sin(a) - 2.0 * math.sin(0.5 * a) ** 2'),
+    ('l5 hands over to the face late', B,
+     'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0, TO_FACE)))',
+     'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0 + 1e-5, TO_FACE)))'),
 )
 
 
 if __name__ == '__main__':
-    sys.exit(mutants.run(MUTANTS, ['test/test_chamfer.py'], sys.argv[1:], first=True))
+    sys.exit(mutants.run(MUTANTS, ['test/test_chamfer.py', 'test/test_chamfer_reach.py'],
+                         sys.argv[1:], first=True))

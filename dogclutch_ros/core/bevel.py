@@ -101,6 +101,23 @@ def force_law(p, side, edge):
     return cx, cxi, (p.k, p.d, p.k * level(p, side, edge))
 
 
+def reach(p):
+    """
+    Return the largest depth ``x_s - x0`` [m] at which l5 can hold (docs/model.md, decision 11).
+
+    With ``u = x_s - x0`` and ``w = side r (xi - edge)`` [m] from the flank-end corner, l5
+    holds where ``0 <= d_b = cos(alpha) (u - c) + sin(alpha) w`` and the bevel is nearer than
+    the face (``d_b <= u``) and the flank (``d_b <= rho w``, :func:`_rho`): a triangle on the
+    bevel whose apex, where the switching lines meet, is ``u = c cos(alpha) / (sin(alpha) /
+    rho - 2 sin(alpha / 2)^2)``; its other corners are the bevel's ends (u = 0 and c).
+    Bounded for ``rho < cot(alpha / 2)`` (>= 1.19 up to 80 deg; params keeps rho within
+    0.5 % of 1).
+    """
+    a = p.chamfer
+    apex = math.sin(a) / _rho(p) - 2.0 * math.sin(0.5 * a) ** 2    # cos + sin / rho - 1
+    return p.chamfer_depth * math.cos(a) / apex
+
+
 def _rho(p):
     """Weight [-] of a flank's depth [m] against a bevel's: sqrt(k_t / k) / r."""
     return math.sqrt(p.k_t / p.k) / p.r

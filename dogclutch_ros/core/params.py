@@ -9,7 +9,7 @@ import difflib
 from functools import cached_property
 import math
 
-from . import teeth
+from . import bevel, teeth
 from .param_file import node_values, ParameterError
 
 DEG = math.pi / 180.0
@@ -88,8 +88,10 @@ SPECS = (
        '0 with chamfer_depth = 0 (flat tips, the paper); unilateral law only'),
     _s('chamfer_depth', 0.0, 'm', 1, 0.0, 0.1, False,
        'axial depth c of the tip bevel (decision 11); its tangential width is c / tan(alpha); '
-       'must be below h_t and leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b; needs '
-       'k_t = k r^2 (one tooth, within 1 %) and mu_flank = 0; 0: flat'),
+       'must be below h_t, leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b, and keep the '
+       'bevel contact off the front stop, c cos(alpha) / (cos(alpha) + sin(alpha) - 1) < h_t '
+       'at k_t = k r^2 (0.30 h_t at 20 deg, 0.59 h_t at 45); needs k_t = k r^2 (one tooth, '
+       'within 1 %) and mu_flank = 0; 0: flat'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -349,6 +351,16 @@ def _chamfer_checks(p):
                              f'{a_deg:g} deg bevel {width / DEG:.4g} deg of a tooth '
                              f'{(p.phi - p.Phi_b) / DEG:.4g} deg wide (pitch - Phi_b): '
                              'must leave a face')
+    u = bevel.reach(p)
+    if u >= p.h_t:
+        # l5 arms no end stop: its region must end before the front stop (its other end is
+        # x0, above x_s_i, checked below)
+        raise ParameterError(f"parameters 'chamfer_depth' = {c:g} m and 'chamfer_deg' = "
+                             f'{a_deg:g} deg let the bevel contact, which arms no end stop, '
+                             f'reach {u:.4g} m past x0 (until face or flank is nearer), '
+                             f"past the front stop at 'h_t' = {p.h_t:g} m: must be "
+                             f'chamfer_depth < {c * p.h_t / u:.4g} m at this angle and h_t '
+                             '(docs/model.md, decision 11)')
     w = math.sqrt(p.k * (math.cos(p.chamfer) ** 2 / p.m
                          + math.sin(p.chamfer) ** 2 * p.r ** 2 / p.J_red))
     if w > OMEGA_MAX:
