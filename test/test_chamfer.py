@@ -189,20 +189,19 @@ def test_the_shipped_config_ratchets_above_150_rpm_and_engages_below():
 @pytest.mark.parametrize('seed', range(500, 503))
 def test_undamped_frictionless_bevels_close_the_energy_balance(seed):
     # no damping, no friction: every contact lets go at zero compression and a switch over a
-    # corner keeps the spring's energy, so E = E0 + W at every event and tick until the lock
-    # (g10, which dissipates by design).  Only a switch that goes on past the feature its
-    # witness named (a soft flank pressed so deep that the face is nearer) lets energy go,
-    # and then at that jump alone
-    bad, met, cascades = [], 0, 0
+    # corner keeps the spring's energy (every pair of face, bevel and flank has its line,
+    # the face and the flank theirs past the apex of the bevel's region), so E = E0 + W at
+    # every event and tick until the lock (g10, which dissipates by design)
+    bad, met = [], 0
     for d in chamfer_draws(seed, 300):
         p = d.p.replace(d=0.0, d_t=0.0, mu=0.0)
         u = ha.inputs(p, d.u.F, d.u.T_s, d.u.T_g)
         sim = Simulator(p)
-        E0, W, lost, prev = ha.energy(sim.state, p), 0.0, 0.0, sim.state
+        E0, W, prev = ha.energy(sim.state, p), 0.0, sim.state
         stop = False
         for _ in range(d.ticks):
             trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
-            for tr, s in [(t, t.state) for t in trs] + [(None, sim.state)]:
+            for s in [t.state for t in trs] + [sim.state]:
                 met += s.loc == bevel.L5
                 if s.loc == ha.L4 or (s.ax_on and s.loc in (ha.L1, ha.L3)):
                     # an end stop: left out (an undamped stop grazed at a tick's end can
@@ -211,18 +210,14 @@ def test_undamped_frictionless_bevels_close_the_energy_balance(seed):
                     break
                 W += _work(prev, s, p, u)
                 prev = s
-                err = ha.energy(s, p) - E0 - W + lost
-                tol = 1e-9 * (E0 + abs(W)) + 1e-12
-                if tr is not None and tr.guard == bevel.G14 and err < -tol:
-                    lost -= err
-                    cascades += 1
-                elif abs(err) > tol:
+                err = ha.energy(s, p) - E0 - W
+                if abs(err) > 1e-9 * (E0 + abs(W)) + 1e-12:
                     bad.append(f'{d.kind} t={s.t:.9f} l{s.loc}: {err:.3g} J')
                     break
             if bad or stop:
                 break
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
-    assert met > 50 and cascades <= 3
+    assert met > 50
 
 
 def test_simulate_dt_out_is_node_stepping_with_bevels():

@@ -84,12 +84,16 @@ def deepest(d):
     """
     Step a draw in 1 ms ticks: ``(problems, deepest, shallowest)``.
 
-    The problems are test_invariants' at every event and tick end; deepest and shallowest
-    the extremes [m] of ``x_s - x0`` over the l5 states among them.
+    The problems are test_invariants' at every event and tick end, and for an undamped draw
+    (frictionless: every switch keeps the spring's energy) ``E != E0 + W`` until a stop
+    presses, the lock, or a face pressed past the front stop (not modelled: there the
+    tooth's other corner can be nearer than the face, which switches only within its own);
+    deepest and shallowest the extremes [m] of ``x_s - x0`` over the l5 states among them.
     """
     p, u = d.p, d.u
     sim = Simulator(p)
     E0, W, prev, out, hi, lo = ha.energy(sim.state, p), 0.0, sim.state, [], -math.inf, math.inf
+    balance = p.d == 0.0
     for _ in range(d.ticks):
         for s in [t.state for t in sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)] + [sim.state]:
             W += _work(prev, s, p, u)
@@ -98,6 +102,11 @@ def deepest(d):
             # past x0 + h_t as on flat teeth (reported), so the stops are checked in l5
             out += [f't={s.t:.9f} l{s.loc}: {v}' for v in violations(s, p, E0, W, u)
                     if s.loc == bevel.L5 or not v.startswith('through')]
+            balance &= (s.loc != ha.L4 and s.x < p.x_f
+                        and not (s.ax_on and s.loc in (ha.L1, ha.L3)))
+            err = ha.energy(s, p) - E0 - W
+            if balance and abs(err) > 1e-9 * (E0 + abs(W)) + 1e-12:
+                out.append(f't={s.t:.9f} l{s.loc}: {err:.3g} J from the balance')
             if s.loc == bevel.L5:
                 hi, lo = max(hi, s.x - p.x0), min(lo, s.x - p.x0)
         if out:
@@ -110,7 +119,8 @@ def test_the_bevel_contact_stays_inside_its_region_below_the_front_stop(seed):
     # 2,000 soft-contact sleeves driven at the apex of the l5 region (its reach up to 1 -
     # 1e-9 of h_t): no l5 state deeper than the reach or above x0, and the invariants of
     # test_invariants (stops hold, no interpenetration, no energy from nowhere) at every
-    # event and tick
+    # event and tick; the undamped ones close the energy balance through every switch at
+    # the apex and past it
     rng = np.random.default_rng(seed + 7_000)
     bad, near = [], 0
     for i in range(500):
@@ -124,6 +134,49 @@ def test_the_bevel_contact_stays_inside_its_region_below_the_front_stop(seed):
         bad += problems[:1]
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
     assert near > 25                                # the apex itself is reached
+
+
+def drifting(rng):
+    """
+    Draw an undamped soft face pressed past the apex of the l5 region, drifting to a flank.
+
+    Angle 10 to 70 deg, reach 0.1 to 0.4 of h_t, the static face compression 0.6 to 1.5
+    times the reach, a short approach; no friction and no shaft torque, so the mismatch
+    carries the sleeve across the face to the flank of either side in 5 to 50 ms (a Draw).
+    """
+    base = case_params('case2', mu=0.0)
+    a = float(rng.uniform(10.0, 70.0)) * DEG
+    over = {'chamfer': a, 'chamfer_depth': 1e-6, 'mu_flank': 0.0, 'd': 0.0, 'd_t': 0.0}
+    per = bevel.reach(base.replace(**over)) / 1e-6
+    over['chamfer_depth'] = float(rng.uniform(0.1, 0.4)) * base.h_t / per
+    F = float(rng.uniform(50.0, 300.0))
+    k = F / (float(rng.uniform(0.6, 1.5)) * over['chamfer_depth'] * per)
+    gap = float(rng.uniform(1e-5, 5e-4))
+    t_arr = math.sqrt(2.0 * gap * base.m / F)
+    width = base.phi - base.Phi_b
+    xi_arr = base.Phi_b + float(rng.uniform(0.3, 0.7)) * width
+    to = base.Phi_b if rng.random() < 0.5 else base.phi
+    dw0 = (to - xi_arr) / float(rng.uniform(5e-3, 5e-2))
+    over.update(k=k, k_t=k * base.r ** 2, x_s_i=base.x0 - gap, v_s0=0.0, dw0=dw0,
+                xi0=xi_arr - dw0 * t_arr, F_act=F)
+    p = base.replace(**over)
+    return Draw(p, 'drifting', ha.inputs(p, F), int((t_arr + abs((to - xi_arr) / dw0)) / TICK)
+                + 20)
+
+
+def test_a_face_pressed_past_the_apex_hands_the_sleeve_to_the_flank_keeping_the_energy():
+    # past the apex of the l5 region face and flank meet with no bevel between them: the
+    # face (l2) passes to the flank on their own line, so the undamped spring keeps its
+    # energy (before, the switch went on from the bevel's line and let it go)
+    rng = np.random.default_rng(7_200)
+    bad, handed = [], 0
+    for _ in range(300):
+        d = drifting(rng)
+        bad += deepest(d)[0][:1]
+        trs = Simulator(d.p).advance(d.ticks * TICK, d.u.F)
+        handed += any(t.guard == bevel.G14 and (t.src, t.dst) == (ha.L2, ha.L3) for t in trs)
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
+    assert handed > 30
 
 
 def test_past_the_bound_the_bevel_contact_reaches_the_front_stop():

@@ -158,9 +158,11 @@ def lines(s, p):
     Armed :class:`Line` witnesses of state s (module doc); the channels' slots are the rest.
 
     l1 in the band ``x0 <= x_s < x0 + c``: both bevels of the gap (entering, l1 -> l5); l2:
-    the tooth's two bevels becoming nearer than the face; l3 (front stop not pressing): the
-    flank's bevel becoming nearer; l5: the release or the re-press of its spring, leaving
-    the bevel (its depth back to 0, not pressing) and the face or flank becoming nearer.
+    the tooth's two bevels becoming nearer than the face, and its two flanks deeper than the
+    apex of the bevels' regions (:func:`reach`, a stage boundary of :func:`slots`), where
+    the bevel is no longer between them; l3 (front stop not pressing): the flank's bevel or
+    the face becoming nearer; l5: the release or the re-press of its spring, leaving the
+    bevel (its depth back to 0, not pressing) and the face or flank becoming nearer.
     """
     W, loc, out = ha.Witness, s.loc, []
     if loc == ha.L1 and p.x0 <= s.x < p.x0 + p.chamfer_depth:
@@ -170,15 +172,22 @@ def lines(s, p):
             out.append(Line(cx, cxi, W(1.0, 0.0, level(p, side, edge), tag)))
     elif loc == ha.L2:
         base = tooth_base(s.xi, p)
+        deep = s.x >= p.x0 + reach(p)
         for side, edge, tag in ((1, base + p.Phi_b, TO_BEVEL_A), (-1, base + p.phi, TO_BEVEL_B)):
             cx, cxi = _n(p, side)                   # d_x - d_b
             out.append(Line(1.0 - cx, -cxi, W(1.0, 0.0, p.x0 - level(p, side, edge), tag)))
+            if deep:                                # d_x - rho d_f
+                rr = side * _rho(p) * p.r
+                out.append(Line(1.0, -rr, W(1.0, 0.0, p.x0 - rr * edge, TO_FLANK)))
     elif loc == ha.L3 and not s.ax_on:
         side, edge, rho = s.side, s.xi_c0, _rho(p)
         cx, cxi = _n(p, side)                       # rho d_f - d_b, d_f = side r (xi - edge)
         out.append(Line(-cx, side * rho * p.r - cxi,
                         W(1.0, 0.0, side * rho * p.r * edge - level(p, side, edge),
                           TO_BEVEL_A if side > 0 else TO_BEVEL_B)))
+        # past the apex of the bevel's region (reach) the face is nearer: rho d_f - d_x
+        out.append(Line(-1.0, side * rho * p.r, W(1.0, 0.0, side * rho * p.r * edge - p.x0,
+                                                  TO_FACE)))
     elif loc == L5:
         side, edge, rho = s.side, s.xi_c0, _rho(p)
         cx, cxi = _n(p, side)
@@ -199,8 +208,9 @@ def slots(s, p, up, down, upper, second):
     Return the automaton's slots as chamfered teeth arm them: ``(up, down, upper, second)``.
 
     In l1 the band's ends x0 + c (and x0 + x_fed) are stage boundaries, and inside the band
-    the bevels (:func:`lines`) take the flanks' place; on the face (l2) the bevels take g6's;
-    in l5 only the stage boundary x0 + x_fed is armed besides the lines.
+    the bevels (:func:`lines`) take the flanks' place; on the face (l2) the bevels take g6's
+    and the apex x0 + reach is a stage boundary (deeper, the flanks are armed); in l5 only
+    the stage boundary x0 + x_fed is armed besides the lines.
     """
     W, x = ha.Witness, s.x
     xfed = p.x0 + p.x_fed
@@ -214,6 +224,8 @@ def slots(s, p, up, down, upper, second):
             upper, second = upper._replace(tag=0), second._replace(tag=0)
     elif s.loc == ha.L2:
         upper = upper._replace(tag=0)
+        apex = p.x0 + reach(p)
+        up = W(1.0, 0.0, apex, ha.BOUNDARY if x < apex else 0)
     elif s.loc == L5:
         up = W(1.0, 0.0, xfed, ha.BOUNDARY if x < xfed else 0)
         down = W(-1.0, 0.0, -xfed, ha.BOUNDARY if x >= xfed else 0)
@@ -284,8 +296,14 @@ def jump(s, tag, p, u):
         else:
             edge, src, pressed = s.xi_c0, 'flank', s.rel_on
         to = 'bevel'
+    elif s.loc == ha.L2:                            # TO_FLANK: the nearer of the two
+        base = tooth_base(s.xi, p)
+        side = 1 if s.xi - base - p.Phi_b <= base + p.phi - s.xi else -1
+        edge = base + (p.Phi_b if side > 0 else p.phi)
+        src, pressed, to = 'face', s.ax_on, 'flank'
     else:
-        side, edge, src, pressed = s.side, s.xi_c0, 'bevel', s.ax_on
+        side, edge = s.side, s.xi_c0
+        src, pressed = ('flank', s.rel_on) if s.loc == ha.L3 else ('bevel', s.ax_on)
         to = 'face' if tag == TO_FACE else 'flank'
     return _enter(s, p, u, _nearest(s, p, side, edge, to, src), side, edge, pressed), G14
 
