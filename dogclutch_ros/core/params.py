@@ -358,8 +358,8 @@ def _chamfer_checks(p):
         raise ParameterError(f"parameters 'chamfer_depth' = {c:g} m and 'chamfer_deg' = "
                              f'{a_deg:g} deg let the bevel contact, which arms no end stop, '
                              f'reach {u:.4g} m past x0 (until face or flank is nearer), '
-                             f"past the front stop at 'h_t' = {p.h_t:g} m: must be "
-                             f'chamfer_depth < {c * p.h_t / u:.4g} m at this angle and h_t '
+                             f"to or past the front stop x0 + h_t, 'h_t' = {p.h_t:g} m: must "
+                             f'be chamfer_depth < {c * p.h_t / u:.4g} m at this angle and h_t '
                              '(docs/model.md, decision 11)')
     w = math.sqrt(p.k * (math.cos(p.chamfer) ** 2 / p.m
                          + math.sin(p.chamfer) ** 2 * p.r ** 2 / p.J_red))
