@@ -24,7 +24,7 @@
     k_t: 6.711927e+6     # not in Table 3: k r^2, the face contact acting at the mean radius
     d_t: 671.1927       # not in Table 3: d r^2
     mu: 0.1
-    mu_flank: 0.0       # flank friction: not modelled with chamfered tips (decision 11)
+    mu_flank: 0.0       # flank and bevel friction (decision 11): off in this file
     chamfer_deg: 30.0   # tip bevel at 30 deg to the face (docs/model.md, decision 11)
     chamfer_depth: 0.001 # 1 mm deep: 2.1 deg wide at r, a 31 deg tooth keeps 26.8 deg of face
     F_act: 150.0

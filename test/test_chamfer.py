@@ -16,16 +16,21 @@ import pytest
 from test_invariants import _same, _work, run_ticked, three_ways
 
 
-def chamfer_draws(seed, n):
+def chamfer_draws(seed, n, friction=True):
     """
     Random engagements (test/engagements.py) with beveled tips, knife-edges among them.
 
     Angles 10 to 70 deg, depths up to the tooth's face (bevel.width) and below h_t; the
     corner draws arrive at x0 exactly on a face-bevel corner (the bevel's face end) instead,
     and some x0-on-tick draws without mismatch on a flank's edge, which they follow to the
-    bevel's other corner, or over a bevel, whose line they meet exactly on a tick.
+    bevel's other corner, or over a bevel, whose line they meet exactly on a tick.  With
+    ``friction`` a stream of its own draws ``mu_flank`` (flank and bevel friction, decision
+    11), so the other values are those drawn without: a third 0, some on the knife-edge
+    ``mu_flank = tan(alpha)`` (the friction angle is the bevel's: a slide turns nothing),
+    the rest up to 0.5, all below the wedge (bevel.wedged).
     """
     rng = np.random.default_rng(seed + 9_000)
+    rng_mu = np.random.default_rng(seed + 19_000)
     out = []
     for d in draws(seed, n):
         p = d.p
@@ -51,6 +56,12 @@ def chamfer_draws(seed, n):
             if p.x_s_i + rise < p.x0:
                 over['dw0'], over['x_s_i'] = 0.0, p.x_s_i + rise
                 over['xi0'] = p.Phi_b + f * dl if rng.random() < 0.5 else p.phi - f * dl
+        pick_mu = rng_mu.random()
+        if friction and pick_mu > 1.0 / 3.0:
+            mu = math.tan(a) if pick_mu < 0.45 else float(rng_mu.uniform(0.02, 0.5))
+            q = p.replace(**over)                   # n.M^-1 (n -+ mu t) > 0: no wedge
+            wedge = bevel.mobility(q) / max(abs(bevel.coupling(q)), 1e-300)
+            over['mu_flank'] = min(mu if mu < wedge else 0.5 * wedge, 1.0)
         q = p.replace(**over)
         out.append(d._replace(p=q, u=ha.inputs(q, d.u.F, d.u.T_s, d.u.T_g)))
     return out
@@ -138,7 +149,7 @@ def test_flat_tips_take_the_flat_path():
     ({'chamfer_deg': 45.0, 'chamfer_depth': 0.005}, 'must be < h_t'),
     ({'chamfer_deg': 10.0, 'chamfer_depth': 0.004}, 'must leave a face'),
     ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'contact': 'printed'}, 'unilateral'),
-    ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'mu_flank': 0.1}, 'mu_flank'),
+    ({'chamfer_deg': 70.0, 'chamfer_depth': 0.001, 'mu_flank': 1.0}, "wedge the bevel with 'm'"),
     ({'chamfer_deg': 45.0, 'chamfer_depth': 0.001, 'k_t': 1e6}, 'k r\\^2'),
     ({'chamfer_deg': 80.0, 'chamfer_depth': 0.001, 'k': 1e11, 'k_t': 1e11 * 0.0473 ** 2,
       'J_g': 1e-7}, 'natural frequency')])
@@ -190,7 +201,7 @@ def test_undamped_frictionless_bevels_close_the_energy_balance(seed):
     # and then at that jump alone
     bad, met, cascades = [], 0, 0
     for d in chamfer_draws(seed, 300):
-        p = d.p.replace(d=0.0, d_t=0.0, mu=0.0)
+        p = d.p.replace(d=0.0, d_t=0.0, mu=0.0, mu_flank=0.0)
         u = ha.inputs(p, d.u.F, d.u.T_s, d.u.T_g)
         sim = Simulator(p)
         E0, W, lost, prev = ha.energy(sim.state, p), 0.0, 0.0, sim.state

@@ -1,10 +1,10 @@
 """
-Break the chamfered tips one way at a time; show the first test of test_chamfer.py to catch it.
+Break the chamfered tips one way at a time; show the first test to catch it.
 
 Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
 Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
-test/test_chamfer.py up to its first failure, prints it and restores the file.  A mutant no
-test catches prints "survived".
+test/test_bevel_friction.py and test/test_chamfer.py up to the first failure, prints it and
+restores the file.  A mutant no test catches prints "survived".
 """
 import sys
 
@@ -21,7 +21,7 @@ MUTANTS = (
      'kxi = cxi / (p.J_red * mob)',
      'kxi = 0.0 * cxi'),
     ('the face oscillator on the bevel', S,
-     'osc = self._osc_b if s.loc == bevel.L5 else self._osc[0]',
+     'osc = self._osc_b[bevel.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]',
      'osc = self._osc[0]'),
     ('the kept surface forgotten', B,
      'return s._replace(ax_on=False, d_y=depth(s, p, s.side, s.xi_c0)), 0',
@@ -44,8 +44,40 @@ MUTANTS = (
     ('no face-width check', P,
      'if width >= p.phi - p.Phi_b:',
      'if False:'),
+    # friction on the bevel (test_bevel_friction.py)
+    ('no friction on the bevel', B,
+     'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip',
+     'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), 0.0 * slip'),
+    ('friction left out of the depth', B,
+     'return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)',
+     'return c + f * side * s, side * s - f * c, mobility(p)'),
+    ('friction along the slip', B,
+     'return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)',
+     'return c - f * side * s, side * s + f * c, mobility(p) - f * side * coupling(p)'),
+    ('no slip reversal', B,
+     'return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, BEV_STICK))]',
+     'return []'),
+    ('never sticks', B,
+     'return (s._replace(sx=back) if back == -s.sx else _stick(s, p)), 0',
+     'return s._replace(sx=-s.sx), 0'),
+    ('stick limit without mu', B,
+     'up, down = cn + p.mu_flank * ct, cn - p.mu_flank * ct',
+     'up, down = cn + 0.0 * ct, cn - 0.0 * ct'),
+    ('stuck on the sliding spring', B,
+     'out[0] = (math.sqrt(p.k / mn), p.d / (2.0 * math.sqrt(p.k * mn)))',
+     'out[0] = out[1]'),
+    ('stuck turning off the normal', B,
+     'kx, kxi = cx, cxi / (p.r * p.r)',
+     'kx, kxi = cx, 0.0 * cxi'),
+    ('a stuck bevel never re-decided', B,
+     'return s._replace(sx=rest_slip(s, p, u))',
+     'return s'),
+    ('wedge not refused', P,
+     'if bevel.wedged(p):',
+     'if False:'),
 )
 
 
 if __name__ == '__main__':
-    sys.exit(mutants.run(MUTANTS, ['test/test_chamfer.py'], sys.argv[1:], first=True))
+    sys.exit(mutants.run(MUTANTS, ['test/test_bevel_friction.py', 'test/test_chamfer.py'],
+                         sys.argv[1:], first=True))

@@ -214,6 +214,8 @@ def settle(s, p, u):
     """
     if s.loc == L2 and s.ax_on and s.dw == 0.0:
         return s._replace(side=rest_side(s, p, u))
+    if s.loc == L5:                               # a stuck bevel (bevel.settle)
+        return bevel.settle(s, p, u)
     if s.v == 0.0 and flank_friction(s, p):
         return s._replace(sx=axial_rest(s, p, u))
     if s.loc == L4 and teeth.tapered(p):          # a torque reversal loads the other flank
@@ -318,7 +320,7 @@ def contact_outputs(s, p, u):
     the face friction of Eq. 26-27 (by ``face_friction``) in l2, else 0.
     """
     if s.loc == L5:
-        return bevel.contact_outputs(s, p)
+        return bevel.contact_outputs(s, p, u)
     F_c = face_force(s.x, s.v, p) if (s.loc == L2 and s.ax_on) else 0.0
     if s.loc == L3 and s.rel_on:
         T_c = side_torque(s.xi, s.dw, s.xi_c0, p)

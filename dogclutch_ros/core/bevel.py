@@ -31,9 +31,10 @@ from . import automaton as ha
 L5 = 5
 # witness tags of the bevel (automaton.jump hands them here)
 (BEV_IN_A, BEV_IN_B, TO_BEVEL_A, TO_BEVEL_B, BEV_RELEASE, BEV_PRESS, BEV_EXIT, TO_FACE,
- TO_FLANK) = range(30, 39)
+ TO_FLANK, BEV_STICK, BEV_SLIP_UP, BEV_SLIP_DOWN) = range(30, 42)
 G12, G13, G14 = 12, 13, 14    # l1 -> l5 bevel met, l5 -> l1 left, over a tooth corner
 X_CORNER = 1e-12              # m: a bevel met this close to x0 + c is met at its corner
+V_SLIP = 1e-12                # m/s: the slip reverses once t . q' is this far through 0
 
 
 class Line(NamedTuple):
@@ -60,11 +61,73 @@ def mobility(p):
     return c * c / p.m + s * s * p.r * p.r / p.J_red
 
 
-def oscillator(p):
-    """``(w, zeta)`` [rad/s, -] of the pressed bevel's depth: ``d_b'' + mob (d d_b' + k d_b)``."""
-    mob = mobility(p)
-    w = math.sqrt(mob * p.k)
-    return w, mob * p.d / (2.0 * w)
+def coupling(p):
+    """Return ``side n . M^-1 t`` [1/kg]: how the bevel's normal and tangent couple in M."""
+    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
+    return s * c * (1.0 / p.m - p.r * p.r / p.J_red)
+
+
+def _tmt(p):
+    """Return ``t . M^-1 t`` [1/kg] (either side)."""
+    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
+    return s * s / p.m + c * c * p.r * p.r / p.J_red
+
+
+def direction(p, side, slip):
+    """
+    Return ``(vx, vy, mob)`` of the sliding bevel's force ``N (n + mu_flank slip t)``.
+
+    ``(vx, vy)`` [-] is its direction in ``(x_s, r xi)``, ``mob = n . M^-1 (n + mu_flank
+    slip t)`` [1/kg] (module doc).  With ``mu_flank = 0`` it is the normal and ``n . M^-1
+    n``, bit for bit.
+    """
+    c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip
+    return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)
+
+
+def wedged(p):
+    """
+    Return whether the friction wedges the bevel: ``n . M^-1 (n -+ mu_flank t) <= 0``.
+
+    Then the depth of a slide would grow without bound against any spring (as
+    teeth.wedged): such parameters are refused at load.
+    """
+    return mobility(p) - p.mu_flank * abs(coupling(p)) <= 0.0
+
+
+def _stuck_mass(p):
+    """Return ``n . M n`` [kg]: the effective mass of the stuck bevel (it moves along n)."""
+    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
+    return c * c * p.m + s * s * p.J_red / (p.r * p.r)
+
+
+def mode(s, p):
+    """
+    Return how an l5 state's bevel moves: 0 stuck, else ``side sx`` (+-1; frictionless +1).
+
+    ``n . M^-1 (n + mu_flank sx t)`` depends on the slip direction ``sx`` only through
+    ``side sx`` (:func:`direction`), and so does the pressed bevel's oscillator.
+    """
+    if p.mu_flank == 0.0 or not s.ax_on:
+        return 1
+    return s.side * s.sx
+
+
+def oscillators(p):
+    """
+    ``{mode: (w, zeta)}`` [rad/s, -] of the pressed bevel's depth, by :func:`mode`.
+
+    Sliding, ``d_b'' + mob (d d_b' + k d_b) = b`` (:func:`direction`); stuck, the spring on
+    the effective mass ``n . M n``.
+    """
+    out = {}
+    for slip in (1, -1):                        # side +1: mode = slip
+        mob = direction(p, 1, slip)[2]
+        w = math.sqrt(mob * p.k)
+        out[slip] = (w, mob * p.d / (2.0 * w))
+    mn = _stuck_mass(p)
+    out[0] = (math.sqrt(p.k / mn), p.d / (2.0 * math.sqrt(p.k * mn)))
+    return out
 
 
 def _n(p, side):
@@ -76,6 +139,11 @@ def level(p, side, edge):
     """Return ``n . q`` [m] on the bevel of ``side`` ending at the flank angle ``edge``."""
     cx, cxi = _n(p, side)
     return cx * (p.x0 + p.chamfer_depth) + cxi * edge
+
+
+def _t(p, side):
+    """Coefficients ``(tx, txi)`` [-, m] of the slip rate t . q' (t = (side sin, -cos) alpha)."""
+    return side * math.sin(p.chamfer), -math.cos(p.chamfer) * p.r
 
 
 def depth(s, p, side, edge):
@@ -136,14 +204,15 @@ def at_x0(s, p):
     return 'face' if p.Phi_b + dl < xw < p.phi - dl else None
 
 
-def lines(s, p):
+def lines(s, p, u):
     """
     Armed :class:`Line` witnesses of state s (module doc); the channels' slots are the rest.
 
     l1 in the band ``x0 <= x_s < x0 + c``: both bevels of the gap (entering, l1 -> l5); l2:
     the tooth's two bevels becoming nearer than the face; l3 (front stop not pressing): the
     flank's bevel becoming nearer; l5: the release or the re-press of its spring, leaving
-    the bevel (its depth back to 0, not pressing) and the face or flank becoming nearer.
+    the bevel (its depth back to 0, not pressing) and the face or flank becoming nearer, and
+    with friction its slip reversing or, stuck, breaking loose (:func:`_friction_lines`).
     """
     W, loc, out = ha.Witness, s.loc, []
     if loc == ha.L1 and p.x0 <= s.x < p.x0 + p.chamfer_depth:
@@ -168,6 +237,8 @@ def lines(s, p):
         lv = level(p, side, edge)
         if s.ax_on:
             out.append(Line(cx, cxi, W(-p.k, -p.d, -p.k * lv, BEV_RELEASE)))
+            if p.mu_flank > 0.0:
+                out += _friction_lines(s, p, u, cx, cxi, lv)
         else:
             out.append(Line(cx, cxi, W(1.0, 0.0, lv + s.d_y, BEV_PRESS)))
             out.append(Line(cx, cxi, W(-1.0, 0.0, -lv, BEV_EXIT)))
@@ -208,26 +279,110 @@ def channels(s, p, u):
     """
     ``(Axial, Relative)`` of an l5 state: pressed, a parabola plus kappa e(t) each.
 
-    With ``g = d_b``, ``mob = n.M^-1 n`` and ``b = n.M^-1 f`` (``f`` the actuator force
-    and the shaft torques): ``g'' + mob d g' + mob k g = b``, ``g = g_eq + e(t)`` with
-    ``g_eq = b / (mob k)``, and ``q = q0 + q0' t + M^-1 f t^2 / 2 - M^-1 n / mob (b t^2 / 2
-    - g + g0 + g0' t)``: x_s's kappa is ``cos(alpha) / (m mob)``, xi's ``side sin(alpha) r /
-    (J_red mob)``.  Not pressed, both are free parabolas (Eq. 22-24).
+    Sliding (slip ``sx``), with ``g = d_b``, ``v = n + mu_flank sx t``, ``mob = n.M^-1 v``
+    and ``b = n.M^-1 f`` (``f`` the actuator force and the shaft torques): ``g'' + mob d g'
+    + mob k g = b``, ``g = g_eq + e(t)`` with ``g_eq = b / (mob k)``, and ``q = q0 + q0' t +
+    M^-1 f t^2 / 2 - M^-1 v / mob (b t^2 / 2 - g + g0 + g0' t)``: x_s's kappa is ``vx / (m
+    mob)``, xi's ``vy r / (J_red mob)`` (:func:`direction`).  Stuck, q moves along n alone:
+    ``q = q0 + n (g - g0)`` with ``n.M n g'' = n.f - N``, so ``g_eq = n.f / k`` and the
+    kappas are n's.  Not pressed, both are free parabolas (Eq. 22-24).
     """
     F, a_rel = u.F, u.a_rel
     if not s.ax_on:
         return (ha.Axial(s.x, s.v, 0.5 * F / p.m, 0.0, 0.0, 0.0, 0.0),
                 ha.Relative(s.xi, s.dw, 0.5 * a_rel, 0.0, 0.0, 0.0, 0.0))
     cx, cxi = _n(p, s.side)
-    mob = mobility(p)
+    ed0 = depth_rate(s, p, s.side)
+    if mode(s, p) == 0:
+        nf = cx * F + cxi * p.J_red * a_rel / (p.r * p.r)        # n . f [N]
+        e0 = depth(s, p, s.side, s.xi_c0) - nf / p.k
+        kx, kxi = cx, cxi / (p.r * p.r)
+        return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.0, kx, e0, ed0, 0.0),
+                ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.0, kxi, 0.0, 0.0, 0.0))
+    vx, vy, mob = direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
     b = cx * F / p.m + cxi * a_rel            # n.M^-1 f [m/s^2]: r xi'' = r a_rel free
     e0 = depth(s, p, s.side, s.xi_c0) - b / (mob * p.k)
-    ed0 = depth_rate(s, p, s.side)
-    kx = cx / (p.m * mob)
-    kxi = cxi / (p.J_red * mob)
+    kx = vx / (p.m * mob)
+    kxi = vy * p.r / (p.J_red * mob)
     return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.5 * (F / p.m - kx * b), kx, e0, ed0, 0.0),
             ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.5 * (a_rel - kxi * b), kxi, 0.0,
                         0.0, 0.0))
+
+
+def _tangential(s, p, u):
+    """
+    ``(a0, cn, ct)`` [m/s^2, 1/kg, 1/kg]: ``t.M^-1 f``, ``t.M^-1 n``, ``t.M^-1 t`` of side s.side.
+
+    Sliding in ``sx`` the slip accelerates at ``t . q'' = a0 - N (cn + mu_flank sx ct)``.
+    """
+    tx, txi = _t(p, s.side)
+    return tx * u.F / p.m + txi * u.a_rel, s.side * coupling(p), _tmt(p)
+
+
+def rest_slip(s, p, u):
+    """
+    Return how the pressed bevel at zero slip rate slips: +1, -1, or 0 (stuck, Coulomb).
+
+    It slides where the slide's own tangential acceleration points its way; with
+    ``|a0 - N cn| <= mu_flank N ct`` neither does, and the friction holds it.
+    """
+    N = max(normal_force(s, p), 0.0)
+    a0, cn, ct = _tangential(s, p, u)
+    if a0 - N * (cn + p.mu_flank * ct) > 0.0:
+        return 1
+    return -1 if a0 - N * (cn - p.mu_flank * ct) < 0.0 else 0
+
+
+def _friction_lines(s, p, u, cx, cxi, lv):
+    """
+    Return the pressed bevel's friction witnesses (:class:`Line`).
+
+    Sliding, the slip reversing; stuck, the tangential reaction reaching ``mu_flank N``
+    either way (linear in N, so witnesses on ``n . q``).
+    """
+    W = ha.Witness
+    if s.sx:
+        tx, txi = _t(p, s.side)
+        return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, BEV_STICK))]
+    a0, cn, ct = _tangential(s, p, u)
+    k, d = p.k, p.d
+    up, down = cn + p.mu_flank * ct, cn - p.mu_flank * ct    # a0 - up N >= 0, down N - a0 >= 0
+    return [Line(cx, cxi, W(-up * k, -up * d, -(up * k * lv + a0), BEV_SLIP_UP)),
+            Line(cx, cxi, W(down * k, down * d, down * k * lv + a0, BEV_SLIP_DOWN))]
+
+
+def slide_or_stick(s, p, u):
+    """
+    Return the pressed l5 state s with its slip direction ``sx`` set (frictionless: as is).
+
+    ``sign(t . q')``, at zero slip rate :func:`rest_slip`; stuck (0), its velocity loses the
+    tangential part in the metric of M (:func:`_stick`).
+    """
+    if p.mu_flank == 0.0 or not s.ax_on:
+        return s
+    tx, txi = _t(p, s.side)
+    rate = tx * s.v + txi * s.dw
+    sx = (1 if rate > 0.0 else -1) if rate != 0.0 else rest_slip(s, p, u)
+    return s._replace(sx=sx) if sx else _stick(s, p)
+
+
+def _stick(s, p):
+    """
+    Return s stuck on its bevel: ``sx = 0``, ``t . q' = 0`` by the impulse along t.
+
+    ``M dq' = lam t`` with ``lam = -t.q' / t.M^-1 t`` (a plastic impact in the metric of M:
+    it takes ``(t.q')^2 / (2 t.M^-1 t)`` of energy, never gives any).
+    """
+    tx, txi = _t(p, s.side)
+    lam = -(tx * s.v + txi * s.dw) / _tmt(p)
+    return s._replace(v=s.v + lam * tx / p.m, dw=s.dw + lam * txi / p.J_red, sx=0)
+
+
+def settle(s, p, u):
+    """Return the l5 state as a new step's inputs find it: a stuck bevel may slip by them."""
+    if p.mu_flank > 0.0 and s.ax_on and s.sx == 0:
+        return s._replace(sx=rest_slip(s, p, u))
+    return s
 
 
 def jump(s, tag, p, u):
@@ -247,15 +402,20 @@ def jump(s, tag, p, u):
             # the two events comes first is rounding, so the flank's direction decides, as
             # the band's end would (automaton.jump, FLANK_IN): into it a side contact
             if side * s.dw > 0.0:
-                return s._replace(loc=ha.L3, rel_on=True, side=side, xi_c0=edge,
-                                  y_t=0.0), (2 if side > 0 else 3)
+                return _onto_flank(s._replace(loc=ha.L3, rel_on=True, side=side, xi_c0=edge,
+                                              y_t=0.0), p, u), (2 if side > 0 else 3)
             return s._replace(x=p.x0 + p.chamfer_depth), 0       # past it: the band's end
-        return s._replace(loc=L5, ax_on=True, rel_on=False, side=side, xi_c0=edge,
-                          d_y=0.0, y_t=0.0), G12
+        return slide_or_stick(s._replace(loc=L5, ax_on=True, rel_on=False, side=side,
+                                         xi_c0=edge, d_y=0.0, y_t=0.0), p, u), G12
     if tag == BEV_RELEASE:
         return s._replace(ax_on=False, d_y=depth(s, p, s.side, s.xi_c0)), 0
     if tag == BEV_PRESS:
-        return s._replace(ax_on=True), 0
+        return slide_or_stick(s._replace(ax_on=True), p, u), 0
+    if tag == BEV_STICK:              # the slip reversed: stuck, or sliding back
+        back = rest_slip(s, p, u)
+        return (s._replace(sx=back) if back == -s.sx else _stick(s, p)), 0
+    if tag in (BEV_SLIP_UP, BEV_SLIP_DOWN):
+        return s._replace(sx=1 if tag == BEV_SLIP_UP else -1), 0
     if tag == BEV_EXIT:
         return s._replace(loc=ha.L1, ax_on=False, d_y=0.0), G13
     # a switch to the nearer feature of the corner (side, edge)
@@ -304,11 +464,18 @@ def _enter(s, p, u, feature, side, edge, pressed):
     if feature == 'bevel':
         new = s._replace(loc=L5, side=side, xi_c0=edge, rel_on=False, y_t=0.0)
         on = pressed and normal_force(new, p) >= 0.0
-        return new._replace(ax_on=on, d_y=0.0 if on else max(0.0, depth(new, p, side, edge)))
+        return slide_or_stick(new._replace(
+            ax_on=on, d_y=0.0 if on else max(0.0, depth(new, p, side, edge))), p, u)
     T = side * ha.side_torque(s.xi, s.dw, edge, p)
     on = pressed and T >= 0.0
-    return s._replace(loc=ha.L3, side=side, xi_c0=edge, ax_on=False, d_y=0.0, rel_on=on,
-                      y_t=0.0 if on else max(0.0, side * (s.xi - edge)))
+    return _onto_flank(s._replace(loc=ha.L3, side=side, xi_c0=edge, ax_on=False, d_y=0.0,
+                                  rel_on=on, y_t=0.0 if on else max(0.0, side * (s.xi - edge))),
+                       p, u)
+
+
+def _onto_flank(s, p, u):
+    """Return the l3 state s with the flank friction's direction at rest set (automaton)."""
+    return s._replace(sx=ha.axial_rest(s, p, u)) if p.mu_flank > 0.0 else s
 
 
 def energy(s, p):
@@ -336,10 +503,29 @@ def excess(s, p):
     return out
 
 
-def contact_outputs(s, p):
-    """``(F_c, T_c, T_s)`` of l5: N's axial part [N] and its torque [N m] on the relative."""
+def load(s, p, u):
+    """
+    Return ``(fx0, fx1, tq0, tq1)``: the pressed bevel's load, affine in N.
+
+    The axial force ``fx0 + fx1 N`` [N] pushing the sleeve back, the torque ``tq0 + tq1 N``
+    [N m] on the relative.
+
+    Sliding, ``N (n + mu_flank sx t)``; stuck, ``N n + T t`` with the tangential reaction
+    ``T = (a0 - N cn) / ct`` that keeps ``t . q'' = 0`` (:func:`_tangential`).
+    """
+    if mode(s, p) == 0:
+        a0, cn, ct = _tangential(s, p, u)
+        c, sn = math.cos(p.chamfer), s.side * math.sin(p.chamfer)
+        return (sn * a0 / ct, c - sn * cn / ct, -c * p.r * a0 / ct,
+                (sn + c * cn / ct) * p.r)
+    vx, vy, _ = direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
+    return 0.0, vx, 0.0, vy * p.r
+
+
+def contact_outputs(s, p, u):
+    """``(F_c, T_c, T_s)`` of l5: the contact's axial force [N] and its torque [N m] (load)."""
     if not s.ax_on:
         return 0.0, 0.0, 0.0
     N = normal_force(s, p)
-    cx, cxi = _n(p, s.side)
-    return N * cx, N * cxi, N * cxi
+    fx0, fx1, tq0, tq1 = load(s, p, u)
+    return fx0 + N * fx1, tq0 + N * tq1, tq0 + N * tq1

@@ -9,7 +9,7 @@ import difflib
 from functools import cached_property
 import math
 
-from . import teeth
+from . import bevel, teeth
 from .param_file import node_values, ParameterError
 
 DEG = math.pi / 180.0
@@ -76,7 +76,8 @@ SPECS = (
     _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
        'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
        'sleeve in side contact and engaged, with sticking (0: the paper; engaged, a push '
-       'is held at x0 + h_t and any pull slides the sleeve out)'),
+       'is held at x0 + h_t and any pull slides the sleeve out); on chamfered tips also '
+       'mu_flank N along the bevel, with sticking (decision 11; refused where it wedges)'),
     _s('back_taper_deg', 0.0, 'deg', DEG, 0.0, 30.0, False,
        'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
        'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
@@ -89,7 +90,8 @@ SPECS = (
     _s('chamfer_depth', 0.0, 'm', 1, 0.0, 0.1, False,
        'axial depth c of the tip bevel (decision 11); its tangential width is c / tan(alpha); '
        'must be below h_t and leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b; needs '
-       'k_t = k r^2 (one tooth, within 1 %) and mu_flank = 0; 0: flat'),
+       'k_t = k r^2 (one tooth, within 1 %) and a mu_flank that does not wedge the bevel; '
+       '0: flat'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -333,9 +335,11 @@ def _chamfer_checks(p):
     if not p.unilateral:
         raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'contact' = "
                              'unilateral: the printed law has flat teeth')
-    if p.mu_flank > 0.0:
-        raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'mu_flank' = 0: "
-                             'flank friction on chamfered teeth is not modelled')
+    if bevel.wedged(p):
+        raise ParameterError(f"parameters 'chamfer_deg' = {a_deg:g} deg and 'mu_flank' = "
+                             f"{p.mu_flank:g} wedge the bevel with 'm' = {p.m:g} kg against "
+                             f'J_red / r^2 = {p.J_red / p.r ** 2:g} kg: friction would drive a '
+                             'slide into the tooth against any normal force')
     if c >= p.h_t:
         raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m is out of range: "
                              f'must be < h_t = {p.h_t:g} m')
@@ -349,8 +353,7 @@ def _chamfer_checks(p):
                              f'{a_deg:g} deg bevel {width / DEG:.4g} deg of a tooth '
                              f'{(p.phi - p.Phi_b) / DEG:.4g} deg wide (pitch - Phi_b): '
                              'must leave a face')
-    w = math.sqrt(p.k * (math.cos(p.chamfer) ** 2 / p.m
-                         + math.sin(p.chamfer) ** 2 * p.r ** 2 / p.J_red))
+    w = max(o[0] for o in bevel.oscillators(p).values())
     if w > OMEGA_MAX:
         raise ParameterError(f"parameters 'k' = {p.k:g} N/m, 'chamfer_deg' = {a_deg:g} deg, "
                              f"'m', 'J_s', 'J_g' and 'r' give the bevel contact a natural "

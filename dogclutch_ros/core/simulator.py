@@ -67,7 +67,7 @@ class Simulator:
         self.p = params
         self._osc = ha.oscillators(params)
         # chamfered tips: the pressed bevel's oscillator, and its line witnesses (bevel.py)
-        self._osc_b = bevel.oscillator(params) if bevel.chamfered(params) else None
+        self._osc_b = bevel.oscillators(params) if bevel.chamfered(params) else None
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         if self._osc_b is not None:
@@ -143,7 +143,7 @@ class Simulator:
             first = h_rel if h_rel.t is not None and (h_ax.t is None or h_rel.t < h_ax.t) \
                 else h_ax
             if self._osc_b is not None:
-                first = self._line_event(s, ax, rel, T, first)
+                first = self._line_event(s, u, ax, rel, T, first)
             hit = first.w
             t_ev = T if first.t is None else first.t
             self._account(s, ax, rel, t_ev)
@@ -176,9 +176,9 @@ class Simulator:
                 return s, out
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
-    def _line_event(self, s, ax, rel, T, first):
+    def _line_event(self, s, u, ax, rel, T, first):
         """Return the earliest of ``first`` and the bevel's line witnesses (bevel.lines), a Hit."""
-        for ln in bevel.lines(s, self.p):
+        for ln in bevel.lines(s, self.p, u):
             lim = T if first.t is None else first.t
             h = combine(ln.cx, ax, ln.cxi, rel).first_event([ln.w], lim)
             if h.t is not None and (first.t is None or h.t < first.t):
@@ -192,7 +192,7 @@ class Simulator:
         And whether the axial one rides on the flank's transient (flank friction).
         """
         ax, rel = ha.channels(s, self.p, u)
-        osc = self._osc_b if s.loc == bevel.L5 else self._osc[0]
+        osc = self._osc_b[bevel.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]
         fast = Fast(ax.e0, ax.ed0, *osc) if ax.kappa else None
         flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget
@@ -219,11 +219,17 @@ class Simulator:
             self.step_peak_T = max(self.step_peak_T, tq)
         elif s.loc == bevel.L5 and s.ax_on:
             cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0)
-            N = combine(cx, ax, cxi, rel).max_of(*law, T)
-            tally.peak_face_force = max(tally.peak_face_force, cx * N)
-            tally.peak_side_torque = max(tally.peak_side_torque, abs(cxi) * N)
-            self.step_peak_F = max(self.step_peak_F, cx * N)
-            self.step_peak_T = max(self.step_peak_T, abs(cxi) * N)
+            nq = combine(cx, ax, cxi, rel)
+            Ns = [nq.max_of(*law, T)]
+            fx0, fx1, tq0, tq1 = bevel.load(s, p, self.u)
+            if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
+                Ns.append(-nq.max_of(*(-c for c in law), T))
+            f = max(fx0 + fx1 * N for N in Ns)
+            tq = max(abs(tq0 + tq1 * N) for N in Ns)
+            tally.peak_face_force = max(tally.peak_face_force, f)
+            tally.peak_side_torque = max(tally.peak_side_torque, tq)
+            self.step_peak_F = max(self.step_peak_F, f)
+            self.step_peak_T = max(self.step_peak_T, tq)
 
     def outputs(self, F_act, T_s=0.0, T_g=0.0):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
