@@ -96,6 +96,39 @@ def test_a_bevel_flatter_than_the_friction_angle_holds_the_pushed_sleeve(jumps, 
     assert along_t(s) == pytest.approx(along_t(stuck[-1]), abs=1e-12)
 
 
+@pytest.mark.parametrize('share,held', [(0.8, True), (1.03, False), (3.0, False)])
+@pytest.mark.parametrize('edge', ['low', 'high'])
+def test_a_stuck_bevel_holds_a_tangential_load_within_the_friction_cone(share, held, edge):
+    # stuck at rest under F_act (test above), the bevel holds a static tangential load f_y =
+    # J_red a_rel / r between F tan(alpha - atan mu) and F tan(alpha + atan mu); a new
+    # step's torque beyond either slips it its own way, one well within (the step's own
+    # transient of N must not reach the cone either) holds.  Far beyond (3x) it slips at
+    # once: a new step's inputs re-decide the stick (bevel.settle)
+    p = case_params('case2', chamfer_deg=15.0, chamfer_depth=0.001, dw0_rpm=0.0, v_s0=0.0,
+                    F_act=150.0, mu_flank=0.3)
+    p = p.replace(xi0=p.Phi_b + 0.5 * bevel.width(p))
+    sim = Simulator(p)
+    sim.run(0.2)
+    s0 = sim.state
+    assert s0.loc == bevel.L5 and s0.sx == 0
+    way = 1 if edge == 'low' else -1                      # the slip's direction, t . q'
+    cone = math.tan(p.chamfer - way * math.atan(p.mu_flank))
+    f_y = share * p.F_act * cone                          # N along r xi
+    T_g = f_y * p.r * p.J_g / p.J_red                     # a_rel = T_g / J_g (gear free)
+    sim.advance(1e-6, p.F_act, T_g=T_g)
+    if share > 2.0:
+        assert sim.state.sx == way
+    sim.advance(0.01, p.F_act, T_g=T_g)
+
+    def along_t(st):
+        return math.sin(p.chamfer) * st.x - math.cos(p.chamfer) * p.r * st.xi
+    moved = along_t(sim.state) - along_t(s0)
+    if held:
+        assert sim.state.sx == 0 and abs(moved) < 1e-12
+    else:
+        assert moved * way > 1e-9
+
+
 def test_a_stuck_bevel_slips_where_the_reaction_reaches_mu_n(jumps):
     # the two stick witnesses: it breaks loose exactly where |T| = mu_flank N
     found = 0
