@@ -40,7 +40,9 @@ class State(NamedTuple):
     [rad] deep) until the parts leave the contact zone: pressing again starts from there,
     so no spring energy appears or vanishes at a re-press (docs/model.md, passivity).
     ``sx``: under flank friction, the direction the sleeve slides at ``v = 0`` (+1, -1, or 0:
-    stuck); off ``v = 0`` it is sign(v) (:func:`axial_sign`).
+    stuck); off ``v = 0`` it is sign(v) (:func:`axial_sign`).  On a pressed bevel (l5) with
+    ``mu_flank > 0`` it is the slip direction along the bevel, sign(t . q') (0: stuck;
+    bevel.slide_or_stick).
     """
 
     t: float
@@ -209,8 +211,9 @@ def settle(s, p, u):
     Return the state as the inputs ``u`` of a new step find it (one state, not a batch).
 
     Inputs change only between steps; a face at rest (l2, dw = 0) sticks or slips by them,
-    and so does a sleeve at rest (v = 0) under flank friction; a sleeve sliding on a tapered
-    flank is set onto the flank they load (teeth.onto_flank).
+    and so do a sleeve at rest (v = 0) under flank friction and a bevel stuck under friction
+    (bevel.settle); a sleeve sliding on a tapered flank is set onto the flank they load
+    (teeth.onto_flank).
     """
     if s.loc == L2 and s.ax_on and s.dw == 0.0:
         return s._replace(side=rest_side(s, p, u))

@@ -18,6 +18,14 @@ one transient (:func:`channels`), the form of :mod:`~dogclutch_ros.core.channel`
 on a line is a :class:`Line`: one :class:`~dogclutch_ros.core.channel.Channel` made of the
 two (channel.combine), so the one event finder finds it.
 
+With flank friction (``mu_flank``, the flank's coefficient: the bevel is the same tooth)
+the force is ``N (n + mu_flank sx t)``, ``t = (side sin alpha, -cos alpha)`` the bevel's
+surface and ``sx = sign(t . q')`` the slip: the same form with another direction and
+``mob = n.M^-1 (n + mu_flank sx t)`` (:func:`direction`; ``mob <= 0`` is a wedge, refused at
+load).  The slip reversing is a :class:`Line` on ``t . q``; there it slides back or sticks
+(:func:`rest_slip`, Coulomb).  Stuck, the sleeve moves along n alone on the effective mass
+``n . M n`` until the tangential reaction reaches ``mu_flank N`` (two Lines on ``n . q``).
+
 Between the features of a tooth (face, bevel, flank) the contact is with the nearest, in
 energy: the sleeve passes from one to the next where ``sqrt(k_f) d_f`` are equal (face and
 bevel ``sqrt(k)``, flank ``sqrt(k_t) / r`` per metre of ``r (xi - edge)``), so the spring
