@@ -57,6 +57,8 @@ def snapshots():
             ('chamfer', 0.015, 'l2 resting on a chamfered face', {}),
             ('chamfer', 0.015, 'l2 resting on the same face, flat tips', flat),
             ('chamfer', 0.0052, 'l5 bevel hit (l1 -> l5 -> l1 in the step)', {}),
+            ('chamfer', 0.0052, 'l5 bevel hit with friction on the bevel (mu_flank 0.1)',
+             {'mu_flank': 0.1}),
             ('chamfer', 0.00555, 'l1 thrown back from a bevel onto the back stop', {})):
         p = params(name, **over)
         sim = Simulator(p)

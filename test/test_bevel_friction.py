@@ -237,3 +237,41 @@ def test_undamped_bevel_friction_closes_the_energy_balance(jumps, seed):
             break
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
     assert n_fr > 150 and met > 100
+
+
+FRICTION = (bevel.BEV_STICK, bevel.BEV_SLIP_UP, bevel.BEV_SLIP_DOWN)
+
+
+@pytest.mark.parametrize('seed', range(520, 523))
+def test_bevel_sticking_and_slipping_do_not_depend_on_the_step(jumps, seed):
+    # guard 0 jumps, so three_ways (test_chamfer) does not compare them: the slip
+    # reversing, sticking and breaking loose at the same times, to 1e-9 s, in one shot, in
+    # 1 ms ticks and in random steps (and no step's inputs re-deciding a stuck bevel)
+    rng = np.random.default_rng(seed)
+    bad, met = [], 0
+    for d in chamfer_draws(seed, 500):
+        if d.p.mu_flank == 0.0:
+            continue
+        t_end, runs = d.ticks * TICK, []
+        for way in ('one', 'ticks', 'random'):
+            jumps.clear()
+            sim = Simulator(d.p)
+            for _ in range(d.ticks if way == 'ticks' else 10 ** 9):
+                if way != 'ticks' and sim.state.t >= t_end:
+                    break
+                dt = TICK if way == 'ticks' else (
+                    t_end if way == 'one' else float(rng.choice([1e-6, 3.7e-5, 1e-4, 2e-3])))
+                sim.advance(dt if way == 'ticks' else min(dt, t_end - sim.state.t), d.u.F,
+                            T_s=d.u.T_s, T_g=d.u.T_g)
+            runs.append(sorted([(str(tag), b.t) for b, tag, a, _ in jumps if tag in FRICTION]
+                               + [('settle', b.t) for b, tag, a, _ in jumps
+                                  if tag is None and a.sx != b.sx], key=lambda r: r[1]))
+        met += bool(runs[0])
+        n = min(len(runs[0]), 40)
+        for other in runs[1:]:
+            if [r[0] for r in other[:n]] != [r[0] for r in runs[0][:n]] or any(
+                    abs(a[1] - b[1]) > 1e-9 for a, b in zip(other[:n], runs[0][:n])):
+                bad.append(f'{d.kind}: {runs[0][:6]} vs {other[:6]}')
+                break
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
+    assert met > 20
