@@ -10,7 +10,7 @@ from engagements import TICK
 import numpy as np
 import pytest
 from test_chamfer import bevel_start, chamfer_draws
-from test_invariants import _work
+from test_invariants import _same, _work
 
 GL_T, GL_W = np.polynomial.legendre.leggauss(8)
 
@@ -273,5 +273,34 @@ def test_bevel_sticking_and_slipping_do_not_depend_on_the_step(jumps, seed):
                     abs(a[1] - b[1]) > 1e-9 for a, b in zip(other[:n], runs[0][:n])):
                 bad.append(f'{d.kind}: {runs[0][:6]} vs {other[:6]}')
                 break
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
+    assert met > 20
+
+
+def test_bevel_friction_events_exactly_on_a_step_end_are_taken_once(jumps):
+    # a knife-edge: a step that ends exactly where the slip reverses, sticks or slips (the
+    # one-shot run's time) gives the same friction events, each once, and transitions
+    bad, met = [], 0
+    for d in chamfer_draws(530, 500):
+        if d.p.mu_flank == 0.0:
+            continue
+        t_end = d.ticks * TICK
+        jumps.clear()
+        one = Simulator(d.p).advance(t_end, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+        events = [(tag, b.t) for b, tag, _, _ in jumps if tag in FRICTION]
+        if not events:
+            continue
+        met += 1
+        t_cut = events[0][1]
+        jumps.clear()
+        sim = Simulator(d.p)
+        cut = sim.advance(t_cut, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+        cut += sim.advance(t_end - sim.state.t, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+        again = [(tag, b.t) for b, tag, _, _ in jumps if tag in FRICTION]
+        n = min(len(events), 40)
+        if [e[0] for e in again[:n]] != [e[0] for e in events[:n]] or any(
+                abs(a[1] - b[1]) > 1e-9 for a, b in zip(again[:n], events[:n])) or \
+                not _same(one[:40], cut[:40]):
+            bad.append(f'{d.kind} cut at {t_cut!r}: {events[:4]} vs {again[:4]}')
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
     assert met > 20
