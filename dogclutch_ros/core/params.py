@@ -76,7 +76,8 @@ SPECS = (
     _s('mu_flank', 0.0, '-', 1, 0.0, 1.0, False,
        'flank friction coefficient: Coulomb friction mu_flank abs(T_c) / r on the sliding '
        'sleeve in side contact and engaged, with sticking (0: the paper; engaged, a push '
-       'is held at x0 + h_t and any pull slides the sleeve out)'),
+       'is held at x0 + h_t and any pull slides the sleeve out); on chamfered tips also '
+       'mu_flank N along the bevel, with sticking (decision 11; refused where it wedges)'),
     _s('back_taper_deg', 0.0, 'deg', DEG, 0.0, 30.0, False,
        'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
        'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
@@ -91,7 +92,7 @@ SPECS = (
        'must be below h_t, leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b, and keep the '
        'bevel contact off the front stop, c cos(alpha) / (cos(alpha) + sin(alpha) - 1) < h_t '
        'at k_t = k r^2 (0.30 h_t at 20 deg, 0.59 h_t at 45); needs k_t = k r^2 (one tooth, '
-       'within 1 %) and mu_flank = 0; 0: flat'),
+       'within 1 %) and a mu_flank that does not wedge the bevel; 0: flat'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
@@ -335,9 +336,11 @@ def _chamfer_checks(p):
     if not p.unilateral:
         raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'contact' = "
                              'unilateral: the printed law has flat teeth')
-    if p.mu_flank > 0.0:
-        raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'mu_flank' = 0: "
-                             'flank friction on chamfered teeth is not modelled')
+    if bevel.wedged(p):
+        raise ParameterError(f"parameters 'chamfer_deg' = {a_deg:g} deg and 'mu_flank' = "
+                             f"{p.mu_flank:g} wedge the bevel with 'm' = {p.m:g} kg against "
+                             f'J_red / r^2 = {p.J_red / p.r ** 2:g} kg: friction would drive a '
+                             'slide into the tooth against any normal force')
     if c >= p.h_t:
         raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m is out of range: "
                              f'must be < h_t = {p.h_t:g} m')
@@ -361,8 +364,7 @@ def _chamfer_checks(p):
                              f"to or past the front stop x0 + h_t, 'h_t' = {p.h_t:g} m: must "
                              f'be chamfer_depth < {c * p.h_t / u:.4g} m at this angle and h_t '
                              '(docs/model.md, decision 11)')
-    w = math.sqrt(p.k * (math.cos(p.chamfer) ** 2 / p.m
-                         + math.sin(p.chamfer) ** 2 * p.r ** 2 / p.J_red))
+    w = max(o[0] for o in bevel.oscillators(p).values())
     if w > OMEGA_MAX:
         raise ParameterError(f"parameters 'k' = {p.k:g} N/m, 'chamfer_deg' = {a_deg:g} deg, "
                              f"'m', 'J_s', 'J_g' and 'r' give the bevel contact a natural "
