@@ -24,7 +24,7 @@ from test_invariants import _work, violations
 TOL = 1e-9       # relative, of the reach: what the event search may leave a line behind
 
 
-def aimed(rng, fill, checked=True):
+def aimed(rng, fill, checked=True, base=None):
     """
     Draw a soft-contact engagement aimed at the apex of the l5 region of bevel +1.
 
@@ -34,15 +34,16 @@ def aimed(rng, fill, checked=True):
     straight line through the apex, where face, bevel and flank are equally near, with a
     stiffness that takes it ``0.8`` to ``1.5`` times that deep; a random share of the draws
     are pushed and started off that line (by up to 50 %), some undamped.  ``checked``: False
-    skips the parameters' validation (to show what a refused set would do).
+    skips the parameters' validation (to show what a refused set would do); ``base`` gives
+    the teeth (case2.yaml's by default).
     """
-    base = case_params('case2')
+    base = base or case_params('case2')
     a = float(rng.uniform(5.0, 80.0)) * DEG
     e = float(rng.choice([-1.0, 1.0, rng.uniform(-1.0, 1.0)])) * (0.01 - 1e-12)
     m = float(rng.uniform(1.0, 10.0))
     over = {'chamfer': a, 'chamfer_depth': 1e-6, 'mu_flank': 0.0, 'm': m, 'mu': 0.0,
             'k_t': base.k * base.r ** 2 * (1.0 + e), 'dw0': 0.0}
-    per = bevel.reach(base.replace(**over)) / 1e-6
+    per = bevel.reach(dataclasses.replace(base, **over)) / 1e-6
     over['chamfer_depth'] = fill * base.h_t / per
     # the inertia that puts the line's foot on the bevel, a random share s of the way from
     # x0 to x0 + c: M^-1 n takes the depth u* of the apex in cos(alpha) / (m mob) of x_s

@@ -3,8 +3,8 @@ Break the chamfered tips one way at a time; show the first test to catch it.
 
 Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
 Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
-test/test_bevel_friction.py, test/test_chamfer.py and test/test_chamfer_reach.py up to the
-first failure, prints it and restores the file.  A mutant no test catches prints "survived".
+test/test_bevel_friction.py, test/test_chamfer.py, test/test_chamfer_reach.py and
+test/test_chamfer_narrow.py up to the first failure, prints it and restores the file.  A mutant no test catches prints "survived".
 """
 import sys
 
@@ -62,6 +62,13 @@ MUTANTS = (
     ('l5 hands over to the face late', B,
      'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0, TO_FACE)))',
      'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0 + 1e-5, TO_FACE)))'),
+    # narrow teeth (test_chamfer_narrow.py)
+    ('no narrow-tooth check', P,
+     'if 2.0 * w_h >= w_t:',
+     'if False:'),
+    ('a corner held to the tooth\'s full width', B,
+     'return p.h_t / _rho(p)',
+     'return 0.5 * p.h_t / _rho(p)'),
     # friction on the bevel (test_bevel_friction.py)
     ('no friction on the bevel', B,
      'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip',
@@ -101,5 +108,5 @@ MUTANTS = (
 
 if __name__ == '__main__':
     sys.exit(mutants.run(MUTANTS, ['test/test_bevel_friction.py', 'test/test_chamfer.py',
-                                   'test/test_chamfer_reach.py'],
+                                   'test/test_chamfer_reach.py', 'test/test_chamfer_narrow.py'],
                          sys.argv[1:], first=True))

@@ -194,6 +194,23 @@ def reach(p):
     return p.chamfer_depth * math.cos(a) / apex
 
 
+def span(p):
+    """
+    Return how far [m] across the tooth from its own corner a contact can be held: h_t / rho.
+
+    A corner's switches (:func:`lines`, :func:`_nearest`) see its own face, bevel and flank
+    only (the face on l2 sees both corners), so a contact is right only where no feature of
+    the other corner is nearer: short of the tooth's middle ``w = W / 2`` (``W = r (phi -
+    Phi_b)``; there ``d_bA = d_bB`` and ``d_fA = d_fB``).  Below the front stop the regions
+    a corner holds are convex, their corners on its own surfaces, x0 + h_t and the l5 apex
+    (:func:`reach`), and the widest is the flank's ``rho w <= u`` at ``u = h_t``: ``w =
+    h_t / rho``; the apex, ``u* / rho``, is inside it (``u* < h_t``, refused at load else).
+    Past the apex no bevel is nearest, so at x0 + h_t the other corner's nearest feature is
+    its flank.  Params refuses ``2 span >= W`` (docs/model.md, decision 11).
+    """
+    return p.h_t / _rho(p)
+
+
 def _rho(p):
     """Weight [-] of a flank's depth [m] against a bevel's: sqrt(k_t / k) / r."""
     return math.sqrt(p.k_t / p.k) / p.r

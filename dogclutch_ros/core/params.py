@@ -364,6 +364,18 @@ def _chamfer_checks(p):
                              f"to or past the front stop x0 + h_t, 'h_t' = {p.h_t:g} m: must "
                              f'be chamfer_depth < {c * p.h_t / u:.4g} m at this angle and h_t '
                              '(docs/model.md, decision 11)')
+    w_t, w_h = (p.phi - p.Phi_b) * p.r, bevel.span(p)
+    if 2.0 * w_h >= w_t:
+        # a corner's switches do not see the other corner, nearer past the tooth's middle
+        raise ParameterError(f"parameters 'h_t' = {p.h_t:g} m, 'r' = {p.r:g} m, 'z' = {p.z} "
+                             f"and 'Phi_b_deg' = {p.Phi_b / DEG:g} deg give teeth chamfered "
+                             f"('chamfer_depth' = {c:g} m) {w_t:.4g} m wide at r, but a "
+                             "contact switched by one corner's features alone is held up to "
+                             f'{w_h:.4g} m across (its flank pressed to the front stop; its '
+                             f'bevel to the apex, {u * w_h / p.h_t:.4g} m), past the middle, '
+                             'where the other corner is nearer: must be h_t < '
+                             f'{p.h_t * w_t / (2.0 * w_h):.4g} m with these teeth '
+                             '(docs/model.md, decision 11)')
     w = max(o[0] for o in bevel.oscillators(p).values())
     if w > OMEGA_MAX:
         raise ParameterError(f"parameters 'k' = {p.k:g} N/m, 'chamfer_deg' = {a_deg:g} deg, "

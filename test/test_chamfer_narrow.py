@@ -1,0 +1,231 @@
+"""
+Chamfered tips on narrow teeth: a corner's switches see only that corner (decision 11).
+
+Face, bevel and flank of one corner switch among themselves (bevel.lines): a contact is
+right only short of the tooth's middle, past which the other corner's features are nearer.
+The widest a corner holds below the front stop is its flank pressed to x0 + h_t, h_t / rho
+across (bevel.span; the l5 apex, u* / rho, inside it); teeth narrower than twice that are
+refused at load.  Here the depths of all five features of the tooth are computed from the
+state alone.
+"""
+import dataclasses
+import math
+import os
+import subprocess
+import sys
+
+from conftest import case_params, CONFIG
+from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import bevel, ParameterError, Simulator
+from dogclutch_ros.core.channel import ZenoError
+from dogclutch_ros.core.params import DEG, RPM
+from engagements import Draw, TICK
+import numpy as np
+import pytest
+from test_chamfer_reach import aimed
+
+TOL = 1e-9       # of h_t: what the event search may leave a switching line behind
+
+
+def held_while_nearer(s, p):
+    """
+    Say what is wrong if s holds a contact while a feature it does not hold is nearer.
+
+    Below the front stop: the face (l2) against the four others of its tooth, the bevel
+    (l5) and the flank (l3, front stop not pressing) of one corner against the other
+    corner's bevel and flank; depths ``x_s - x0``, ``n . q - n . q_C`` and ``rho r (xi -
+    edge)`` weighted as the switches weigh them (sqrt(k), sqrt(k_t) / r).  None if right.
+    """
+    if s.x >= p.x_f or s.loc not in (ha.L2, ha.L3, bevel.L5) or (s.loc == ha.L3 and s.ax_on):
+        return None
+    wide = p.phi - p.Phi_b
+    if s.loc == ha.L2:
+        a_edge = s.xi - ha.wrap(s.xi, p.phi) + p.Phi_b
+        a_edge -= p.phi if ha.wrap(s.xi, p.phi) <= 0.5 * p.Phi_b else 0.0
+    else:
+        a_edge = s.xi_c0 if s.side > 0 else s.xi_c0 - wide
+    b_edge = a_edge + wide
+    ca, sa, rho = math.cos(p.chamfer), math.sin(p.chamfer), math.sqrt(p.k_t / p.k) / p.r
+    u = s.x - p.x0
+    D = {'face': u,
+         'bevel A': ca * (u - p.chamfer_depth) + sa * p.r * (s.xi - a_edge),
+         'bevel B': ca * (u - p.chamfer_depth) + sa * p.r * (b_edge - s.xi),
+         'flank A': rho * p.r * (s.xi - a_edge), 'flank B': rho * p.r * (b_edge - s.xi)}
+    if s.loc == ha.L2:
+        held = 'face'
+    else:
+        held = ('bevel ' if s.loc == bevel.L5 else 'flank ') + ('A' if s.side > 0 else 'B')
+    others = [f for f in D if f != held and (s.loc == ha.L2 or f[-1] != held[-1])]
+    near = min(others, key=D.get)
+    if D[near] < D[held] - TOL * p.h_t:
+        return f'l{s.loc} on the {held} {D[held]:.6e} m deep, the {near} {D[near]:.6e} m'
+    return None
+
+
+def teeth(rng, fill, checked=True):
+    """
+    Case2's parameters with narrow teeth: h_t is ``fill`` of the bound rho W / 2.
+
+    Pitch 10 to 60 teeth, a backlash 10 to 80 % of the pitch; ``rho`` at its lowest (k_t =
+    0.99 k r^2), so a draw that moves k_t within its 1 % keeps ``h_t`` on its side of the
+    bound; ``x_fed`` below h_t.  ``checked``: False skips validation.
+    """
+    base = case_params('case2', mu=0.0, k_t=0.99 * 3e9 * 0.0473 ** 2)
+    z = int(rng.choice([10, 20, 40, 60]))
+    phi = 2.0 * math.pi / z
+    Phi_b = float(rng.uniform(0.1, 0.8)) * phi
+    W = (phi - Phi_b) * base.r
+    h_t = fill * math.sqrt(0.99) * 0.5 * W
+    over = {'z': z, 'Phi_b': Phi_b, 'h_t': h_t, 'x_fed': min(base.x_fed, 0.5 * h_t),
+            'xi0': 0.0}
+    return base.replace(**over) if checked else dataclasses.replace(base, **over)
+
+
+def hit(rng, fill, checked=True):
+    """
+    Draw a random engagement on narrow teeth (:func:`teeth`), soft enough to go deep.
+
+    Bevel 10 to 70 deg, its reach up to 0.999 of h_t (a third at that), k 1e6 to 3e9 N/m
+    (k_t = k r^2 within its 1 %), undamped half the time, up to 600 rpm and 600 N.
+    """
+    base = teeth(rng, fill, checked)
+    a = float(rng.uniform(10.0, 70.0)) * DEG
+    W = (base.phi - base.Phi_b) * base.r
+    # the reach per metre of depth, at the largest k_t (the largest reach)
+    per = bevel.reach(dataclasses.replace(base, chamfer=a, chamfer_depth=1e-6,
+                                          k_t=1.01 * base.k * base.r ** 2)) / 1e-6
+    most = min(0.45 * W * math.tan(a), 0.999 * base.h_t / per, 0.9 * base.h_t)
+    c = most * (1.0 if rng.random() < 1.0 / 3.0 else float(rng.uniform(0.2, 1.0)))
+    k = math.exp(rng.uniform(math.log(1e6), math.log(3e9)))
+    e = float(rng.uniform(1e-9, 0.02 - 1e-9))     # k_t from 0.99 k r^2 to 1.01 k r^2
+    d = 0.0 if rng.random() < 0.5 else float(rng.uniform(0.0, 0.5)) * 2.0 * math.sqrt(k * 6.0)
+    over = {'chamfer': a, 'chamfer_depth': c, 'k': k, 'k_t': k * base.r ** 2 * (0.99 + e),
+            'd': d, 'd_t': d * base.r ** 2, 'dw0': float(rng.uniform(-600.0, 600.0)) * RPM,
+            'xi0': float(rng.uniform(0.0, base.phi)), 'v_s0': float(rng.uniform(0.0, 1.0)),
+            'x_s_i': base.x0 - float(rng.uniform(1e-5, 2e-3)),
+            'F_act': float(rng.uniform(50.0, 600.0))}
+    p = base.replace(**over) if checked else dataclasses.replace(base, **over)
+    return Draw(p, 'hit', ha.inputs(p, p.F_act), 50)
+
+
+def held_wrong(d):
+    """
+    Step a draw in 1 ms ticks: ``(why, switches)``.
+
+    ``why`` says what the first state held wrong is (after any jump, guarded or not, and at
+    the tick ends), or is None; ``switches`` counts the corner switches (g14) up to it.  It
+    stops where the front stop presses a side contact or a state reaches x0 + h_t: there no
+    corner's switches are armed (a flank pressed while the stop presses arms none, a face
+    pressed past it is not modelled; decision 11), so what comes back from there is not
+    held by them.  A ZenoError is ``why`` = 'zeno'.
+    """
+    sim, n, jumped, real = Simulator(d.p), 0, [], ha.jump
+
+    def jump(s, hit, p, u):
+        out = real(s, hit, p, u)
+        jumped.append(out[0])
+        return out
+
+    def beyond(s):
+        return s.x >= d.p.x_f or (s.loc == ha.L3 and s.ax_on)
+
+    ha.jump = jump
+    try:
+        for _ in range(d.ticks):
+            del jumped[:]
+            try:
+                trs = sim.advance(TICK, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+            except ZenoError:
+                return 'zeno', n
+            for s in jumped + [sim.state]:
+                if beyond(s):
+                    return None, n
+                why = held_while_nearer(s, d.p)
+                if why:
+                    return f't={s.t:.9f} {why}', n
+            n += sum(t.guard == bevel.G14 for t in trs)
+    finally:
+        ha.jump = real
+    return None, n
+
+
+def near_bound(rng):
+    """Draw fill of the bound for an accepted draw: 1 - 1e-9 a fifth of the time, else 0.8+."""
+    return 1.0 - 1e-9 if rng.random() < 0.2 else float(rng.uniform(0.8, 1.0 - 1e-9))
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_no_contact_is_held_while_the_other_corner_is_nearer(seed):
+    # 200 random engagements on teeth just inside the bound (h_t up to 1 - 1e-9 of rho W /
+    # 2) and 100 sleeves aimed at the apex of the l5 region (its reach up to 1 - 1e-9 of
+    # h_t, so the apex up to the tooth's middle): at every event and tick no face, bevel or
+    # flank contact while a feature it does not switch to is nearer
+    rng = np.random.default_rng(seed + 8_000)
+    bad, switched, zeno = [], 0, 0
+    for i in range(300):
+        if i < 200:
+            d = hit(rng, near_bound(rng))
+        else:
+            fill = 1.0 - 1e-9 if i % 4 == 0 else float(rng.uniform(0.5, 1.0 - 1e-9))
+            d = aimed(rng, fill, base=teeth(rng, near_bound(rng)))
+        why, n = held_wrong(d)
+        if why == 'zeno':
+            zeno += 1
+        elif why:
+            bad.append(f'{why}  ({d.p})')
+        switched += n > 0
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:3])
+    assert switched > 60                           # the corners' switches are exercised
+    # one aimed sleeve of seed 0 (z = 20) stops with a ZenoError at the apex, on the
+    # code before this bound too (reported to be fixed; not this property)
+    assert zeno <= 1, zeno
+
+
+def test_past_the_bound_a_contact_is_held_while_the_other_corner_is_nearer():
+    # what the refusal prevents (validation skipped): on teeth 1.5 to 3 times narrower than
+    # the bound a corner's contact stays on while the other corner's bevel or flank is
+    # nearer (the tester's finding: bevel -> face with the other bevel nearer)
+    rng = np.random.default_rng(8_100)
+    wrong = 0
+    for _ in range(100):
+        d = hit(rng, float(rng.uniform(1.5, 3.0)), checked=False)
+        wrong += held_wrong(d)[0] not in (None, 'zeno')
+        with pytest.raises(ParameterError, match="switched by one corner's features alone"):
+            d.p.replace()
+    assert wrong > 10, wrong
+
+
+NARROW = [(10, 30.0, 1.0), (20, 10.0, 0.9901), (60, 2.0, 1.0099), (40, 4.0, 1.0)]
+
+
+@pytest.mark.parametrize('z,Phi_b_deg,k_t_rel', NARROW)
+def test_narrow_teeth_are_refused_just_past_the_bound_and_kept_just_below(z, Phi_b_deg, k_t_rel):
+    p = case_params('case2', z=z, Phi_b_deg=Phi_b_deg, k_t=k_t_rel * 3e9 * 0.0473 ** 2,
+                    x_fed=1e-4, h_t=1e-3, chamfer_deg=30.0, chamfer_depth=1e-5)
+    rho = math.sqrt(p.k_t / p.k) / p.r
+    h_max = rho * 0.5 * (p.phi - p.Phi_b) * p.r
+    over = {'z': z, 'Phi_b_deg': Phi_b_deg, 'k_t': p.k_t, 'x_fed': 1e-4, 'chamfer_deg': 30.0,
+            'chamfer_depth': 1e-5}
+    assert case_params('case2', h_t=h_max * (1.0 - 1e-9), **over)
+    with pytest.raises(ParameterError) as e:
+        case_params('case2', h_t=h_max * (1.0 + 1e-9), **over)
+    msg = str(e.value)
+    assert '\n' not in msg and f"'z' = {z}" in msg and f"'Phi_b_deg' = {Phi_b_deg:g} deg" in msg
+    assert f'must be h_t < {h_max:.4g} m' in msg
+    # flat teeth keep the paper's geometry: the same teeth are accepted without a bevel
+    assert case_params('case2', h_t=h_max * 1.5, z=z, Phi_b_deg=Phi_b_deg, x_fed=1e-4)
+
+
+def test_the_command_line_refuses_narrow_chamfered_teeth_in_one_line(tmp_path):
+    # config/chamfer.yaml with 30 deg of backlash: teeth 4.95 mm wide at r, 5 mm tall
+    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+    src = open(os.path.join(CONFIG, 'chamfer.yaml')).read()
+    bad = tmp_path / 'narrow.yaml'
+    bad.write_text(src.replace('Phi_b_deg: 5.0', 'Phi_b_deg: 30.0'))
+    r = subprocess.run([exe, 'simulate', '--params', str(bad)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert 'Traceback' not in r.stderr
+    for what in ("'h_t' = 0.005 m", "'z' = 10", "'Phi_b_deg' = 30 deg", '0.004953 m wide',
+                 'must be h_t < 0.002477 m'):
+        assert what in r.stderr, (what, r.stderr)
