@@ -92,7 +92,8 @@ SPECS = (
        'must be below h_t, leave a face, 2 c / (r tan(alpha)) < pitch - Phi_b, and keep the '
        'bevel contact off the front stop, c cos(alpha) / (cos(alpha) + sin(alpha) - 1) < h_t '
        'at k_t = k r^2 (0.30 h_t at 20 deg, 0.59 h_t at 45); needs k_t = k r^2 (one tooth, '
-       'within 1 %) and a mu_flank that does not wedge the bevel; 0: flat'),
+       'within 1 %), a mu_flank that does not wedge the bevel and teeth wider than twice '
+       'their height, r (pitch - Phi_b) > 2 h_t at k_t = k r^2; 0: flat'),
     _s('F_act', 150.0, 'N', 1, -1e5, 1e5, False, 'actuator force F_act held constant'),
     _s('T_s', 0.0, 'N m', 1, -1e5, 1e5, False,
        'sleeve-side shaft torque T_s (drive motor) held constant'),
