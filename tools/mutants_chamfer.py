@@ -4,7 +4,8 @@ Break the chamfered tips one way at a time; show the first test to catch it.
 Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
 Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
 test/test_bevel_friction.py, test/test_chamfer.py, test/test_chamfer_reach.py and
-test/test_chamfer_narrow.py up to the first failure, prints it and restores the file.  A mutant no test catches prints "survived".
+test/test_chamfer_narrow.py up to the first failure, prints it and restores the file.  A
+mutant no test catches prints "survived".
 """
 import sys
 
@@ -66,7 +67,7 @@ MUTANTS = (
     ('no narrow-tooth check', P,
      'if 2.0 * w_h >= w_t:',
      'if False:'),
-    ('a corner held to the tooth\'s full width', B,
+    ('a corner held to the full width of the tooth', B,
      'return p.h_t / _rho(p)',
      'return 0.5 * p.h_t / _rho(p)'),
     # friction on the bevel (test_bevel_friction.py)
