@@ -240,17 +240,26 @@ def test_simulate_dt_out_is_node_stepping_with_bevels():
         assert _same(trans, ticked[:len(trans)]), d
 
 
-def test_the_command_line_refuses_a_bad_bevel_in_one_line_and_runs_a_good_one(tmp_path):
+def simulate(*args):
+    """Run ``dogclutch simulate ARGS`` as a user does; return its CompletedProcess."""
     exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
-    src = open(os.path.join(CONFIG, 'chamfer.yaml')).read()
+    return subprocess.run([exe, 'simulate', *args], capture_output=True, text=True,
+                          timeout=120)
+
+
+def refusal(tmp_path, old, new):
+    """Return the one line ``simulate`` refuses config/chamfer.yaml with ``old`` -> ``new``."""
     bad = tmp_path / 'bad.yaml'
-    bad.write_text(src.replace('chamfer_depth: 0.001', 'chamfer_depth: 0.0'))
-    r = subprocess.run([exe, 'simulate', '--params', str(bad)], capture_output=True, text=True,
-                       timeout=120)
+    bad.write_text(open(os.path.join(CONFIG, 'chamfer.yaml')).read().replace(old, new))
+    r = simulate('--params', str(bad))
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert 'chamfer_depth' in r.stderr and 'Traceback' not in r.stderr
-    r = subprocess.run([exe, 'simulate', '--params', os.path.join(CONFIG, 'chamfer.yaml'),
-                        '--json'], capture_output=True, text=True, timeout=120)
+    assert 'Traceback' not in r.stderr
+    return r.stderr
+
+
+def test_the_command_line_refuses_a_bad_bevel_in_one_line_and_runs_a_good_one(tmp_path):
+    assert 'chamfer_depth' in refusal(tmp_path, 'chamfer_depth: 0.001', 'chamfer_depth: 0.0')
+    r = simulate('--params', os.path.join(CONFIG, 'chamfer.yaml'), '--json')
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out['outcome'] == 'not_engaged' and out['time_in_location_s']['l5'] > 0.0

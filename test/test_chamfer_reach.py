@@ -8,17 +8,15 @@ the triangle's lowest corner, x0.
 """
 import dataclasses
 import math
-import os
-import subprocess
-import sys
 
-from conftest import case_params, CONFIG
+from conftest import case_params
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import bevel, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
 from engagements import Draw, TICK
 import numpy as np
 import pytest
+from test_chamfer import refusal
 from test_invariants import _work, violations
 
 TOL = 1e-9       # relative, of the reach: what the event search may leave a line behind
@@ -210,14 +208,7 @@ def test_the_reach_bound_is_refused_just_past_it_and_kept_just_below(alpha):
 
 def test_the_command_line_refuses_a_bevel_reaching_the_front_stop_in_one_line(tmp_path):
     # config/chamfer.yaml at 10 deg: 1 mm deep reaches 6.2 mm, the front stop is at 5 mm
-    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
-    src = open(os.path.join(CONFIG, 'chamfer.yaml')).read()
-    bad = tmp_path / 'deep.yaml'
-    bad.write_text(src.replace('chamfer_deg: 30.0', 'chamfer_deg: 10.0'))
-    r = subprocess.run([exe, 'simulate', '--params', str(bad)], capture_output=True, text=True,
-                       timeout=120)
-    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert 'Traceback' not in r.stderr
+    line = refusal(tmp_path, 'chamfer_deg: 30.0', 'chamfer_deg: 10.0')
     for what in ("'chamfer_depth' = 0.001 m", "'chamfer_deg' = 10 deg", "'h_t' = 0.005 m",
                  'reach 0.006215 m', 'chamfer_depth < 0.0008045 m'):
-        assert what in r.stderr, (what, r.stderr)
+        assert what in line, (what, line)
