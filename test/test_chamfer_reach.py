@@ -13,6 +13,7 @@ from conftest import case_params
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import bevel, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
+from dogclutch_ros.core.simulator import ZenoError
 from engagements import Draw, TICK
 import numpy as np
 import pytest
@@ -84,22 +85,26 @@ def deepest(d):
 
     The problems are test_invariants' at every event and tick end, and for an undamped draw
     (frictionless: every switch keeps the spring's energy) ``E != E0 + W`` until a stop
-    presses, the lock, or a face pressed past the front stop (not modelled: there the
-    tooth's other corner can be nearer than the face, which switches only within its own);
-    deepest and shallowest the extremes [m] of ``x_s - x0`` over the l5 states among them.
+    presses, the lock, or past the front stop; deepest and shallowest the extremes [m] of
+    ``x_s - x0`` over the l5 states among them.  A face pressed h_t deep ends the run (its
+    step refused, simulator.face_through).
     """
     p, u = d.p, d.u
     sim = Simulator(p)
     E0, W, prev, out, hi, lo = ha.energy(sim.state, p), 0.0, sim.state, [], -math.inf, math.inf
     balance = p.d == 0.0
     for _ in range(d.ticks):
-        for s in [t.state for t in sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)] + [sim.state]:
+        try:
+            trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
+        except ZenoError as e:
+            # l2 arms no stop either: a soft face the apex hands the sleeve to and presses
+            # h_t deep ends the run there (simulator.face_through, decision 5)
+            assert 'too soft' in str(e)
+            break
+        for s in [t.state for t in trs] + [sim.state]:
             W += _work(prev, s, p, u)
             prev = s
-            # l2 arms no stop either: a soft face the apex hands the sleeve to can be pressed
-            # past x0 + h_t as on flat teeth (reported), so the stops are checked in l5
-            out += [f't={s.t:.9f} l{s.loc}: {v}' for v in violations(s, p, E0, W, u)
-                    if s.loc == bevel.L5 or not v.startswith('through')]
+            out += [f't={s.t:.9f} l{s.loc}: {v}' for v in violations(s, p, E0, W, u)]
             balance &= (s.loc != ha.L4 and s.x < p.x_f
                         and not (s.ax_on and s.loc in (ha.L1, ha.L3)))
             err = ha.energy(s, p) - E0 - W
@@ -171,7 +176,10 @@ def test_a_face_pressed_past_the_apex_hands_the_sleeve_to_the_flank_keeping_the_
     for _ in range(300):
         d = drifting(rng)
         bad += deepest(d)[0][:1]
-        trs = Simulator(d.p).advance(d.ticks * TICK, d.u.F)
+        try:
+            trs = Simulator(d.p).advance(d.ticks * TICK, d.u.F)
+        except ZenoError:                           # pressed h_t deep before it drifted off
+            continue
         handed += any(t.guard == bevel.G14 and (t.src, t.dst) == (ha.L2, ha.L3) for t in trs)
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
     assert handed > 30

@@ -255,3 +255,66 @@ def test_a_step_that_cannot_finish_is_refused_and_leaves_the_state():
     with pytest.raises(ZenoError, match='witness samples'):
         sim.advance(1e-3, p.F_act)
     assert sim.state == before
+
+
+def _soft(d, rng):
+    """Draw d with a face spring about as soft as its force needs to press h_t deep."""
+    p = d.p
+    k = max(abs(d.u.F), 50.0) / p.h_t * float(np.exp(rng.uniform(np.log(0.05), np.log(3.0))))
+    return d._replace(p=p.replace(k=k, d=p.d * math.sqrt(k / p.k),
+                                  t_end=d.ticks * 1e-3))
+
+
+def test_a_face_pressed_a_tooth_height_deep_is_refused_never_passed_through():
+    # l2 arms no end stop: a face spring too soft for its force (k typed 1e4 for 1e8) would
+    # press the sleeve through the gear's whole tooth and past the front stop; the step is
+    # refused instead, with one line naming k, and never leaves an l2 state that deep
+    from dogclutch_ros.core import batch
+    from dogclutch_ros.core.simulator import ZenoError
+    from engagements import draws
+    rng = np.random.default_rng(7)
+    refused = passed = 0
+    for d in (_soft(d, rng) for d in draws(70, 400)):
+        p, u = d.p, d.u
+        sim, err = Simulator(p), None
+        try:
+            for _ in range(d.ticks):
+                for t in sim.advance(1e-3, u.F, T_s=u.T_s, T_g=u.T_g) + [sim]:
+                    s = t.state
+                    assert not (s.loc == L2 and s.x >= p.x0 + p.h_t), (d.kind, s)
+        except ZenoError as e:
+            err = str(e)
+            assert "'k' = " in err and 'too soft' in err and '\n' not in err
+        refused += err is not None
+        passed += err is None
+        if u.T_s == u.T_g == 0.0 and p.mu_flank == 0.0:   # what the batch steps
+            one = Simulator(p)
+            try:
+                one.run(p.t_end, F_act=u.F, until_done=True)
+                raised = False
+            except ZenoError:
+                raised = True
+            try:
+                batch.run(p, p.xi0, p.dw0, u.F, t_end=p.t_end)
+                assert not raised, d.kind
+            except ZenoError as e:
+                assert raised and 'too soft' in str(e), d.kind
+    assert refused > 40 and passed > 40
+
+
+def test_the_command_line_refuses_a_face_spring_too_soft_in_one_line(tmp_path):
+    import os
+    import re
+    import subprocess
+    import sys
+    from conftest import CONFIG
+    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+    src = open(os.path.join(CONFIG, 'case1.yaml')).read()
+    f = tmp_path / 'soft.yaml'
+    for key, soft in (('k', '1.0e4'), ('d', '50.0'), ('dw0_rpm', '0.0'), ('xi0_deg', '20.0')):
+        src = re.sub(rf'\n    {key}: [^\n]*', f'\n    {key}: {soft}', src)   # a face impact
+    f.write_text(src)
+    r = subprocess.run([exe, 'simulate', '--params', str(f)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "'k' = 10000 N/m is too soft" in r.stderr and 'Traceback' not in r.stderr

@@ -17,11 +17,11 @@ import numpy as np
 
 from . import automaton as ha
 from . import bevel
-from .automaton import L4
+from .automaton import L2, L4
 from .batch_events import next_events
 from .channel import Channel, Fast
 from .param_file import ParameterError
-from .simulator import OUTCOMES, ZenoError
+from .simulator import face_through, OUTCOMES, ZenoError
 from .xp import ARRAY
 
 __all__ = ['BatchResult', 'OUTCOMES', 'run']
@@ -71,6 +71,7 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
         t_ev, hit_w = next_events(ax, rel, ha.witnesses(s, p, u, ARRAY), T, osc)
         hit = hit_w.tag != 0
         dt = np.where(hit, t_ev, T)
+        _face_through(ax, osc, s, dt, p)
         x, v, xi, dw = _channels_at(ax, rel, osc, dt)
         src = s.loc
         s = s._replace(t=np.where(hit, s.t + dt, t_end), x=x, v=v, xi=xi, dw=dw,
@@ -100,6 +101,17 @@ def _start(p, xi0, dw0):
     """Batch state at t = 0: automaton.initial_state with each member's xi0, dw0."""
     return ha.State(*(np.full(xi0.size, f) if np.ndim(f) == 0 else f.copy()
                       for f in ha.initial_state(p, xi0, dw0)))
+
+
+def _face_through(ax, osc, s, T, p):
+    """simulator.face_through on the members pressed on a face whose bound reaches h_t."""
+    n = s.x.size
+    f = [np.broadcast_to(v, (n,)) for v in ax[:6]]
+    amp = Fast(f[4], f[5], *osc[0], ARRAY).amp       # |e| <= amp: a bound on x over [0, T]
+    top = f[0] + np.maximum(f[1], 0.0) * T + np.maximum(f[2], 0.0) * T * T + abs(f[3]) * amp
+    for i in np.nonzero((s.loc == L2) & s.ax_on & (top >= p.x0 + p.h_t))[0]:
+        e0, ed0 = float(f[4][i]), float(f[5][i])
+        face_through(Channel(*(float(v[i]) for v in f[:4]), Fast(e0, ed0, *osc[0])), T[i], p)
 
 
 def _channels_at(ax, rel, osc, t):

@@ -57,6 +57,20 @@ def outcome_of(loc, dw):
     return OUTCOMES[1] if ha.blocked(loc, dw) else OUTCOMES[2]
 
 
+def face_through(ax, T, p):
+    """
+    Raise ZenoError if the face spring of l2 is pressed ``h_t`` deep within [0, T] [s].
+
+    ``ax`` is the segment's axial :class:`Channel`.  l2 arms no end stop (decision 5): a face
+    pressed a tooth height deep is a contact too soft for its force (the teeth would pass
+    through each other), so the step cannot go on.
+    """
+    if ax.max_of(1.0, 0.0, p.x0 + p.h_t, T) >= 0.0:
+        raise ZenoError(f"the face contact is pressed h_t = {p.h_t:g} m deep: 'k' = {p.k:g} "
+                        'N/m is too soft for the force (the teeth would pass through each '
+                        'other)')
+
+
 class Simulator:
     """Owns a hybrid state and steps it with the actuator force held constant per call."""
 
@@ -211,6 +225,9 @@ class Simulator:
         tally.time_in[s.loc] += T
         if s.loc == L2 and s.ax_on:
             f = ax.max_of(*ha.spring_law(p, p.x0), T)
+            # deepest inside the segment or at its end x' >= 0, so F_c >= k (x - x0) there
+            if f >= p.k * p.h_t or s.x >= p.x0 + p.h_t:
+                face_through(ax, T, p)
             tally.peak_face_force = max(tally.peak_face_force, f)
             self.step_peak_F = max(self.step_peak_F, f)
         elif s.loc == L3 and s.rel_on:
