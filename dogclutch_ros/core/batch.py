@@ -71,7 +71,11 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
         t_ev, hit_w = next_events(ax, rel, ha.witnesses(s, p, u, ARRAY), T, osc)
         hit = hit_w.tag != 0
         dt = np.where(hit, t_ev, T)
-        _face_through(ax, osc, s, dt, p)
+        deep = _face_through(ax, osc, s, dt, p)
+        if deep is not None:
+            i = live[deep[0]]
+            raise ZenoError(f'{deep[1]} in engagement {i} (xi0 = {xi0[i]:g} rad, dw0 = '
+                            f'{dw0[i]:g} rad/s, F = {F[i]:g} N)')
         x, v, xi, dw = _channels_at(ax, rel, osc, dt)
         src = s.loc
         s = s._replace(t=np.where(hit, s.t + dt, t_end), x=x, v=v, xi=xi, dw=dw,
@@ -104,14 +108,23 @@ def _start(p, xi0, dw0):
 
 
 def _face_through(ax, osc, s, T, p):
-    """simulator.face_through on the members pressed on a face whose bound reaches h_t."""
+    """
+    simulator.face_through on the members pressed on a face whose bound reaches h_t.
+
+    Return ``(row, message)`` of the first member it refuses, or None.
+    """
     n = s.x.size
     f = [np.broadcast_to(v, (n,)) for v in ax[:6]]
     amp = Fast(f[4], f[5], *osc[0], ARRAY).amp       # |e| <= amp: a bound on x over [0, T]
     top = f[0] + np.maximum(f[1], 0.0) * T + np.maximum(f[2], 0.0) * T * T + abs(f[3]) * amp
     for i in np.nonzero((s.loc == L2) & s.ax_on & (top >= p.x0 + p.h_t))[0]:
         e0, ed0 = float(f[4][i]), float(f[5][i])
-        face_through(Channel(*(float(v[i]) for v in f[:4]), Fast(e0, ed0, *osc[0])), T[i], p)
+        try:
+            face_through(Channel(*(float(v[i]) for v in f[:4]), Fast(e0, ed0, *osc[0])), T[i],
+                         p)
+        except ZenoError as e:
+            return i, str(e)
+    return None
 
 
 def _channels_at(ax, rel, osc, t):
