@@ -114,15 +114,16 @@ def held_wrong(d):
 
     ``why`` says what the first state held wrong is (after any jump, guarded or not, and at
     the tick ends), or is None; ``switches`` counts the corner switches (g14) up to it.  It
-    stops where the front stop presses a side contact or a state reaches x0 + h_t: there no
+    stops where the front stop presses a side contact or a state reaches x0 + h_t (or the
+    step refuses a face pressed that deep, simulator.face_through): there no
     corner's switches are armed (a flank pressed while the stop presses arms none, a face
     pressed past it is not modelled; decision 11), so what comes back from there is not
-    held by them.  A ZenoError is ``why`` = 'zeno'.
+    held by them.  Another ZenoError is ``why`` = 'zeno'.
     """
     sim, n, jumped, real = Simulator(d.p), 0, [], ha.jump
 
-    def jump(s, hit, p, u):
-        out = real(s, hit, p, u)
+    def jump(s, hit, p, u, *xp):
+        out = real(s, hit, p, u, *xp)
         jumped.append(out[0])
         return out
 
@@ -135,8 +136,10 @@ def held_wrong(d):
             del jumped[:]
             try:
                 trs = sim.advance(TICK, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
-            except ZenoError:
-                return 'zeno', n
+            except ZenoError as e:
+                # a face pressed h_t deep is refused by the step (simulator.face_through):
+                # there, as at x0 + h_t, no corner's switches hold
+                return (None if 'pressed h_t' in str(e) else 'zeno'), n
             for s in jumped + [sim.state]:
                 if beyond(s):
                     return None, n
