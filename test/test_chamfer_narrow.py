@@ -179,9 +179,10 @@ def test_no_contact_is_held_while_the_other_corner_is_nearer(seed):
         switched += n > 0
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:3])
     assert switched > 60                           # the corners' switches are exercised
-    # one aimed sleeve of seed 0 (z = 20) stops with a ZenoError at the apex, on the
-    # code before this bound too (reported to be fixed; not this property)
-    assert zeno <= 1, zeno
+    # an aimed sleeve of seed 0 (z = 20) passed back and forth between l5 and l3 at the
+    # apex, all three depths equal to rounding, until the step's work budget ran out
+    # (bevel._nearest now lets the directions decide a tie)
+    assert zeno == 0, zeno
 
 
 def test_past_the_bound_a_contact_is_held_while_the_other_corner_is_nearer():
@@ -232,3 +233,22 @@ def test_the_command_line_refuses_narrow_chamfered_teeth_in_one_line(tmp_path):
     for what in ("'h_t' = 0.005 m", "'z' = 10", "'Phi_b_deg' = 30 deg", '0.004953 m wide',
                  'must be h_t < 0.002477 m'):
         assert what in r.stderr, (what, r.stderr)
+
+
+def test_a_sleeve_through_the_apex_goes_on_to_the_feature_it_moves_into():
+    # found by the draws above (seed 0): a sleeve aimed at the apex of the l5 region, where
+    # face, bevel and flank are equally deep to rounding, was handed l5 -> l3 -> l5 ... at
+    # one instant (48,759 jumps) until the step's work budget ran out; the directions decide
+    # the tie (bevel._nearest): one switch, to the face it moves into
+    p = case_params('case2').replace(
+        z=20, Phi_b=0.09031695561672372, h_t=0.004318276287099524, k=778949.623582238,
+        d=150.49355147996823, m=7.697878777311525, J_g=0.013969451118361356,
+        J_s=0.13969451118361356, k_t=1725.3088413126052, d_t=0.3366977177906182, mu=0.0,
+        chamfer=0.7545388829769327, chamfer_depth=0.001236263301522834,
+        F_act=332.0430723960265, T_g=16.24153925411158, x_s_i=0.008775854282384027,
+        v_s0=0.008018844798117264, xi0=0.04499609505222059, dw0=0.2161405716281856)
+    sim = Simulator(p)
+    trs = [t for _ in range(20) for t in sim.advance(TICK, p.F_act, T_g=p.T_g)]
+    want = [(ha.L1, bevel.L5, bevel.G12), (bevel.L5, ha.L2, bevel.G14)]
+    assert [(t.src, t.dst, t.guard) for t in trs] == want
+    assert trs[1].state.x - p.x0 == pytest.approx(bevel.reach(p), rel=1e-9)

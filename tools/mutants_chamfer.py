@@ -63,6 +63,9 @@ MUTANTS = (
     ('l5 hands over to the face late', B,
      'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0, TO_FACE)))',
      'out.append(Line(cx - 1.0, cxi, W(1.0, 0.0, lv - p.x0 + 1e-5, TO_FACE)))'),
+    ('a tie at the apex decided by rounding', B,
+     'if D[f] < D[best] - X_CORNER or (D[f] <= D[best] + X_CORNER and rate[f] < rate[best]):',
+     'if D[f] < D[best]:'),
     # narrow teeth (test_chamfer_narrow.py)
     ('no narrow-tooth check', P,
      'if 2.0 * w_h >= w_t:',

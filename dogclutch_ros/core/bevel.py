@@ -498,13 +498,20 @@ def _nearest(s, p, side, edge, to, src):
     Return the feature of the corner (side, edge) to switch to: ``to``, or one nearer still.
 
     Nearest in energy (module doc) among those the sleeve is inside of, the one it leaves
-    (``src``) aside: a soft flank pressed deep can have the face nearer than the bevel.
+    (``src``) aside: a soft flank pressed deep can have the face nearer than the bevel.  At
+    the apex of the bevel's region all three are equally near: within ``X_CORNER`` the one
+    whose depth grows slowest is the one the sleeve moves into (as :func:`at_x0` decides a
+    corner); nearest by rounding, the switches would hand it back and forth at one instant.
     """
+    rho = _rho(p)
     D = {'face': s.x - p.x0, 'bevel': depth(s, p, side, edge),
-         'flank': _rho(p) * side * p.r * (s.xi - edge)}
+         'flank': rho * side * p.r * (s.xi - edge)}
+    rate = {'face': s.v, 'bevel': depth_rate(s, p, side), 'flank': rho * side * p.r * s.dw}
     best = to
     for f in ('face', 'bevel', 'flank'):
-        if f not in (src, best) and 0.0 <= D[f] < D[best]:
+        if f in (src, best) or D[f] < 0.0:
+            continue
+        if D[f] < D[best] - X_CORNER or (D[f] <= D[best] + X_CORNER and rate[f] < rate[best]):
             best = f
     return best
 
