@@ -286,8 +286,9 @@ def slots(s, p, up, down, upper, second):
     """
     Return the automaton's slots as chamfered teeth arm them: ``(up, down, upper, second)``.
 
-    In l1 the band's ends x0 + c (and x0 + x_fed) are stage boundaries, and inside the band
-    the bevels (:func:`lines`) take the flanks' place; on the face (l2) the bevels take g6's
+    In l1 the band's ends x0 + c (and x0 + x_fed) are stage boundaries (exactly on x0, x0 is
+    still to be met: :func:`at_x0` decides it), and inside the band the bevels
+    (:func:`lines`) take the flanks' place; on the face (l2) the bevels take g6's
     and the apex x0 + reach is a stage boundary (deeper, the flanks are armed); in l5 only
     the stage boundary x0 + x_fed is armed besides the lines.
     """
@@ -298,6 +299,12 @@ def slots(s, p, up, down, upper, second):
         above = lo if x < lo else (hi if x < hi else None)
         below = hi if x >= hi else (lo if x >= lo else p.x0)
         up = W(1.0, 0.0, above, ha.BOUNDARY) if above is not None else W(1.0, 0.0, 0.0, 0)
+        if x == p.x0:
+            # exactly on x0 (a step ended as the sleeve reached it, its event a rounding
+            # later) x0 is still to be met: moving in, the start rule takes it now and jump
+            # decides it by at_x0, as one shot does (g1 over the face, the band over a
+            # bevel); moving out, the boundary below does
+            up = W(1.0, 0.0, p.x0, ha.X0_UP)
         down = W(-1.0, 0.0, -below, ha.BOUNDARY)
         if x < p.x0 + p.chamfer_depth:
             upper, second = upper._replace(tag=0), second._replace(tag=0)
