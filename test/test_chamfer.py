@@ -10,11 +10,10 @@ from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import batch, bevel, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
-from dogclutch_ros.core.simulator import StageChange
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, _work, run_ticked, three_ways
+from test_invariants import _same, _work, cut_on_events, run_ticked, three_ways
 
 
 def chamfer_draws(seed, n, friction=True):
@@ -94,19 +93,6 @@ def test_step_size_does_not_change_chamfered_transitions(seed):
     assert not bad, f'{len(bad)} of 250: ' + '\n'.join(bad[:5])
 
 
-def _stepped(d, dt, t_end):
-    """Step draw d in steps of dt [s] to t_end: (transitions, first state inside a tooth)."""
-    sim, out, inside = Simulator(d.p), [], None
-    while sim.state.t < t_end and inside is None:
-        trs = sim.advance(min(dt, t_end - sim.state.t), d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
-        out += trs
-        for s in [t.state for t in trs] + [sim.state]:
-            ex, ea = ha.penetration(s, d.p)
-            if ex > 1e-9 and ea > 1e-9 and inside is None:
-                inside = f't={s.t!r} l{s.loc} inside by {ex:.3g} m, {ea:.3g} rad'
-    return out, inside
-
-
 @pytest.mark.parametrize('seed', range(640, 644))
 def test_a_step_ending_exactly_on_an_x0_or_bevel_event_takes_it_as_one_shot_does(seed):
     # a knife-edge: ticks of half the one-shot time of a face impact or its end (g1, g8), a
@@ -114,24 +100,9 @@ def test_a_step_ending_exactly_on_an_x0_or_bevel_event_takes_it_as_one_shot_does
     # bevel or a gap: a stage change), so a tick ends exactly on it, and one step cut there:
     # the same transitions to 1e-9 s and never inside a tooth.  A tick can end where x
     # rounds to x0 with the event a rounding later; the next step must take it at once
-    # (g1 over the face, the band over a bevel: bevel.slots), not fly into the tooth
-    bad, cuts = [], 0
-    for d in chamfer_draws(seed, 500):
-        t_end = d.ticks * TICK
-        sim = Simulator(d.p)
-        one = sim.advance(t_end, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
-        times = [e.t for e in sim.step_events
-                 if (e.stage in (1, 2) if isinstance(e, StageChange) else
-                     e.guard in (1, 8, bevel.G12, bevel.G13))]
-        n = min(len(one), 40)
-        for t_ev in times[:6]:
-            cuts += 1
-            for dt in (0.5 * t_ev, t_ev):
-                trs, inside = _stepped(d, dt, t_end)
-                if inside or not _same(one[:n], trs[:n]):
-                    bad.append(f'{d.kind} ticks of {dt!r} s: {inside or ""} '
-                               f'{[t.guard for t in one][:10]} vs {[t.guard for t in trs][:10]}')
-                    break
+    # (g1 over the face, the band over a bevel: automaton.witnesses, bevel.slots), not fly
+    # into the tooth
+    bad, cuts = cut_on_events(chamfer_draws(seed, 500), (1, 8, bevel.G12, bevel.G13))
     assert not bad, f'{len(bad)} of {cuts}: ' + '\n'.join(bad[:5])
     assert cuts > 1500
 

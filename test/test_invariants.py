@@ -9,6 +9,7 @@ does `dogclutch simulate --dt-out` (report.simulate).
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import Simulator
+from dogclutch_ros.core.simulator import StageChange
 from engagements import draws, TICK
 import numpy as np
 import pytest
@@ -114,6 +115,57 @@ def three_ways(d, rng):
         return ''
     return (f'{d.kind}: {[t.guard for t in one][:12]} vs {[t.guard for t in ticked][:12]} '
             f'vs {[t.guard for t in rand][:12]}')
+
+
+def _stepped(d, dt, t_end):
+    """Step draw d in steps of dt [s] to t_end: (transitions, first state inside a tooth)."""
+    sim, out, inside = Simulator(d.p), [], None
+    while sim.state.t < t_end and inside is None:
+        trs = sim.advance(min(dt, t_end - sim.state.t), d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+        out += trs
+        for s in [t.state for t in trs] + [sim.state]:
+            ex, ea = ha.penetration(s, d.p)
+            if ex > 1e-9 and ea > 1e-9 and inside is None:
+                inside = f't={s.t!r} l{s.loc} inside by {ex:.3g} m, {ea:.3g} rad'
+    return out, inside
+
+
+def cut_on_events(ds, guards):
+    """
+    Cut draws ``ds`` on their events: ``(problems, cuts)``.
+
+    Each draw's first six events of ``guards`` or x0 crossed free (a stage change to 1 or 2)
+    in one shot, and for each, ticks of half its time and of its time, so a tick ends
+    exactly on it: the same transitions as one shot (the first 40, to 1e-9 s), never inside
+    a tooth.
+    """
+    bad, cuts = [], 0
+    for d in ds:
+        t_end = d.ticks * TICK
+        sim = Simulator(d.p)
+        one = sim.advance(t_end, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+        times = [e.t for e in sim.step_events
+                 if (e.stage in (1, 2) if isinstance(e, StageChange) else e.guard in guards)]
+        n = min(len(one), 40)
+        for t_ev in times[:6]:
+            cuts += 1
+            for dt in (0.5 * t_ev, t_ev):
+                trs, inside = _stepped(d, dt, t_end)
+                if inside or not _same(one[:n], trs[:n]):
+                    bad.append(f'{d.kind} ticks of {dt!r} s: {inside or ""} '
+                               f'{[t.guard for t in one][:10]} vs {[t.guard for t in trs][:10]}')
+                    break
+    return bad, cuts
+
+
+def test_a_step_ending_exactly_on_x0_takes_the_face_impact_as_one_shot_does():
+    # a tick can end where x rounds to x0 with its crossing a rounding later (a return to
+    # x0 after a bounce, or the first arrival): the next step starts exactly on x0 and must
+    # take g1 at once over a tooth (automaton.witnesses), not fly into it (found on draws
+    # 69 and 191 of seed 0: 0.13 and 1.25 mm inside)
+    bad, cuts = cut_on_events(draws(660, 500) + draws(0, 500)[69:192:122], (1, 8))
+    assert not bad, f'{len(bad)} of {cuts}: ' + '\n'.join(bad[:5])
+    assert cuts > 900
 
 
 @pytest.mark.parametrize('seed', range(200, 202))

@@ -485,9 +485,13 @@ def witnesses(s, p, u, xp=SCALAR):
     below = x < p.x0
     inside = xp.not_(below) & (x < xfed)
     uni = p.unilateral
-    # stage boundaries, and leaving the overlap (g8 face, g9 flank) or the face edge (g45)
-    up = Witness(1.0, 0.0, w(below, p.x0, xfed),
-                 w(l1, w(below, X0_UP, w(inside, BOUNDARY, 0)),
+    # stage boundaries, and leaving the overlap (g8 face, g9 flank) or the face edge (g45).
+    # Exactly on x0 in l1 (a step ended as the sleeve reached it, its event a rounding
+    # later) x0 is still to be met: moving in, the start rule takes it now (g1 over a
+    # tooth); moving out, the boundary below does
+    to_x0 = below | (l1 & (x == p.x0))
+    up = Witness(1.0, 0.0, w(to_x0, p.x0, xfed),
+                 w(l1, w(to_x0, X0_UP, w(inside, BOUNDARY, 0)),
                    w(l2, 0 if uni else G45, w(l3 & inside, BOUNDARY, 0))))
     down = Witness(-1.0, 0.0, w(l1 & inside | l2 | (l3 & inside & uni), -p.x0, -xfed),
                    w(l1, w(below, 0, BOUNDARY), w(l2, G8, w(l3, w(inside | (not uni), G9,

@@ -315,13 +315,8 @@ def slots(s, p, up, down, upper, second):
         lo, hi = sorted((p.x0 + p.chamfer_depth, xfed))
         above = lo if x < lo else (hi if x < hi else None)
         below = hi if x >= hi else (lo if x >= lo else p.x0)
-        up = W(1.0, 0.0, above, ha.BOUNDARY) if above is not None else W(1.0, 0.0, 0.0, 0)
-        if x == p.x0:
-            # exactly on x0 (a step ended as the sleeve reached it, its event a rounding
-            # later) x0 is still to be met: moving in, the start rule takes it now and jump
-            # decides it by at_x0, as one shot does (g1 over the face, the band over a
-            # bevel); moving out, the boundary below does
-            up = W(1.0, 0.0, p.x0, ha.X0_UP)
+        if x > p.x0:      # exactly on x0, x0 is still to be met (automaton.witnesses): at_x0
+            up = W(1.0, 0.0, above, ha.BOUNDARY) if above is not None else W(1.0, 0.0, 0.0, 0)
         down = W(-1.0, 0.0, -below, ha.BOUNDARY)
         if x < p.x0 + p.chamfer_depth:
             upper, second = upper._replace(tag=0), second._replace(tag=0)
