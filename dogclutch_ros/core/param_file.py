@@ -77,14 +77,19 @@ def scalar(text, quoted=False):
         if -2 ** 63 <= v < 2 ** 63:
             return v
     if _FLOAT.fullmatch(text):
-        v = float(text.replace('.', '', 1) if re.search('[iInN]', text) else text)
-        digits = re.sub(r'[eE].*', '', text)
-        if math.isinf(v) and not re.search('[iI]', text):
-            return text                      # strtod overflows: rcl keeps the text
-        if abs(v) < sys.float_info.min and re.search('[1-9]', digits):
-            return text                      # underflows (also to a subnormal) likewise
-        return v
+        if out_of_double(text):
+            return text                      # strtod over- or underflows: rcl keeps the text
+        return float(text.replace('.', '', 1) if re.search('[iInN]', text) else text)
     return text
+
+
+def out_of_double(text):
+    """Tell whether ``text``, a YAML float, over- or underflows a double (also to a subnormal)."""
+    if not _FLOAT.fullmatch(text) or re.search('[iInN]', text):
+        return False
+    v = float(text)
+    return math.isinf(v) or (abs(v) < sys.float_info.min
+                             and re.search('[1-9]', re.sub(r'[eE].*', '', text)) is not None)
 
 
 def _value(node):

@@ -8,10 +8,9 @@ from dataclasses import dataclass, fields
 import difflib
 from functools import cached_property
 import math
-import sys
 
 from . import bevel, teeth
-from .param_file import node_values, ParameterError
+from .param_file import node_values, out_of_double, ParameterError
 
 DEG = math.pi / 180.0
 RPM = 2.0 * math.pi / 60.0
@@ -278,7 +277,7 @@ def check_value(name, value, specs=None):
         return value
     if isinstance(value, str):
         why = ('a double cannot hold it: ROS keeps a number that underflows or overflows as '
-               'text' if _out_of_double(value) else 'ROS reads a quoted value as a string')
+               'text' if out_of_double(value) else 'ROS reads a quoted value as a string')
         raise ParameterError(f"parameter '{name}' = {value!r} is text, not a number ({why})")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"parameter '{name}' = {value!r} is not a number")
@@ -292,16 +291,6 @@ def check_value(name, value, specs=None):
         raise ParameterError(f"parameter '{name}' = {value:g} {spec.unit} is out of range: "
                              f'must be {spec.range_text}')
     return int(value) if name == 'z' else float(value) * spec.to_si
-
-
-def _out_of_double(text):
-    """Tell whether ``text`` is a number that over- or underflows a double (rcl's strtod)."""
-    try:
-        v = abs(float(text))
-    except ValueError:
-        return False
-    return (v == math.inf and 'inf' not in text.lower()) or 0.0 <= v < sys.float_info.min \
-        and any(c in '123456789' for c in text.lower().split('e')[0])
 
 
 # rad/s: bound on the contact natural frequencies sqrt(k/m) and sqrt(k_t/J_red) (160 kHz).
