@@ -11,8 +11,10 @@ state alone.
 import dataclasses
 import math
 import os
+import re
 import subprocess
 import sys
+from typing import NamedTuple
 
 from conftest import case_params, CONFIG
 from dogclutch_ros.core import automaton as ha
@@ -108,19 +110,30 @@ def hit(rng, fill, checked=True):
     return Draw(p, 'hit', ha.inputs(p, p.F_act), 50)
 
 
-def held_wrong(d):
+class Stepped(NamedTuple):
+    """What :func:`held_wrong` saw of a draw stepped in 1 ms ticks."""
+
+    why: object          # the first state held wrong, 'zeno', or None
+    switches: int        # corner switches (g14) up to it
+    refused: bool        # a step refused a contact pressed past what is built (too soft)
+    stopped: bool        # a side contact was seen with the front stop pressing
+
+
+def held_wrong(d, past_stop=False):
     """
-    Step a draw in 1 ms ticks: ``(why, switches)``.
+    Step a draw in 1 ms ticks: a :class:`Stepped`.
 
     ``why`` says what the first state held wrong is (after any jump, guarded or not, and at
-    the tick ends), or is None; ``switches`` counts the corner switches (g14) up to it.  It
-    stops where the front stop presses a side contact or a state reaches x0 + h_t (or the
-    step refuses a face pressed that deep, simulator.face_through): there no
-    corner's switches are armed (a flank pressed while the stop presses arms none, a face
-    pressed past it is not modelled; decision 11), so what comes back from there is not
-    held by them.  Another ZenoError is ``why`` = 'zeno'.
+    the tick ends), or is None.  It stops where a step refuses a contact pressed past what
+    the model builds (simulator.pressed_through: a face h_t deep, or on these teeth a flank
+    h_t / rho deep under the front stop).  Without ``past_stop`` it also stops where the
+    front stop presses a side contact or a state reaches x0 + h_t: the check of the corners'
+    switches alone.  With it, it goes on (states at the stop, where no switch is armed, are
+    not checked) and checks what comes back from there.  Another ZenoError is ``why`` =
+    'zeno'.
     """
     sim, n, jumped, real = Simulator(d.p), 0, [], ha.jump
+    stopped = False
 
     def jump(s, hit, p, u, *xp):
         out = real(s, hit, p, u, *xp)
@@ -128,7 +141,7 @@ def held_wrong(d):
         return out
 
     def beyond(s):
-        return s.x >= d.p.x_f or (s.loc == ha.L3 and s.ax_on)
+        return not past_stop and (s.x >= d.p.x_f or (s.loc == ha.L3 and s.ax_on))
 
     ha.jump = jump
     try:
@@ -137,19 +150,20 @@ def held_wrong(d):
             try:
                 trs = sim.advance(TICK, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
             except ZenoError as e:
-                # a face pressed h_t deep is refused by the step (simulator.face_through):
-                # there, as at x0 + h_t, no corner's switches hold
-                return (None if 'pressed h_t' in str(e) else 'zeno'), n
+                if 'too soft' in str(e):
+                    return Stepped(None, n, True, stopped)
+                return Stepped('zeno', n, False, stopped)
             for s in jumped + [sim.state]:
+                stopped |= s.loc == ha.L3 and s.ax_on
                 if beyond(s):
-                    return None, n
+                    return Stepped(None, n, False, stopped)
                 why = held_while_nearer(s, d.p)
                 if why:
-                    return f't={s.t:.9f} {why}', n
+                    return Stepped(f't={s.t:.9f} {why}', n, False, stopped)
             n += sum(t.guard == bevel.G14 for t in trs)
     finally:
         ha.jump = real
-    return None, n
+    return Stepped(None, n, False, stopped)
 
 
 def near_bound(rng):
@@ -171,7 +185,7 @@ def test_no_contact_is_held_while_the_other_corner_is_nearer(seed):
         else:
             fill = 1.0 - 1e-9 if i % 4 == 0 else float(rng.uniform(0.5, 1.0 - 1e-9))
             d = aimed(rng, fill, base=teeth(rng, near_bound(rng)))
-        why, n = held_wrong(d)
+        why, n, _, _ = held_wrong(d)
         if why == 'zeno':
             zeno += 1
         elif why:
@@ -252,3 +266,101 @@ def test_a_sleeve_through_the_apex_goes_on_to_the_feature_it_moves_into():
     want = [(ha.L1, bevel.L5, bevel.G12), (bevel.L5, ha.L2, bevel.G14)]
     assert [(t.src, t.dst, t.guard) for t in trs] == want
     assert trs[1].state.x - p.x0 == pytest.approx(bevel.reach(p), rel=1e-9)
+
+
+# an outside tester's parameters (finding A, its last route): a soft flank of z = 10 teeth
+# (k_t ~ k r^2, undamped) entered at 4.2 mm, pressed into the front stop at 3.4 mm of
+# flank depth and on to 8.4 mm (past its face line and the tooth's middle, 6.2 mm) while
+# the stop pressed, so l3 held it when the stop let go with the other flank 4.1 mm deep
+TESTER = {'z': 10, 'Phi_b': 0.366197, 'h_t': 0.005258, 'k': 8.0577e6, 'd': 0.0, 'd_t': 0.0,
+          'k_t': 18111.17, 'chamfer': 0.563801, 'chamfer_depth': 0.0017708, 'F_act': 107.366,
+          'x_s_i': 0.0089831, 'v_s0': 0.69308, 'xi0': 0.40290, 'dw0': -58.3173}
+UNDER_STOP = 'the side contact is pressed h_t / rho = 0.00524583 m deep while the front stop'
+
+
+def test_the_testers_flank_pressed_under_the_front_stop_is_refused_and_the_state_kept():
+    p = case_params('chamfer').replace(**TESTER)
+    sim = Simulator(p)
+    for _ in range(8):                                 # to t = 8 ms: on the flank, l3
+        sim.advance(TICK, p.F_act)
+    before = sim.state
+    assert before.loc == ha.L3 and not before.ax_on
+    with pytest.raises(ZenoError) as e:
+        sim.advance(TICK, p.F_act)
+    msg = str(e.value)
+    assert msg.startswith(UNDER_STOP) and "'k_t' = 18111.2 N m/rad is too soft" in msg, msg
+    assert sim.state == before                         # the step refused, the state as it was
+    with pytest.raises(ZenoError, match=UNDER_STOP):  # one shot: the same refusal
+        Simulator(p).advance(0.5, p.F_act)
+
+
+def test_the_command_line_refuses_the_testers_flank_in_one_line(tmp_path):
+    exe = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+    src = open(os.path.join(CONFIG, 'chamfer.yaml')).read()
+    file_units = dict(TESTER, Phi_b_deg=TESTER['Phi_b'] / DEG, chamfer_deg=TESTER['chamfer'] / DEG,
+                      xi0_deg=TESTER['xi0'] / DEG, dw0_rpm=TESTER['dw0'] / RPM)
+    for key in ('Phi_b_deg', 'chamfer_deg', 'xi0_deg', 'dw0_rpm', 'z', 'h_t', 'k', 'd', 'd_t',
+                'k_t', 'chamfer_depth', 'F_act', 'x_s_i', 'v_s0'):
+        src, n = re.subn(rf'\n    {key}: [^\n]*', f'\n    {key}: {file_units[key]!r}', src, 1)
+        assert n == 1, key
+    f = tmp_path / 'tester.yaml'
+    f.write_text(src)
+    r = subprocess.run([exe, 'simulate', '--params', str(f)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert UNDER_STOP in r.stderr and "'k_t' = 18111.2 N m/rad" in r.stderr, r.stderr
+    assert 'Traceback' not in r.stderr
+
+
+def on_the_stop(rng):
+    """
+    Draw a soft engagement that drives a side contact into the front stop (the tester's).
+
+    :func:`hit` on teeth near the bound, softened: k 1e6 to 5e7 N/m (k_t = k r^2 within its
+    1 %, the flank mm deep under its torque), undamped half the time, the sleeve starting at
+    0.2 to 1 m/s with up to 600 rpm of mismatch and 50 to 600 N.
+    """
+    p = hit(rng, near_bound(rng)).p
+    k = math.exp(rng.uniform(math.log(1e6), math.log(5e7)))
+    e = float(rng.uniform(1e-9, 0.02 - 1e-9))
+    d = 0.0 if rng.random() < 0.5 else float(rng.uniform(0.0, 0.5)) * 2.0 * math.sqrt(k * p.m)
+    p = p.replace(k=k, k_t=k * p.r ** 2 * (0.99 + e), d=d, d_t=d * p.r ** 2,
+                  v_s0=float(rng.uniform(0.2, 1.0)), F_act=float(rng.uniform(50.0, 600.0)),
+                  dw0=float(rng.uniform(-600.0, 600.0)) * RPM)
+    return Draw(p, 'on the stop', ha.inputs(p, p.F_act), 50)
+
+
+def refusal(d, step):
+    """Step a draw to its end in steps of ``step`` [s]: the refusal's line (no time), or None."""
+    sim = Simulator(d.p)
+    try:
+        for _ in range(round(d.ticks * TICK / step)):
+            sim.advance(step, d.u.F, T_s=d.u.T_s, T_g=d.u.T_g)
+    except ZenoError as e:
+        return str(e).split(' within one step')[0]
+    return None
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_no_contact_is_held_wrong_after_the_front_stop_pressed_a_side_contact(seed):
+    # 200 soft draws on teeth near the bound whose flanks are driven into the front stop
+    # (on the code before, 117 of 300 such draws held a flank past its face line or the
+    # middle once the stop let go): at every event and tick to the end of the run, through
+    # the stop and back, no contact held while a feature it does not switch to is nearer;
+    # the steps that would need it are refused, in one shot as in 1 ms ticks
+    rng = np.random.default_rng(seed + 8_200)
+    bad, passed, refused, zeno = [], 0, 0, 0
+    for _ in range(200):
+        d = on_the_stop(rng)
+        seen = held_wrong(d, past_stop=True)
+        if seen.why == 'zeno':
+            zeno += 1
+        elif seen.why:
+            bad.append(f'{seen.why}  ({d.p})')
+        passed += seen.stopped and not seen.refused
+        one = refusal(d, d.ticks * TICK)
+        assert one == refusal(d, TICK), d.p
+        refused += one is not None and one.startswith('the side contact')
+    assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:3])
+    assert zeno == 0, zeno
+    assert passed > 40 and refused > 40, (passed, refused)   # the route, both ways

@@ -88,7 +88,7 @@ def deepest(d):
     (frictionless: every switch keeps the spring's energy) ``E != E0 + W`` until a stop
     presses, the lock, or past the front stop; deepest and shallowest the extremes [m] of
     ``x_s - x0`` over the l5 states among them.  A face pressed h_t deep ends the run (its
-    step refused, simulator.face_through).
+    step refused, simulator.pressed_through).
     """
     p, u = d.p, d.u
     sim = Simulator(p)
@@ -99,7 +99,7 @@ def deepest(d):
             trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
         except ZenoError as e:
             # l2 arms no stop either: a soft face the apex hands the sleeve to and presses
-            # h_t deep ends the run there (simulator.face_through, decision 5)
+            # h_t deep ends the run there (simulator.pressed_through, decision 5)
             assert 'too soft' in str(e)
             break
         for s in [t.state for t in trs] + [sim.state]:

@@ -9,7 +9,7 @@ does `dogclutch simulate --dt-out` (report.simulate).
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import Simulator
-from dogclutch_ros.core.simulator import StageChange
+from dogclutch_ros.core.simulator import StageChange, ZenoError
 from engagements import draws, TICK
 import numpy as np
 import pytest
@@ -55,14 +55,25 @@ def violations(s, p, E0, W, u):
 
 
 def run_ticked(d):
-    """Step a draw in 1 ms ticks, checking every state; return (problems, transitions)."""
+    """
+    Step a draw in 1 ms ticks, checking every state; return (problems, transitions).
+
+    A step refusing a contact pressed past what the model builds (simulator.pressed_through,
+    a spring too soft for its load) ends the run there: the state is as before it.
+    """
     p, u = d.p, d.u
     sim = Simulator(p)
     E0, W = ha.energy(sim.state, p), 0.0
     out, trs = [], []
     for _ in range(d.ticks):
         prev = sim.state
-        for tr in sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g):
+        try:
+            step = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
+        except ZenoError as e:
+            if 'too soft' not in str(e):
+                raise
+            break
+        for tr in step:
             W += _work(prev, tr.state, p, u)
             prev = tr.state
             trs.append(tr)

@@ -76,6 +76,12 @@ MUTANTS = (
     ('a corner held to the full width of the tooth', B,
      'return p.h_t / _rho(p)',
      'return 0.5 * p.h_t / _rho(p)'),
+    ('a flank under the front stop never refused', S,
+     'elif s.loc == L3 and s.ax_on and s.x >= p.x0 and bevel.chamfered(p):',
+     'elif False:'),
+    ('a flank under the front stop refused only past the middle', S,
+     'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, span / p.r, p.k_t',
+     'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, 0.5 * (p.phi - p.Phi_b), p.k_t'),
     # friction on the bevel (test_bevel_friction.py)
     ('no friction on the bevel', B,
      'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip',

@@ -11,6 +11,7 @@ member still running, and a member leaves the batch at its outcome.
 Event times are found as :meth:`Channel.first_event` finds them, vectorised over the batch
 (:mod:`dogclutch_ros.core.batch_events`).
 """
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -21,7 +22,7 @@ from .automaton import L2, L4
 from .batch_events import next_events
 from .channel import Channel, Fast
 from .param_file import ParameterError
-from .simulator import face_through, OUTCOMES, ZenoError
+from .simulator import OUTCOMES, pressed_through, ZenoError
 from .xp import ARRAY
 
 __all__ = ['BatchResult', 'OUTCOMES', 'run']
@@ -109,7 +110,7 @@ def _start(p, xi0, dw0):
 
 def _face_through(ax, osc, s, T, p):
     """
-    simulator.face_through on the members pressed on a face whose bound reaches h_t.
+    simulator.pressed_through on the members pressed on a face whose bound reaches h_t.
 
     Return ``(row, message)`` of the first member it refuses, or None.
     """
@@ -120,8 +121,8 @@ def _face_through(ax, osc, s, T, p):
     for i in np.nonzero((s.loc == L2) & s.ax_on & (top >= p.x0 + p.h_t))[0]:
         e0, ed0 = float(f[4][i]), float(f[5][i])
         try:
-            face_through(Channel(*(float(v[i]) for v in f[:4]), Fast(e0, ed0, *osc[0])), T[i],
-                         p)
+            ax_i = Channel(*(float(v[i]) for v in f[:4]), Fast(e0, ed0, *osc[0]))
+            pressed_through(ha.State(*(v[i] for v in s)), ax_i, None, T[i], p, math.inf)
         except ZenoError as e:
             return i, str(e)
     return None

@@ -57,18 +57,38 @@ def outcome_of(loc, dw):
     return OUTCOMES[1] if ha.blocked(loc, dw) else OUTCOMES[2]
 
 
-def face_through(ax, T, p):
+def pressed_through(s, ax, rel, T, p, peak):
     """
-    Raise ZenoError if the face spring of l2 is pressed ``h_t`` deep within [0, T] [s].
+    Raise ZenoError if the contact of ``s`` is pressed past what the model builds in [0, T] [s].
 
-    ``ax`` is the segment's axial :class:`Channel`.  l2 arms no end stop (decision 5): a face
-    pressed a tooth height deep is a contact too soft for its force (the teeth would pass
-    through each other), so the step cannot go on.
+    ``ax``, ``rel`` are the segment's Channels (automaton.channels), ``peak`` the contact
+    law's peak over it (face force [N], side torque [N m]).  Two contacts have a depth the
+    model builds nothing past, each too soft for its load to get there with real stiffness:
+    the face of l2 pressed ``h_t`` deep (l2 arms no end stop, decision 5: the teeth would
+    pass through each other), and on chamfered tips the flank of l3 pressed ``h_t / rho``
+    (bevel.span) deep while the front stop presses (l3's switching lines wait for the
+    stop's release, decision 11: the face or the other corner could be nearer there).  The
+    step cannot go on.  The deepest point is inside the segment (rate 0) or at its end
+    moving in, where the law is at least its spring's, so a peak below the spring's at that
+    depth with the start short of it rules the search out.
     """
-    if ax.max_of(1.0, 0.0, p.x0 + p.h_t, T) >= 0.0:
-        raise ZenoError(f"the face contact is pressed h_t = {p.h_t:g} m deep: 'k' = {p.k:g} "
-                        'N/m is too soft for the force (the teeth would pass through each '
-                        'other)')
+    if s.loc == L2 and s.ax_on:
+        ch, q0, a, at, deep, stiff = ax, s.x, 1.0, p.x0, p.h_t, p.k
+        why = (f"the face contact is pressed h_t = {p.h_t:g} m deep: 'k' = {p.k:g} N/m is too "
+               'soft for the force (the teeth would pass through each other)')
+    elif s.loc == L3 and s.ax_on and s.x >= p.x0 and bevel.chamfered(p):
+        span = bevel.span(p)
+        ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, span / p.r, p.k_t
+        why = (f'the side contact is pressed h_t / rho = {span:g} m deep while the front stop '
+               f"presses: 'k_t' = {p.k_t:g} N m/rad is too soft for the torque (its switches "
+               "to the face and the other corner's features wait for the stop's release)")
+    else:
+        return
+    c = a * at + deep
+    if peak < stiff * deep and a * q0 < c:
+        return
+    if ch.max_of(a, 0.0, c, T) >= 0.0:
+        raise ZenoError(why)
 
 
 class Simulator:
@@ -225,13 +245,12 @@ class Simulator:
         tally.time_in[s.loc] += T
         if s.loc == L2 and s.ax_on:
             f = ax.max_of(*ha.spring_law(p, p.x0), T)
-            # deepest inside the segment or at its end x' >= 0, so F_c >= k (x - x0) there
-            if f >= p.k * p.h_t or s.x >= p.x0 + p.h_t:
-                face_through(ax, T, p)
+            pressed_through(s, ax, rel, T, p, f)
             tally.peak_face_force = max(tally.peak_face_force, f)
             self.step_peak_F = max(self.step_peak_F, f)
         elif s.loc == L3 and s.rel_on:
             tq = rel.max_of(*ha.flank_law(p, s.xi_c0, s.side), T)
+            pressed_through(s, ax, rel, T, p, tq)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
         elif s.loc == bevel.L5 and s.ax_on:
