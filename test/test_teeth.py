@@ -157,6 +157,28 @@ def test_geometry_is_validated(over, why):
         case_params('realistic', **over)
 
 
+@pytest.mark.parametrize('beta', [0.5, 10.0, 30.0])
+def test_penetration_measures_the_tapered_tooth(beta):
+    # the gap widens by tan(beta) (x_s - x0) / r on each side, down to the flank's root at
+    # the front stop; a sleeve there is clear of the tooth, one past the receded flank is
+    # inside by what it is past it (a flat tooth would count the recess in)
+    p = case_params('realistic', back_taper_deg=beta)
+    flat = p.replace(back_taper=0.0)
+    base = 3 * p.phi
+    for u in (0.3 * p.h_t, p.h_t, p.h_t + 1e-5):         # the last: the stop pressed
+        o = math.tan(beta * DEG) * min(u, p.h_t) / p.r
+        assert teeth.flank_offset(p, p.x0 + u) == pytest.approx(o, rel=1e-12)
+        for xi, inside in ((base + p.Phi_b + 0.5 * o, -0.5 * o),
+                           (base + p.phi - 0.5 * o, -0.5 * o),
+                           (base + p.Phi_b + o + 1e-4, 1e-4), (base + p.phi - o - 2e-4, 2e-4)):
+            s = ha.State(0.0, p.x0 + u, 0.0, xi, 0.0, 0.0, 0.0)
+            want = (u, inside) if inside > 0.0 else (0.0, 0.0)     # clear: nothing inside
+            assert ha.penetration(s, p) == pytest.approx(want, rel=1e-9, abs=1e-12)
+            assert ha.penetration(s, flat) == pytest.approx((u, inside + o), rel=1e-9,
+                                                            abs=1e-12)
+    assert teeth.flank_offset(p, p.x0) == teeth.flank_offset(flat, p.x_f) == 0.0
+
+
 def _taper_draws(seed, n):
     """Random engagements (test/engagements.py) with tapered flanks, half from engaged."""
     rng = np.random.default_rng(seed + 7_000)

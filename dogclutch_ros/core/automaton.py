@@ -766,16 +766,18 @@ def penetration(s, p):
     """
     How far [m, rad] the sleeve tooth is inside a gear tooth beyond the active contact.
 
-    The tooth region is ``x_s > x0`` with ``xi'+`` in ``(Phi_b, phi)``.  Returns ``(axial,
-    angular)`` excess depths: inside the region the sleeve may be as deep as the compression
-    of the contact holding it, the face's axially (l2) or a flank's in angle (l3).  It is
-    inside a tooth by more than that only where both are > 0.
+    The tooth region is ``x_s > x0`` with ``xi'+`` in ``(Phi_b + o, phi - o)``, ``o`` the
+    back-taper's recess of the flanks at ``x_s`` (teeth.flank_offset; 0 for flat teeth).
+    Returns ``(axial, angular)`` excess depths: inside the region the sleeve may be as deep
+    as the compression of the contact holding it, the face's axially (l2) or a flank's in
+    angle (l3).  It is inside a tooth by more than that only where both are > 0.
     """
     if s.loc == L4:
         return 0.0, 0.0
     xw = wrap(s.xi, p.phi)
     depth_x = s.x - p.x0
-    depth_a = min(xw - p.Phi_b, p.phi - xw)
+    o = teeth.flank_offset(p, s.x)
+    depth_a = min(xw - p.Phi_b - o, p.phi - o - xw)
     if depth_x <= 0.0 or depth_a <= 0.0:
         return 0.0, 0.0
     allow_x = allow_a = 0.0
