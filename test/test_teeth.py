@@ -159,14 +159,14 @@ def test_geometry_is_validated(over, why):
 
 @pytest.mark.parametrize('beta', [0.5, 10.0, 30.0])
 def test_penetration_measures_the_tapered_tooth(beta):
-    # the gap widens by tan(beta) (x_s - x0) / r on each side, down to the flank's root at
-    # the front stop; a sleeve there is clear of the tooth, one past the receded flank is
-    # inside by what it is past it (a flat tooth would count the recess in)
+    # the gap widens by tan(beta) (x_s - x0) / r on each side, into the front stop's
+    # compression too; a sleeve in the widened gap is clear of the tooth, one past the
+    # receded flank is inside by what it is past it (a flat tooth would count the recess in)
     p = case_params('realistic', back_taper_deg=beta)
     flat = p.replace(back_taper=0.0)
     base = 3 * p.phi
     for u in (0.3 * p.h_t, p.h_t, p.h_t + 1e-5):         # the last: the stop pressed
-        o = math.tan(beta * DEG) * min(u, p.h_t) / p.r
+        o = math.tan(beta * DEG) * u / p.r
         assert teeth.flank_offset(p, p.x0 + u) == pytest.approx(o, rel=1e-12)
         for xi, inside in ((base + p.Phi_b + 0.5 * o, -0.5 * o),
                            (base + p.phi - 0.5 * o, -0.5 * o),

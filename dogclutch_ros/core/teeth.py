@@ -123,13 +123,13 @@ def flank_offset(p, x):
     Return how far [rad] each tapered flank has receded into its tooth at ``x_s = x`` [m].
 
     The gap ``[0, Phi_b]`` of ``xi'+`` widens with depth on both sides, by ``tan(beta) (x_s
-    - x0) / r`` down to the flank's root at the front stop ``x0 + h_t``; deeper (the stop
-    pressed) the flank goes on parallel to the axis.  0 for flat teeth, and above ``x0``
-    (docs/model.md, decision 10).  The geometry :func:`automaton.penetration` measures.
+    - x0) / r``, also into the front stop's compression past ``x0 + h_t`` (the force on
+    the flank stays continuous there; docs/model.md, decision 10).  0 for flat teeth, and
+    above ``x0``.  The geometry :func:`automaton.penetration` measures.
     """
     if not tapered(p) or x <= p.x0:
         return 0.0
-    return math.tan(p.back_taper) * min(x - p.x0, p.h_t) / p.r
+    return math.tan(p.back_taper) * (x - p.x0) / p.r
 
 
 def pull_in(p, T):
