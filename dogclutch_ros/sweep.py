@@ -221,19 +221,21 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
     """
     dw, F, j = (np.array(v, dtype=float) for v in zip(*items))
     xi0 = (j + 0.5) * p.phi / K
-    members = [p.replace(dw0=d * RPM, F_act=f, xi0=x)
-               for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
+
+    def members():                               # each one's Params (20 us each: only if run)
+        return [p.replace(dw0=d * RPM, F_act=f, xi0=x)
+                for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
     if mode != 'constant':
         return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
-                for d, f, q in zip(dw.tolist(), F.tolist(), members)]
+                for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     if engine == 'scalar' or p.start_engaged or bevel.chamfered(p):
         # the batch ends a member at l4, where an engaged start begins (its pull-out is
         # the question), and does not step the bevel contact of chamfered tips (l5): such
         # a grid runs on the scalar simulator whatever the engine
         return [Engagement(d, f, *engagement(q, figures))
-                for d, f, q in zip(dw.tolist(), F.tolist(), members)]
+                for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     r = batch.run(p, xi0, dw * RPM, F)
-    figs = [engagement(q)[4] if figures else None for q in members]
+    figs = [engagement(q)[4] for q in members()] if figures else [None] * len(r.t)
     return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None, fg)
             for d, f, o, nf, ns, t, fg in zip(dw.tolist(), F.tolist(), r.outcome,
                                               r.face_impacts, r.side_impacts, r.t, figs)]

@@ -60,17 +60,69 @@ def test_refine_and_nudge_are_one_rule_on_floats_and_rows():
     def g(t):
         return (t - c) * (1.0 + 3.0 * t * t)
 
-    lo, glo, hi, ghi, _ = channel.refine(g, 0.0 * c, g(0.0 * c), T, g(T), 0 * c.astype(int),
-                                         200, EV_ARRAY)
+    def gd(t):
+        return g(t), 1.0 + 3.0 * t * t + 6.0 * t * (t - c)
+
+    br = channel.refine(gd, channel.Bracket.start(0.0 * c, g(0.0 * c), T, g(T)), 200, EV_ARRAY)
+    lo, hi = br.lo, br.hi
     past = channel.nudge(g, hi, T, EV_ARRAY)
     for i, ci in enumerate(c):
         def gi(t):
             return (t - ci) * (1.0 + 3.0 * t * t)
-        one = channel.refine.scalar(gi, 0.0, gi(0.0), 1.0, gi(1.0), 0, 200, None)
-        assert (one[0], one[2]) == (lo[i], hi[i])      # a closed row samples only its hi
+
+        steps = []
+
+        def gdi(t):
+            steps.append(t)
+            return gi(t), 1.0 + 3.0 * t * t + 6.0 * t * (t - ci)
+        one = channel.refine.scalar(gdi, channel.Bracket.start(0.0, gi(0.0), 1.0, gi(1.0)), 200,
+                                    None)
+        assert len(steps) <= 12      # Newton: from a bracket of 1 s to 1e-14 s (Illinois: 28)
+        assert (one.lo, one.hi) == (lo[i], hi[i])      # a closed row samples only its hi
         assert hi[i] - ci < 1e-14 and gi(hi[i]) >= 0.0
+        assert 0.0 < hi[i] - lo[i] <= channel.T_TOL and gi(lo[i]) < 0.0    # the bracket kept
         assert channel.nudge.scalar(gi, hi[i], 1.0, None) == past[i]
         assert gi(past[i]) > 0.0 or past[i] == 1.0
+
+
+def test_refine_keeps_the_bracket_and_closes_it_on_hard_witnesses_floats_and_rows():
+    """
+    Refinement keeps a bracket and closes it to T_TOL where Newton alone would not.
+
+    On a triple root (g' = 0 there), a witness that wiggles across zero many times inside
+    its bracket (slopes of both signs), one whose slope is far off at the ends, and one only
+    1e-300 in size, within the step budget, on rows as on floats, bit for bit.
+    """
+    rng = np.random.default_rng(13)
+    n = 200
+    c = rng.uniform(0.2, 0.8, n)
+    w = rng.uniform(20.0, 200.0, n)
+    kinds = (
+        (lambda t, c, w: (t - c) ** 3, lambda t, c, w: 3.0 * (t - c) ** 2),
+        (lambda t, c, w: np.sin(w * (t - c)) + 0.5 * (t - c),
+         lambda t, c, w: w * np.cos(w * (t - c)) + 0.5),
+        (lambda t, c, w: np.tanh(w * (t - c)), lambda t, c, w: w / np.cosh(w * (t - c)) ** 2),
+        (lambda t, c, w: 1e-300 * (t - c), lambda t, c, w: 1e-300 + 0.0 * t),
+    )
+    for f, fd in kinds:
+        steps = [0]
+
+        def gd(t):
+            steps[0] += 1
+            return f(t, c, w), fd(t, c, w)
+        lo0, hi0 = np.zeros(n), np.ones(n)
+        br = channel.refine(gd, channel.Bracket.start(lo0, f(lo0, c, w), hi0, f(hi0, c, w)),
+                            channel._REFINE_MOST, EV_ARRAY)
+        assert steps[0] < channel._REFINE_MOST
+        assert np.all(f(br.lo, c, w) < 0.0) and np.all(f(br.hi, c, w) >= 0.0)
+        assert np.all((br.lo < br.hi) & (br.hi - br.lo <= channel.T_TOL))
+        for i in range(n):
+            def gdi(t):
+                return float(f(t, c[i], w[i])), float(fd(t, c[i], w[i]))
+            one = channel.refine.scalar(
+                gdi, channel.Bracket.start(0.0, gdi(0.0)[0], 1.0, gdi(1.0)[0]),
+                channel._REFINE_MOST, None)
+            assert (one.lo, one.hi) == (br.lo[i], br.hi[i])
 
 
 def test_a_line_whose_slope_has_decayed_to_nothing_has_no_root_and_no_warning():

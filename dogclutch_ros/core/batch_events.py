@@ -4,7 +4,7 @@ Each member's next event: the witness search of a batch, vectorised over members
 This is :meth:`Channel.first_event` for many channels at once, with its rules (the
 functions of :mod:`~dogclutch_ros.core.channel`, evaluated on rows): the start rule, exact
 roots of the polynomial part, the transient sampled on its grid up to its horizon, the
-crossing refined to ``T_TOL`` by Illinois regula falsi, and the root nudged until its
+crossing refined to ``T_TOL`` by safeguarded Newton (``refine``), and the root nudged until its
 witness has crossed.  Only the control flow is the batch's own: the work is done on
 (member, armed witness) pairs, grouped by the transient their channel carries (none, the
 axial spring's or the flank spring's), so each group has one oscillator.
@@ -14,13 +14,13 @@ from typing import NamedTuple
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_REFINE_MOST, Channel, dipping, EV_ARRAY, Fast, horizon, moving_in,
+from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, horizon, moving_in,
                       now_at, nudge, on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
                       turn_after, upcross, witness_parts)
 from .xp import ARRAY
 
-BLOCKS = (8, 16, 32, 64)         # transient samples per pass of the scan (most end in 8)
-REFINE_ROUND = 8                 # Illinois steps between dropping the brackets that closed
+BLOCKS = (2, 8, 32, 64)          # transient samples per pass (most crossings are in the first 2)
+REFINE_ROUND = 4                 # refinement steps between dropping the brackets that closed
 _SLOT_CH = np.array(SLOT_CHANNEL)
 
 
@@ -150,6 +150,15 @@ class _Pairs:
             return a * q + b * qd - c
         return g
 
+    def _gd(self, k):
+        """Return the witnesses of pairs ``k`` and their slopes, ``t -> (g, g')`` (refine)."""
+        ch, a, b, c = self._channel(k), self.a[k], self.b[k], self.c[k]
+
+        def gd(t):
+            q, qd, qdd = ch.at2(t)
+            return a * q + b * qd - c, a * qd + b * qdd
+        return gd
+
     def poly_events(self):
         """Exact first up-crossings where there is no transient (inf where none)."""
         out = np.full(self.a.size, np.inf)
@@ -275,14 +284,14 @@ class _Pairs:
 
     def _refine(self, k, lo, glo, hi, ghi):
         """Refine brackets g(lo) < 0 <= g(hi) of pairs k to T_TOL (channel.refine)."""
-        lo, glo, hi, ghi = lo.copy(), glo.copy(), hi.copy(), ghi.copy()
-        side = np.zeros(lo.size, int)
-        act = np.nonzero(hi - lo > T_TOL)[0]
+        br = Bracket.start(lo.copy(), glo.copy(), hi.copy(), ghi.copy())
+        act = np.nonzero(br.hi - br.lo > T_TOL)[0]
         left = _REFINE_MOST
         while act.size and left > 0:             # in rounds, each on the brackets still open
             n = min(REFINE_ROUND, left)
-            lo[act], glo[act], hi[act], ghi[act], side[act] = refine(
-                self._g(k[act]), lo[act], glo[act], hi[act], ghi[act], side[act], n, EV_ARRAY)
+            step = refine(self._gd(k[act]), Bracket(*(v[act] for v in br)), n, EV_ARRAY)
+            for v, w in zip(br, step):
+                v[act] = w
             left -= n
-            act = act[hi[act] - lo[act] > T_TOL]
-        return hi
+            act = act[br.hi[act] - br.lo[act] > T_TOL]
+        return br.hi

@@ -18,7 +18,7 @@ at the transient's extrema into pieces where it is monotone, so every crossing i
 bracketed, and refined to :data:`T_TOL`.
 
 The rules of that search (the start rule, the polynomial's up-crossing, the horizon,
-Illinois refinement, the nudge past a root) are the module's functions, written once with
+the refinement of a bracket, the nudge past a root) are the module's functions, written once with
 ``xp`` (:func:`~dogclutch_ros.core.xp.rule`): :mod:`~dogclutch_ros.core.batch_events` runs
 them on numpy rows, :class:`Channel` on floats.
 """
@@ -39,7 +39,8 @@ _SMALLEST = 5e-324             # a floor that cannot underflow to 0
 _FAR = 1e300                   # s, later than any step
 _LONG = 1e30                   # s, a grid step longer than any step
 _ROOT_BRACKET = 1e-9           # s, each side of a polynomial root re-bracketed on g itself
-_REFINE_MOST = 200             # Illinois steps at most (some 20 reach T_TOL)
+_REFINE_MOST = 200             # refinement steps at most (some 6 reach T_TOL)
+_T_PAST = T_TOL / 64        # s, a Newton sample's push past its root estimate
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
 
@@ -245,6 +246,17 @@ class Channel:
         e, ed = self.fast.at(t)
         return q + self.kappa * e, qd + self.kappa * ed
 
+    def at2(self, t):
+        """Return ``(q(t), q'(t), q''(t))``: :meth:`at` and the exact second derivative."""
+        q = self.p0 + t * (self.p1 + t * self.p2)
+        qd = self.p1 + 2.0 * self.p2 * t
+        qdd = 2.0 * self.p2
+        if self.fast is None:
+            return q, qd, qdd
+        e, ed = self.fast.at(t)
+        k = self.kappa
+        return q + k * e, qd + k * ed, qdd + k * self.fast.higher(e, ed)[0]
+
     def derivs(self, t=0.0):
         """Return the second and third derivatives of q at t (they decide a zero witness)."""
         qdd, qddd = 2.0 * self.p2, 0.0
@@ -301,7 +313,7 @@ class Channel:
                     g = self._g(a, b, c)
                     g1 = g(lim)
                     if g1 >= 0.0:
-                        t = _refine(g, 0.0, g0, lim, g1)
+                        t = _refine(self._gd(a, b, c), 0.0, g0, lim, g1)
             elif not matters:
                 t = _reached(self._g(a, b, c), _upcross(G, 0.0, lim, g0 < 0.0, None), G, lim,
                              None)
@@ -331,7 +343,7 @@ class Channel:
         """
         fast = self.fast
         t_h = _horizon(fast, G, gf, T, None)
-        g = self._g(a, b, c)
+        g, gd = self._g(a, b, c), self._gd(a, b, c)
         G0, G1, G2 = G
         kap, e_at, spend = self.kappa, fast.at, self.budget.spend
 
@@ -352,7 +364,7 @@ class Channel:
                 k += 1
                 for tc in ((cut, t) if prev[0] < cut < t else (t,)):
                     nxt = parts(tc)
-                    hit, armed = _piece(parts, g, prev, nxt, armed)
+                    hit, armed = _piece(parts, gd, prev, nxt, armed)
                     if hit is not None:
                         return hit
                     prev = nxt
@@ -366,13 +378,20 @@ class Channel:
             return None
         lo, hi = _root_bracket(tr, t_h, T, None)
         glo, ghi = g(lo), g(hi)
-        return _refine(g, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
+        return _refine(self._gd(a, b, c), lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
     def _g(self, a, b, c):
         def g(t):
             q, qd = self.at(t)
             return a * q + b * qd - c
         return g
+
+    def _gd(self, a, b, c):
+        """Return the witness's ``t -> (g(t), g'(t))`` (the refinement's, :func:`refine`)."""
+        def gd(t):
+            q, qd, qdd = self.at2(t)
+            return a * q + b * qd - c, a * qd + b * qdd
+        return gd
 
     def _hi_side(self, t, a, b, c, T):
         """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
@@ -552,32 +571,70 @@ def root_bracket(tr, t_lo, T, xp):
     return xp.maximum(t_lo, tr - _ROOT_BRACKET), xp.minimum(T, tr + _ROOT_BRACKET)
 
 
-@rule
-def refine(g, lo, glo, hi, ghi, side, most, xp):
+class Bracket(NamedTuple):
     """
-    Illinois regula falsi on brackets g(lo) < 0 <= g(hi), ``most`` steps at most.
+    A crossing being refined: ``g(lo) = glo < 0 <= ghi = g(hi)`` (times [s]).
 
-    Each step samples g at the regula falsi point (the midpoint where that is not inside);
-    the sample replaces the end of its sign, and where the same end (``side``: -1 hi, 1 lo)
-    moved twice in a row the other end's value is halved, so the bracket closes from both
-    sides.  A bracket narrower than T_TOL keeps its hi.  Returns ``(lo, glo, hi, ghi, side)``.
+    ``t`` is the next sample Newton's step chose (nan: none), ``dx`` [s] that step's length
+    (inf: no sample taken yet).  ``start`` makes one from a bracket.
     """
+
+    lo: object
+    glo: object
+    hi: object
+    ghi: object
+    t: object
+    dx: object
+
+    @classmethod
+    def start(cls, lo, glo, hi, ghi):
+        """Return the Bracket of ``g(lo) = glo < 0 <= ghi = g(hi)``, before any sample."""
+        return cls(lo, glo, hi, ghi, lo * math.nan, lo * 0.0 + math.inf)
+
+
+@rule
+def refine(gd, br, most, xp):
+    """
+    Refine Brackets ``br`` (:class:`Bracket`) to T_TOL by safeguarded Newton, ``most`` steps.
+
+    ``gd(t)`` returns ``(g(t), g'(t))`` from one evaluation of the channel (its closed form's
+    exact derivative, :meth:`Channel.at2`).  Each step samples g at the point Newton's step
+    from the last sample chose, pushed past its root estimate by T_TOL/64 so that the sample
+    lands on the far side of the crossing and the bracket closes from both ends once the
+    estimate is that good.  Where that point is not inside the bracket, or its step is more
+    than half the one before (Newton not converging: a slope of the wrong sign, a graze),
+    the step bisects instead (the first step takes the regula falsi point).  The sample
+    replaces the end of its sign, so the bracket is kept.  A bracket narrower than T_TOL
+    keeps its hi.  Returns the Bracket.
+    """
+    lo, glo, hi, ghi, t, dx = br
     for _ in range(most):
         wide = hi - lo > T_TOL
         if not xp.any(wide):
             break
-        den = ghi - glo                          # 0 only once glo has halved away
-        t = xp.where(den != 0.0, (lo * ghi - hi * glo) / xp.where(den != 0.0, den, 1.0), lo)
-        t = xp.where((lo < t) & (t < hi), t, 0.5 * (lo + hi))
+        first = dx == math.inf
+        den = ghi - glo                          # > 0 on a bracket
+        rf = xp.where(den > 0.0, (lo * ghi - hi * glo) / xp.where(den > 0.0, den, 1.0), lo)
+        mid = 0.5 * (lo + hi)
+        newton = (lo < t) & (t < hi)             # False on nan
+        rf_in = first & (lo < rf) & (rf < hi)
+        step = xp.where(newton, dx, xp.where(rf_in, hi - lo, 0.5 * (hi - lo)))
+        t = xp.where(newton, t, xp.where(rf_in, rf, mid))
         t = xp.where(wide, t, hi)                # a closed bracket samples its hi: it stays
-        gt = g(t)
+        gt, dgt = gd(t)
         up = gt >= 0.0                           # t becomes hi, else lo
-        glo = xp.where(up, xp.where(side == -1, 0.5 * glo, glo), gt)
-        ghi = xp.where(up, gt, xp.where(side == 1, 0.5 * ghi, ghi))
+        glo = xp.where(up, glo, gt)
+        ghi = xp.where(up, gt, ghi)
         lo = xp.where(up, lo, t)
         hi = xp.where(up, t, hi)
-        side = xp.where(up, -1, 1)
-    return lo, glo, hi, ghi, side
+        s = xp.where(up, -1.0, 1.0)              # toward the other end
+        # Newton's step dn = -gt / dgt where it is short enough (one the wrong way, from an
+        # end of the bracket, leaves it: the next step bisects)
+        fast = (dgt != 0.0) & (abs(gt) <= 0.5 * step * abs(dgt))
+        dn = xp.where(fast, -gt / xp.where(fast, dgt, 1.0), 0.0)
+        dx = xp.where(fast, abs(dn) + _T_PAST, 0.0)
+        t = xp.where(fast, t + dn + s * _T_PAST, math.nan)
+    return Bracket(lo, glo, hi, ghi, t, dx)
 
 
 @rule
@@ -638,7 +695,7 @@ def now_at(g, G, matters, T, xp):
     return xp.where(matters, 0.0, reached(g, 0.0, G, T, xp))
 
 
-def _piece(parts, g, lo, hi, armed, depth=0):
+def _piece(parts, gd, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
 
@@ -660,14 +717,14 @@ def _piece(parts, g, lo, hi, armed, depth=0):
         if g1 >= 0.0 and (g0 < 0.0 or armed):
             if g0 >= 0.0:
                 return t0, armed
-            return _refine(g, t0, g0, t1, g1), armed
+            return _refine(gd, t0, g0, t1, g1), armed
         return None, armed or g1 < 0.0 or g0 < 0.0
     tm = 0.5 * (t0 + t1)
     mid = parts(tm)
-    hit, armed = _piece(parts, g, lo, mid, armed, depth + 1)
+    hit, armed = _piece(parts, gd, lo, mid, armed, depth + 1)
     if hit is not None:
         return hit, armed
-    return _piece(parts, g, mid, hi, armed, depth + 1)
+    return _piece(parts, gd, mid, hi, armed, depth + 1)
 
 
 # the rules on floats, for Channel
@@ -676,6 +733,6 @@ _refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
 _returns_at, _now_at = returns_at.scalar, now_at.scalar
 
 
-def _refine(g, lo, glo, hi, ghi):
+def _refine(gd, lo, glo, hi, ghi):
     """Refine a bracket g(lo) < 0 <= g(hi) to T_TOL by :func:`refine`; return its hi side."""
-    return _refine_floats(g, lo, glo, hi, ghi, 0, _REFINE_MOST, None)[2]
+    return _refine_floats(gd, Bracket.start(lo, glo, hi, ghi), _REFINE_MOST, None).hi
