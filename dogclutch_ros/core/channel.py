@@ -40,7 +40,7 @@ _FAR = 1e300                   # s, later than any step
 _LONG = 1e30                   # s, a grid step longer than any step
 _ROOT_BRACKET = 1e-9           # s, each side of a polynomial root re-bracketed on g itself
 _REFINE_MOST = 200             # refinement steps at most (some 6 reach T_TOL)
-_T_PAST = T_TOL / 64        # s, a Newton sample's push past its root estimate
+_T_PAST = T_TOL / 64           # s, a Newton sample's push past its root estimate
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
 
@@ -145,9 +145,12 @@ class Fast:
 
     def higher(self, e, ed):
         """Return ``(e'', e''')`` from ``(e, e')`` (the oscillator's own equation)."""
-        zw2, w2 = 2.0 * self._zeta * self.w, self.w * self.w
-        edd = -zw2 * ed - w2 * e
-        return edd, -zw2 * edd - w2 * ed
+        edd = self.accel(e, ed)
+        return edd, self.accel(ed, edd)
+
+    def accel(self, e, ed):
+        """Return ``e''`` from ``(e, e')`` (the oscillator's own equation)."""
+        return -2.0 * self._zeta * self.w * ed - self.w * self.w * e
 
     def extrema_iter(self, a, b):
         """
@@ -255,7 +258,7 @@ class Channel:
             return q, qd, qdd
         e, ed = self.fast.at(t)
         k = self.kappa
-        return q + k * e, qd + k * ed, qdd + k * self.fast.higher(e, ed)[0]
+        return q + k * e, qd + k * ed, qdd + k * self.fast.accel(e, ed)
 
     def derivs(self, t=0.0):
         """Return the second and third derivatives of q at t (they decide a zero witness)."""
@@ -612,14 +615,16 @@ def refine(gd, br, most, xp):
         wide = hi - lo > T_TOL
         if not xp.any(wide):
             break
-        first = dx == math.inf
-        den = ghi - glo                          # > 0 on a bracket
-        rf = xp.where(den > 0.0, (lo * ghi - hi * glo) / xp.where(den > 0.0, den, 1.0), lo)
-        mid = 0.5 * (lo + hi)
         newton = (lo < t) & (t < hi)             # False on nan
-        rf_in = first & (lo < rf) & (rf < hi)
-        step = xp.where(newton, dx, xp.where(rf_in, hi - lo, 0.5 * (hi - lo)))
-        t = xp.where(newton, t, xp.where(rf_in, rf, mid))
+        step = xp.where(newton, dx, 0.5 * (hi - lo))
+        t = xp.where(newton, t, 0.5 * (lo + hi))
+        first = dx == math.inf
+        if xp.any(first):                        # the first sample: the regula falsi point
+            den = ghi - glo                      # > 0 on a bracket
+            rf = xp.where(den > 0.0, (lo * ghi - hi * glo) / xp.where(den > 0.0, den, 1.0), lo)
+            rf_in = first & (lo < rf) & (rf < hi)
+            step = xp.where(rf_in, hi - lo, step)
+            t = xp.where(rf_in, rf, t)
         t = xp.where(wide, t, hi)                # a closed bracket samples its hi: it stays
         gt, dgt = gd(t)
         up = gt >= 0.0                           # t becomes hi, else lo
@@ -702,7 +707,7 @@ def _piece(parts, gd, lo, hi, armed, depth=0):
     ``lo``, ``hi`` are ``(t, polynomial part, transient part)``, as ``parts(t)`` returns
     them.  Where both parts move the same way g is monotone and its end values decide;
     where they move apart the bounds of their sum decide, or the piece is halved.
-    ``armed``: g was < 0 before ``lo``.
+    ``armed``: g was < 0 before ``lo``; ``gd`` gives g and its slope (:func:`refine`).
     """
     t0, P0, H0 = lo
     t1, P1, H1 = hi
