@@ -8,7 +8,7 @@ import sys
 from conftest import case_params, CONFIG
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
-from dogclutch_ros.core import batch, bevel, ParameterError, Simulator
+from dogclutch_ros.core import batch, bevel, bevel_friction, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
@@ -28,7 +28,7 @@ def chamfer_draws(seed, n, friction=True):
     ``friction`` a stream of its own draws ``mu_flank`` (flank and bevel friction, decision
     11), so the other values are those drawn without: a third 0, some on the knife-edge
     ``mu_flank = tan(alpha)`` (the friction angle is the bevel's: a slide turns nothing),
-    the rest up to 0.5, all below the wedge (bevel.wedged).
+    the rest up to 0.5, all below the wedge (bevel_friction.wedged).
     """
     rng = np.random.default_rng(seed + 9_000)
     rng_mu = np.random.default_rng(seed + 19_000)
@@ -65,7 +65,7 @@ def chamfer_draws(seed, n, friction=True):
         if friction and pick_mu > 1.0 / 3.0:
             mu = math.tan(a) if pick_mu < 0.45 else float(rng_mu.uniform(0.02, 0.5))
             q = p.replace(**over)                   # n.M^-1 (n -+ mu t) > 0: no wedge
-            wedge = bevel.mobility(q) / max(abs(bevel.coupling(q)), 1e-300)
+            wedge = bevel_friction.mobility(q) / max(abs(bevel_friction.coupling(q)), 1e-300)
             over['mu_flank'] = min(mu if mu < wedge else 0.5 * wedge, 1.0)
         q = p.replace(**over)
         out.append(d._replace(p=q, u=ha.inputs(q, d.u.F, d.u.T_s, d.u.T_g)))

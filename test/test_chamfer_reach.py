@@ -11,7 +11,7 @@ import math
 
 from conftest import case_params
 from dogclutch_ros.core import automaton as ha
-from dogclutch_ros.core import bevel, ParameterError, Simulator
+from dogclutch_ros.core import bevel, bevel_friction, ParameterError, Simulator
 from dogclutch_ros.core.params import DEG
 from dogclutch_ros.core.simulator import ZenoError
 from engagements import Draw, TICK
@@ -52,7 +52,7 @@ def aimed(rng, fill, checked=True, base=None):
     p = dataclasses.replace(base, **over)
     u_apex = bevel.reach(p)
     rho = math.sqrt(1.0 + e)
-    mob = bevel.mobility(p)
+    mob = bevel_friction.mobility(p)
     D = (math.cos(a) / p.m, math.sin(a) * p.r / p.J_red)       # M^-1 n in (x_s, xi)
     lam = u_apex / mob
     x_p0, xi_p0 = p.x0 + u_apex - lam * D[0], p.Phi_b + u_apex / (rho * p.r) - lam * D[1]

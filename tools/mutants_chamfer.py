@@ -2,16 +2,17 @@
 Break the chamfered tips one way at a time; show the first test to catch it.
 
 Run:  .venv/bin/python tools/mutants_chamfer.py [NAME ...]   (from the repository root)
-Each mutant replaces one line of core/bevel.py, core/simulator.py or core/params.py, runs
-test/test_bevel_friction.py, test/test_chamfer.py, test/test_chamfer_reach.py and
-test/test_chamfer_narrow.py up to the first failure, prints it and restores the file.  A
-mutant no test catches prints "survived".
+Each mutant replaces one line of core/bevel.py, core/bevel_friction.py, core/simulator.py or
+core/params.py, runs test/test_bevel_friction.py, test/test_chamfer.py,
+test/test_chamfer_reach.py and test/test_chamfer_narrow.py up to the first failure, prints it
+and restores the file.  A mutant no test catches prints "survived".
 """
 import sys
 
 import mutants
 
 B = 'dogclutch_ros/core/bevel.py'
+F = 'dogclutch_ros/core/bevel_friction.py'
 S = 'dogclutch_ros/core/simulator.py'
 P = 'dogclutch_ros/core/params.py'
 MUTANTS = (
@@ -22,7 +23,7 @@ MUTANTS = (
      'kxi = vy * p.r / (p.J_red * mob)',
      'kxi = 0.0 * vy'),
     ('the face oscillator on the bevel', S,
-     'osc = self._osc_b[bevel.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]',
+     'osc = self._osc_b[bevel_friction.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]',
      'osc = self._osc[0]'),
     ('the kept surface forgotten', B,
      'return s._replace(ax_on=False, d_y=depth(s, p, s.side, s.xi_c0)), 0',
@@ -83,38 +84,38 @@ MUTANTS = (
      'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, span / p.r, p.k_t',
      'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, 0.5 * (p.phi - p.Phi_b), p.k_t'),
     # friction on the bevel (test_bevel_friction.py)
-    ('no friction on the bevel', B,
+    ('no friction on the bevel', F,
      'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip',
      'c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), 0.0 * slip'),
-    ('friction left out of the depth', B,
+    ('friction left out of the depth', F,
      'return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)',
      'return c + f * side * s, side * s - f * c, mobility(p)'),
-    ('friction along the slip', B,
+    ('friction along the slip', F,
      'return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)',
      'return c - f * side * s, side * s + f * c, mobility(p) - f * side * coupling(p)'),
     ('no slip reversal', B,
      'return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, BEV_STICK))]',
      'return []'),
     ('never sticks', B,
-     'return (s._replace(sx=back) if back == -s.sx else _stick(s, p)), 0',
+     'return (s._replace(sx=back) if back == -s.sx else fr.stick(s, p)), 0',
      'return s._replace(sx=-s.sx), 0'),
     ('stick limit without mu', B,
      'up, down = cn + p.mu_flank * ct, cn - p.mu_flank * ct',
      'up, down = cn + 0.0 * ct, cn - 0.0 * ct'),
-    ('stuck on the sliding spring', B,
+    ('stuck on the sliding spring', F,
      'out[0] = (math.sqrt(p.k / mn), p.d / (2.0 * math.sqrt(p.k * mn)))',
      'out[0] = out[1]'),
     ('stuck turning off the normal', B,
      'kx, kxi = cx, cxi / (p.r * p.r)',
      'kx, kxi = cx, 0.0 * cxi'),
     ('a stuck bevel never re-decided', B,
-     'return s._replace(sx=rest_slip(s, p, u))',
+     'return s._replace(sx=fr.rest_slip(s, p, u, normal_force(s, p)))',
      'return s'),
     ('a step re-decides a slide', B,
      'if p.mu_flank > 0.0 and s.ax_on and s.sx == 0:',
      'if p.mu_flank > 0.0 and s.ax_on:'),
     ('wedge not refused', P,
-     'if bevel.wedged(p):',
+     'if bevel_friction.wedged(p):',
      'if False:'),
 )
 

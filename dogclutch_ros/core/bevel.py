@@ -1,5 +1,5 @@
 """
-Chamfered tooth tips: the bevel contact l5 (docs/model.md, decision 11).
+Chamfered tooth tips: the bevel contact l5, its geometry and switches (docs/model.md, decision 11).
 
 In the plane ``q = (x_s, r xi)`` [m] a gear tooth is the obstacle ``x_s > x0``, ``xi'+`` in
 ``(Phi_b, phi)`` (docs/model.md).  A chamfer cuts both of its corners by a bevel of axial
@@ -18,13 +18,11 @@ one transient (:func:`channels`), the form of :mod:`~dogclutch_ros.core.channel`
 on a line is a :class:`Line`: one :class:`~dogclutch_ros.core.channel.Channel` made of the
 two (channel.combine), so the one event finder finds it.
 
-With flank friction (``mu_flank``, the flank's coefficient: the bevel is the same tooth)
-the force is ``N (n + mu_flank sx t)``, ``t = (side sin alpha, -cos alpha)`` the bevel's
-surface and ``sx = sign(t . q')`` the slip: the same form with another direction and
-``mob = n.M^-1 (n + mu_flank sx t)`` (:func:`direction`; ``mob <= 0`` is a wedge, refused at
-load).  The slip reversing is a :class:`Line` on ``t . q``; there it slides back or sticks
-(:func:`rest_slip`, Coulomb).  Stuck, the sleeve moves along n alone on the effective mass
-``n . M n`` until the tangential reaction reaches ``mu_flank N`` (two Lines on ``n . q``).
+With flank friction the force is ``N (n + mu_flank sx t)``, the same form with another
+direction: the friction's law (slip direction, stick and slip, the oscillators by mode, the
+wedge) is :mod:`~dogclutch_ros.core.bevel_friction`; this module arms its witnesses (the
+slip reversing, a :class:`Line` on ``t . q``; stuck, breaking loose, two Lines on ``n . q``)
+and sets the slip where a jump or a new step needs it (:func:`slide_or_stick`).
 
 Between the features of a tooth (face, bevel, flank) the contact is with the nearest, in
 energy: the sleeve passes from one to the next where ``sqrt(k_f) d_f`` are equal (face and
@@ -35,6 +33,7 @@ import math
 from typing import NamedTuple
 
 from . import automaton as ha
+from . import bevel_friction as fr
 
 L5 = 5
 # witness tags of the bevel (automaton.jump hands them here)
@@ -63,81 +62,6 @@ def width(p):
     return p.chamfer_depth / (p.r * math.tan(p.chamfer))
 
 
-def mobility(p):
-    """Return ``n . M^-1 n`` [1/kg] of a bevel (either side)."""
-    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
-    return c * c / p.m + s * s * p.r * p.r / p.J_red
-
-
-def coupling(p):
-    """Return ``side n . M^-1 t`` [1/kg]: how the bevel's normal and tangent couple in M."""
-    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
-    return s * c * (1.0 / p.m - p.r * p.r / p.J_red)
-
-
-def _tmt(p):
-    """Return ``t . M^-1 t`` [1/kg] (either side)."""
-    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
-    return s * s / p.m + c * c * p.r * p.r / p.J_red
-
-
-def direction(p, side, slip):
-    """
-    Return ``(vx, vy, mob)`` of the sliding bevel's force ``N (n + mu_flank slip t)``.
-
-    ``(vx, vy)`` [-] is its direction in ``(x_s, r xi)``, ``mob = n . M^-1 (n + mu_flank
-    slip t)`` [1/kg] (module doc).  With ``mu_flank = 0`` it is the normal and ``n . M^-1
-    n``, bit for bit.
-    """
-    c, s, f = math.cos(p.chamfer), math.sin(p.chamfer), p.mu_flank * slip
-    return c + f * side * s, side * s - f * c, mobility(p) + f * side * coupling(p)
-
-
-def wedged(p):
-    """
-    Return whether the friction wedges the bevel: ``n . M^-1 (n -+ mu_flank t) <= 0``.
-
-    Then the depth of a slide would grow without bound against any spring (as
-    teeth.wedged): such parameters are refused at load.
-    """
-    return mobility(p) - p.mu_flank * abs(coupling(p)) <= 0.0
-
-
-def _stuck_mass(p):
-    """Return ``n . M n`` [kg]: the effective mass of the stuck bevel (it moves along n)."""
-    c, s = math.cos(p.chamfer), math.sin(p.chamfer)
-    return c * c * p.m + s * s * p.J_red / (p.r * p.r)
-
-
-def mode(s, p):
-    """
-    Return how an l5 state's bevel moves: 0 stuck, else ``side sx`` (+-1; frictionless +1).
-
-    ``n . M^-1 (n + mu_flank sx t)`` depends on the slip direction ``sx`` only through
-    ``side sx`` (:func:`direction`), and so does the pressed bevel's oscillator.
-    """
-    if p.mu_flank == 0.0 or not s.ax_on:
-        return 1
-    return s.side * s.sx
-
-
-def oscillators(p):
-    """
-    ``{mode: (w, zeta)}`` [rad/s, -] of the pressed bevel's depth, by :func:`mode`.
-
-    Sliding, ``d_b'' + mob (d d_b' + k d_b) = b`` (:func:`direction`); stuck, the spring on
-    the effective mass ``n . M n``.
-    """
-    out = {}
-    for slip in (1, -1):                        # side +1: mode = slip
-        mob = direction(p, 1, slip)[2]
-        w = math.sqrt(mob * p.k)
-        out[slip] = (w, mob * p.d / (2.0 * w))
-    mn = _stuck_mass(p)
-    out[0] = (math.sqrt(p.k / mn), p.d / (2.0 * math.sqrt(p.k * mn)))
-    return out
-
-
 def _n(p, side):
     """Coefficients ``(cx, cxi)`` of n . q in (x_s [m], xi [rad]) [-, m]."""
     return math.cos(p.chamfer), side * math.sin(p.chamfer) * p.r
@@ -147,11 +71,6 @@ def level(p, side, edge):
     """Return ``n . q`` [m] on the bevel of ``side`` ending at the flank angle ``edge``."""
     cx, cxi = _n(p, side)
     return cx * (p.x0 + p.chamfer_depth) + cxi * edge
-
-
-def _t(p, side):
-    """Coefficients ``(tx, txi)`` [-, m] of the slip rate t . q' (t = (side sin, -cos) alpha)."""
-    return side * math.sin(p.chamfer), -math.cos(p.chamfer) * p.r
 
 
 def depth(s, p, side, edge):
@@ -339,7 +258,7 @@ def channels(s, p, u):
     and ``b = n.M^-1 f`` (``f`` the actuator force and the shaft torques): ``g'' + mob d g'
     + mob k g = b``, ``g = g_eq + e(t)`` with ``g_eq = b / (mob k)``, and ``q = q0 + q0' t +
     M^-1 f t^2 / 2 - M^-1 v / mob (b t^2 / 2 - g + g0 + g0' t)``: x_s's kappa is ``vx / (m
-    mob)``, xi's ``vy r / (J_red mob)`` (:func:`direction`).  Stuck, q moves along n alone:
+    mob)``, xi's ``vy r / (J_red mob)`` (bevel_friction.direction).  Stuck, q moves along n alone:
     ``q = q0 + n (g - g0)`` with ``n.M n g'' = n.f - N``, so ``g_eq = n.f / k`` and the
     kappas are n's.  Not pressed, both are free parabolas (Eq. 22-24).
     """
@@ -349,13 +268,13 @@ def channels(s, p, u):
                 ha.Relative(s.xi, s.dw, 0.5 * a_rel, 0.0, 0.0, 0.0, 0.0))
     cx, cxi = _n(p, s.side)
     ed0 = depth_rate(s, p, s.side)
-    if mode(s, p) == 0:
+    if fr.mode(s, p) == 0:
         nf = cx * F + cxi * p.J_red * a_rel / (p.r * p.r)        # n . f [N]
         e0 = depth(s, p, s.side, s.xi_c0) - nf / p.k
         kx, kxi = cx, cxi / (p.r * p.r)
         return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.0, kx, e0, ed0, 0.0),
                 ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.0, kxi, 0.0, 0.0, 0.0))
-    vx, vy, mob = direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
+    vx, vy, mob = fr.direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
     b = cx * F / p.m + cxi * a_rel            # n.M^-1 f [m/s^2]: r xi'' = r a_rel free
     e0 = depth(s, p, s.side, s.xi_c0) - b / (mob * p.k)
     kx = vx / (p.m * mob)
@@ -363,30 +282,6 @@ def channels(s, p, u):
     return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.5 * (F / p.m - kx * b), kx, e0, ed0, 0.0),
             ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.5 * (a_rel - kxi * b), kxi, 0.0,
                         0.0, 0.0))
-
-
-def _tangential(s, p, u):
-    """
-    ``(a0, cn, ct)`` [m/s^2, 1/kg, 1/kg]: ``t.M^-1 f``, ``t.M^-1 n``, ``t.M^-1 t`` of side s.side.
-
-    Sliding in ``sx`` the slip accelerates at ``t . q'' = a0 - N (cn + mu_flank sx ct)``.
-    """
-    tx, txi = _t(p, s.side)
-    return tx * u.F / p.m + txi * u.a_rel, s.side * coupling(p), _tmt(p)
-
-
-def rest_slip(s, p, u):
-    """
-    Return how the pressed bevel at zero slip rate slips: +1, -1, or 0 (stuck, Coulomb).
-
-    It slides where the slide's own tangential acceleration points its way; with
-    ``|a0 - N cn| <= mu_flank N ct`` neither does, and the friction holds it.
-    """
-    N = max(normal_force(s, p), 0.0)
-    a0, cn, ct = _tangential(s, p, u)
-    if a0 - N * (cn + p.mu_flank * ct) > 0.0:
-        return 1
-    return -1 if a0 - N * (cn - p.mu_flank * ct) < 0.0 else 0
 
 
 def _friction_lines(s, p, u, cx, cxi, lv):
@@ -398,9 +293,9 @@ def _friction_lines(s, p, u, cx, cxi, lv):
     """
     W = ha.Witness
     if s.sx:
-        tx, txi = _t(p, s.side)
+        tx, txi = fr.tangent(p, s.side)
         return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, BEV_STICK))]
-    a0, cn, ct = _tangential(s, p, u)
+    a0, cn, ct = fr.tangential(s, p, u)
     k, d = p.k, p.d
     up, down = cn + p.mu_flank * ct, cn - p.mu_flank * ct    # a0 - up N >= 0, down N - a0 >= 0
     return [Line(cx, cxi, W(-up * k, -up * d, -(up * k * lv + a0), BEV_SLIP_UP)),
@@ -411,33 +306,24 @@ def slide_or_stick(s, p, u):
     """
     Return the pressed l5 state s with its slip direction ``sx`` set (frictionless: as is).
 
-    ``sign(t . q')``, at zero slip rate :func:`rest_slip`; stuck (0), its velocity loses the
-    tangential part in the metric of M (:func:`_stick`).
+    ``sign(t . q')``, at zero slip rate bevel_friction.rest_slip; stuck (0), its velocity
+    loses the tangential part in the metric of M (bevel_friction.stick).
     """
     if p.mu_flank == 0.0 or not s.ax_on:
         return s
-    tx, txi = _t(p, s.side)
+    tx, txi = fr.tangent(p, s.side)
     rate = tx * s.v + txi * s.dw
-    sx = (1 if rate > 0.0 else -1) if rate != 0.0 else rest_slip(s, p, u)
-    return s._replace(sx=sx) if sx else _stick(s, p)
-
-
-def _stick(s, p):
-    """
-    Return s stuck on its bevel: ``sx = 0``, ``t . q' = 0`` by the impulse along t.
-
-    ``M dq' = lam t`` with ``lam = -t.q' / t.M^-1 t`` (a plastic impact in the metric of M:
-    it takes ``(t.q')^2 / (2 t.M^-1 t)`` of energy, never gives any).
-    """
-    tx, txi = _t(p, s.side)
-    lam = -(tx * s.v + txi * s.dw) / _tmt(p)
-    return s._replace(v=s.v + lam * tx / p.m, dw=s.dw + lam * txi / p.J_red, sx=0)
+    if rate == 0.0:
+        sx = fr.rest_slip(s, p, u, normal_force(s, p))
+    else:
+        sx = 1 if rate > 0.0 else -1
+    return s._replace(sx=sx) if sx else fr.stick(s, p)
 
 
 def settle(s, p, u):
     """Return the l5 state as a new step's inputs find it: a stuck bevel may slip by them."""
     if p.mu_flank > 0.0 and s.ax_on and s.sx == 0:
-        return s._replace(sx=rest_slip(s, p, u))
+        return s._replace(sx=fr.rest_slip(s, p, u, normal_force(s, p)))
     return s
 
 
@@ -468,8 +354,8 @@ def jump(s, tag, p, u):
     if tag == BEV_PRESS:
         return slide_or_stick(s._replace(ax_on=True), p, u), 0
     if tag == BEV_STICK:              # the slip reversed: stuck, or sliding back
-        back = rest_slip(s, p, u)
-        return (s._replace(sx=back) if back == -s.sx else _stick(s, p)), 0
+        back = fr.rest_slip(s, p, u, normal_force(s, p))
+        return (s._replace(sx=back) if back == -s.sx else fr.stick(s, p)), 0
     if tag in (BEV_SLIP_UP, BEV_SLIP_DOWN):
         return s._replace(sx=1 if tag == BEV_SLIP_UP else -1), 0
     if tag == BEV_EXIT:
@@ -572,29 +458,10 @@ def excess(s, p):
     return out
 
 
-def load(s, p, u):
-    """
-    Return ``(fx0, fx1, tq0, tq1)``: the pressed bevel's load, affine in N.
-
-    The axial force ``fx0 + fx1 N`` [N] pushing the sleeve back, the torque ``tq0 + tq1 N``
-    [N m] on the relative.
-
-    Sliding, ``N (n + mu_flank sx t)``; stuck, ``N n + T t`` with the tangential reaction
-    ``T = (a0 - N cn) / ct`` that keeps ``t . q'' = 0`` (:func:`_tangential`).
-    """
-    if mode(s, p) == 0:
-        a0, cn, ct = _tangential(s, p, u)
-        c, sn = math.cos(p.chamfer), s.side * math.sin(p.chamfer)
-        return (sn * a0 / ct, c - sn * cn / ct, -c * p.r * a0 / ct,
-                (sn + c * cn / ct) * p.r)
-    vx, vy, _ = direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
-    return 0.0, vx, 0.0, vy * p.r
-
-
 def contact_outputs(s, p, u):
-    """``(F_c, T_c, T_s)`` of l5: the contact's axial force [N] and its torque [N m] (load)."""
+    """``(F_c, T_c, T_s)`` of l5: the axial force [N] and torque [N m] (bevel_friction.load)."""
     if not s.ax_on:
         return 0.0, 0.0, 0.0
     N = normal_force(s, p)
-    fx0, fx1, tq0, tq1 = load(s, p, u)
+    fx0, fx1, tq0, tq1 = fr.load(s, p, u)
     return fx0 + N * fx1, tq0 + N * tq1, tq0 + N * tq1

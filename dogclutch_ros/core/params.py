@@ -9,7 +9,7 @@ import difflib
 from functools import cached_property
 import math
 
-from . import bevel, teeth
+from . import bevel, bevel_friction, teeth
 from .param_file import node_values, out_of_double, ParameterError
 
 DEG = math.pi / 180.0
@@ -338,7 +338,7 @@ def _chamfer_checks(p):
     if not p.unilateral:
         raise ParameterError(f"parameter 'chamfer_depth' = {c:g} m needs 'contact' = "
                              'unilateral: the printed law has flat teeth')
-    if bevel.wedged(p):
+    if bevel_friction.wedged(p):
         raise ParameterError(f"parameters 'chamfer_deg' = {a_deg:g} deg and 'mu_flank' = "
                              f"{p.mu_flank:g} wedge the bevel with 'm' = {p.m:g} kg against "
                              f'J_red / r^2 = {p.J_red / p.r ** 2:g} kg: friction would drive a '
@@ -378,7 +378,7 @@ def _chamfer_checks(p):
                              'where the other corner is nearer: must be h_t < '
                              f'{p.h_t * w_t / (2.0 * w_h):.4g} m with these teeth '
                              '(docs/model.md, decision 11)')
-    w = max(o[0] for o in bevel.oscillators(p).values())
+    w = max(o[0] for o in bevel_friction.oscillators(p).values())
     if w > OMEGA_MAX:
         raise ParameterError(f"parameters 'k' = {p.k:g} N/m, 'chamfer_deg' = {a_deg:g} deg, "
                              f"'m', 'J_s', 'J_g' and 'r' give the bevel contact a natural "

@@ -9,7 +9,7 @@ import math
 from typing import NamedTuple
 
 from . import automaton as ha
-from . import bevel
+from . import bevel, bevel_friction
 from .automaton import L2, L3, L4, SLOT_CHANNEL
 from .channel import Budget, Channel, combine, Fast, ZenoError
 
@@ -100,8 +100,9 @@ class Simulator:
     def __init__(self, params, state=None):
         self.p = params
         self._osc = ha.oscillators(params)
-        # chamfered tips: the pressed bevel's oscillator, and its line witnesses (bevel.py)
-        self._osc_b = bevel.oscillators(params) if bevel.chamfered(params) else None
+        # chamfered tips: the pressed bevel's oscillators (bevel_friction.py), by how it moves,
+        # and its line witnesses (bevel.py)
+        self._osc_b = bevel_friction.oscillators(params) if bevel.chamfered(params) else None
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         if self._osc_b is not None:
@@ -226,7 +227,7 @@ class Simulator:
         And whether the axial one rides on the flank's transient (flank friction).
         """
         ax, rel = ha.channels(s, self.p, u)
-        osc = self._osc_b[bevel.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]
+        osc = self._osc_b[bevel_friction.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]
         fast = Fast(ax.e0, ax.ed0, *osc) if ax.kappa else None
         flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget
@@ -257,7 +258,7 @@ class Simulator:
             cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0)
             nq = combine(cx, ax, cxi, rel)
             Ns = [nq.max_of(*law, T)]
-            fx0, fx1, tq0, tq1 = bevel.load(s, p, self.u)
+            fx0, fx1, tq0, tq1 = bevel_friction.load(s, p, self.u)
             if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
                 Ns.append(-nq.max_of(*(-c for c in law), T))
             f = max(fx0 + fx1 * N for N in Ns)
