@@ -37,9 +37,12 @@ MUTANTS = (
     ('a face over the bevels', B,
      "return 'face' if p.Phi_b + dl < xw < p.phi - dl else None",
      "return 'face' if p.Phi_b < xw < p.phi else None"),
-    ('switch not to the nearest', B,
-     'if D[f] < D[best] - X_CORNER or (D[f] <= D[best] + X_CORNER and rate[f] < rate[best]):',
-     'if False:'),
+    # 'switch always to the line's own feature' (bevel._nearest's test 'if False:') is not
+    # here: it survives every test, and must.  A switching line is where two features are
+    # equally near, so its own feature is the nearest but at a tie (the apex's, the mutant
+    # 'a tie at the apex decided by rounding' below); a third one nearer would mean the
+    # sleeve was held wrong before the switch, which the lines armed around each region
+    # (and simulator.pressed_through, where l3 arms none) keep from happening.
     ('x0 itself in the band', B,
      'if x > p.x0:',
      'if True:'),

@@ -386,10 +386,12 @@ def _nearest(s, p, side, edge, to, src):
     Return the feature of the corner (side, edge) to switch to: ``to``, or one nearer still.
 
     Nearest in energy (module doc) among those the sleeve is inside of, the one it leaves
-    (``src``) aside: a soft flank pressed deep can have the face nearer than the bevel.  At
-    the apex of the bevel's region all three are equally near: within ``X_CORNER`` the one
-    whose depth grows slowest is the one the sleeve moves into (as :func:`at_x0` decides a
-    corner); nearest by rounding, the switches would hand it back and forth at one instant.
+    (``src``) aside.  A switching line is where ``to`` and ``src`` are equally near, so
+    ``to`` is the nearest but at a tie with the third: at the apex of the bevel's region all
+    three are equally near, and within ``X_CORNER`` the one whose depth grows slowest is the
+    one the sleeve moves into (as :func:`at_x0` decides a corner); nearest by rounding, the
+    switches would hand it back and forth at one instant.  A third feature nearer still
+    would mean the contact was held wrong before the switch; taking it then is the guard.
     """
     rho = _rho(p)
     D = {'face': s.x - p.x0, 'bevel': depth(s, p, side, edge),
