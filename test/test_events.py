@@ -156,3 +156,44 @@ def test_returns_at_takes_only_dips_within_the_rounding_on_floats_and_rows():
             return t * (up[i] + t * (0.5 * curv[i] + t * j[i] / 6.0))
         assert channel.returns_at.scalar(gi, up[i], curv[i], (0.0, 0.0, 0.0), 1.0, fast,
                                          None) == rows[i]
+
+
+def test_refine_closes_a_slow_crossing_along_which_the_witness_rounds_to_zero():
+    """
+    A sleeve creeping through a witness's level: g is exactly 0 along a stretch of samples.
+
+    Found by review: Newton's step from a sample exactly 0 is 0, so each step only pushed
+    T_TOL/64 along the stretch and the bracket stayed open (200 samples, up to 1e-3 s wide;
+    5 of 2,714 brackets of flat draws, 6 of 1,131 chamfered).  The bracket closes to T_TOL
+    where g becomes >= 0, from any bracket around it, on floats as on rows.
+    """
+    rng = np.random.default_rng(31)
+    n = 300
+    c = rng.uniform(1e-3, 2e-2, n)                     # m, the level
+    v = 10.0 ** rng.uniform(-9.0, -5.0, n)             # m/s, creeping
+    gap = 10.0 ** rng.uniform(-12.0, -8.0, n)          # m below the level at t = 0
+    his = []
+    for span in (1.0, 1.7):
+        hi0 = span * 2.0 * gap / v
+        ch = channel.Channel(c - gap, v, 0.0 * v)
+        gd = ch._gd(1.0, 0.0, c)
+        steps = [0]
+
+        def counted(t):
+            steps[0] += 1
+            return gd(t)
+        lo0 = np.zeros(n)
+        br = channel.refine(counted, channel.Bracket.start(lo0, gd(lo0)[0], hi0, gd(hi0)[0]),
+                            channel._REFINE_MOST, EV_ARRAY)
+        assert steps[0] < 100, steps[0]
+        assert np.all(gd(br.lo)[0] < 0.0) and np.all(gd(br.hi)[0] >= 0.0)
+        assert np.all(br.hi - br.lo <= channel.T_TOL), np.max(br.hi - br.lo)
+        for i in range(0, n, 10):
+            one = channel.Channel(float(c[i] - gap[i]), float(v[i]), 0.0)
+            gdi = one._gd(1.0, 0.0, float(c[i]))
+            got = channel.refine.scalar(
+                gdi, channel.Bracket.start(0.0, gdi(0.0)[0], float(hi0[i]), gdi(hi0[i])[0]),
+                channel._REFINE_MOST, None)
+            assert (got.lo, got.hi) == (br.lo[i], br.hi[i])
+        his.append(br.hi)
+    assert np.all(abs(his[0] - his[1]) <= channel.T_TOL)    # where it lands: not the bracket

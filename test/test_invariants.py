@@ -8,6 +8,7 @@ does `dogclutch simulate --dt-out` (report.simulate).
 """
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import bevel
 from dogclutch_ros.core import Simulator
 from dogclutch_ros.core.simulator import StageChange, ZenoError
 from engagements import draws, TICK
@@ -59,7 +60,8 @@ def run_ticked(d):
     Step a draw in 1 ms ticks, checking every state; return (problems, transitions).
 
     A step refusing a contact pressed past what the model builds (simulator.pressed_through,
-    a spring too soft for its load) ends the run there: the state is as before it.
+    a spring too soft for its load) ends a chamfered run there: the state is as before it.
+    Flat teeth's draws are never refused (a refusal there fails the test).
     """
     p, u = d.p, d.u
     sim = Simulator(p)
@@ -70,7 +72,7 @@ def run_ticked(d):
         try:
             step = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
         except ZenoError as e:
-            if 'too soft' not in str(e):
+            if 'too soft' not in str(e) or not bevel.chamfered(p):
                 raise
             break
         for tr in step:

@@ -579,7 +579,8 @@ class Bracket(NamedTuple):
     A crossing being refined: ``g(lo) = glo < 0 <= ghi = g(hi)`` (times [s]).
 
     ``t`` is the next sample Newton's step chose (nan: none), ``dx`` [s] that step's length
-    (inf: no sample taken yet).  ``start`` makes one from a bracket.
+    (inf: no sample taken yet), ``z`` [s] its push where it was chosen from a sample exactly
+    0 (else 0).  ``start`` makes one from a bracket.
     """
 
     lo: object
@@ -588,11 +589,12 @@ class Bracket(NamedTuple):
     ghi: object
     t: object
     dx: object
+    z: object
 
     @classmethod
     def start(cls, lo, glo, hi, ghi):
         """Return the Bracket of ``g(lo) = glo < 0 <= ghi = g(hi)``, before any sample."""
-        return cls(lo, glo, hi, ghi, lo * math.nan, lo * 0.0 + math.inf)
+        return cls(lo, glo, hi, ghi, lo * math.nan, lo * 0.0 + math.inf, lo * 0.0)
 
 
 @rule
@@ -606,17 +608,23 @@ def refine(gd, br, most, xp):
     lands on the far side of the crossing and the bracket closes from both ends once the
     estimate is that good.  Where that point is not inside the bracket, or its step is more
     than half the one before (Newton not converging: a slope of the wrong sign, a graze),
-    the step bisects instead (the first step takes the regula falsi point).  The sample
+    the step bisects instead (the first step takes the regula falsi point).  From a sample
+    exactly 0 Newton's step is 0 and only the push moves; where the pushed sample is exactly
+    0 again (g rounds to 0 along a slow crossing) the next push is twice as long, so the
+    samples leave that stretch in a few steps instead of creeping along it, and bisection
+    finds where it begins.  The sample
     replaces the end of its sign, so the bracket is kept.  A bracket narrower than T_TOL
     keeps its hi.  Returns the Bracket.
     """
-    lo, glo, hi, ghi, t, dx = br
+    lo, glo, hi, ghi, t, dx, z = br
     for _ in range(most):
         wide = hi - lo > T_TOL
         if not xp.any(wide):
             break
         newton = (lo < t) & (t < hi)             # False on nan
+        aimed = newton                           # a sample at a root estimate, not halving
         step = xp.where(newton, dx, 0.5 * (hi - lo))
+        z = xp.where(newton, z, 0.0)
         t = xp.where(newton, t, 0.5 * (lo + hi))
         first = dx == math.inf
         if xp.any(first):                        # the first sample: the regula falsi point
@@ -625,6 +633,7 @@ def refine(gd, br, most, xp):
             rf_in = first & (lo < rf) & (rf < hi)
             step = xp.where(rf_in, hi - lo, step)
             t = xp.where(rf_in, rf, t)
+            aimed = aimed | rf_in
         t = xp.where(wide, t, hi)                # a closed bracket samples its hi: it stays
         gt, dgt = gd(t)
         up = gt >= 0.0                           # t becomes hi, else lo
@@ -634,12 +643,20 @@ def refine(gd, br, most, xp):
         hi = xp.where(up, t, hi)
         s = xp.where(up, -1.0, 1.0)              # toward the other end
         # Newton's step dn = -gt / dgt where it is short enough (one the wrong way, from an
-        # end of the bracket, leaves it: the next step bisects)
-        fast = (dgt != 0.0) & (abs(gt) <= 0.5 * step * abs(dgt))
+        # end of the bracket, leaves it: the next step bisects); a sample exactly 0 reached
+        # by a push from one doubles the push (review: pushes of T_TOL/64 crept along such a
+        # stretch, 200 samples, and left the bracket open); once such a push has left the
+        # stretch, bisection finds where it begins (Newton from there aims back into it, and
+        # a push from a bisection's sample exactly 0 would start the doubling over)
+        fast = ((dgt != 0.0) & (abs(gt) <= 0.5 * step * abs(dgt))
+                & ((z == 0.0) | (gt >= 0.0)) & (aimed | (gt != 0.0)))
+        zero = gt == 0.0
+        push = xp.where(zero & (z > 0.0), 2.0 * z, _T_PAST)
         dn = xp.where(fast, -gt / xp.where(fast, dgt, 1.0), 0.0)
-        dx = xp.where(fast, abs(dn) + _T_PAST, 0.0)
-        t = xp.where(fast, t + dn + s * _T_PAST, math.nan)
-    return Bracket(lo, glo, hi, ghi, t, dx)
+        dx = xp.where(fast, abs(dn) + push, 0.0)
+        t = xp.where(fast, t + dn + s * push, math.nan)
+        z = xp.where(fast & zero, push, 0.0)
+    return Bracket(lo, glo, hi, ghi, t, dx, z)
 
 
 @rule
