@@ -72,23 +72,26 @@ def pressed_through(s, ax, rel, T, p, peak):
     moving in, where the law is at least its spring's, so a peak below the spring's at that
     depth with the start short of it rules the search out.
     """
-    if s.loc == L2 and s.ax_on:
+    face = s.loc == L2 and s.ax_on
+    if face:
         ch, q0, a, at, deep, stiff = ax, s.x, 1.0, p.x0, p.h_t, p.k
-        why = (f"the face contact is pressed h_t = {p.h_t:g} m deep: 'k' = {p.k:g} N/m is too "
-               'soft for the force (the teeth would pass through each other)')
     elif s.loc == L3 and s.ax_on and s.x >= p.x0 and bevel.chamfered(p):
-        span = bevel.span(p)
-        ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, span / p.r, p.k_t
-        why = (f'the side contact is pressed h_t / rho = {span:g} m deep while the front stop '
-               f"presses: 'k_t' = {p.k_t:g} N m/rad is too soft for the torque (its switches "
-               "to the face and the other corner's features wait for the stop's release)")
+        ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, bevel.span(p) / p.r, p.k_t
     else:
         return
     c = a * at + deep
-    if peak < stiff * deep and a * q0 < c:
+    if peak < stiff * deep and a * q0 < c:       # every pressed segment: no message built
         return
-    if ch.max_of(a, 0.0, c, T) >= 0.0:
-        raise ZenoError(why)
+    if ch.max_of(a, 0.0, c, T) < 0.0:
+        return
+    if face:
+        raise ZenoError(f"the face contact is pressed h_t = {p.h_t:g} m deep: 'k' = {p.k:g} "
+                        'N/m is too soft for the force (the teeth would pass through each '
+                        'other)')
+    raise ZenoError(f'the side contact is pressed h_t / rho = {bevel.span(p):g} m deep while '
+                    f"the front stop presses: 'k_t' = {p.k_t:g} N m/rad is too soft for the "
+                    "torque (its switches to the face and the other corner's features wait "
+                    "for the stop's release)")
 
 
 class Simulator:
