@@ -12,7 +12,8 @@ other parameters per call, so the grid is grouped by the values of the others (`
 are split into chunks; a chunk is one batch (or, with ``engine='scalar'``, a loop over the
 simulator), run on local processes or a Dask cluster.  The shift-quality figures
 (:mod:`dogclutch_ros.quality`) of each engagement come from the exact tick-by-tick run of
-``dogclutch simulate`` (the batch has no ticks); a grid point gives their means.
+``dogclutch simulate`` (the batch has no ticks), which then gives the engagement's whole row:
+the batch runs a grid without figures; a grid point gives their means.
 
 With a controller ``mode`` other than ``constant`` (``--mode speed_sync``, say) each
 engagement is the scalar closed loop of that law (core.control.closed_loop, tick by tick, as
@@ -214,8 +215,9 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
     """
     Engagements ``items`` = [(dw_rpm, F, j), ...], j of K (picklable unit of work).
 
-    Returns :class:`Engagement` rows.  With ``figures`` each engagement is also run tick by
-    tick for its shift-quality figures (the batch runs event to event: it has no ticks).
+    Returns :class:`Engagement` rows.  With ``figures`` each engagement is run tick by tick
+    for its shift-quality figures (the batch runs event to event: it has no ticks), and
+    that one run gives its whole row.
     A ``mode`` other than constant runs each as that law's closed loop (``ctl``: its varied
     values), whatever the engine.
     """
@@ -228,17 +230,17 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
     if mode != 'constant':
         return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
-    if engine == 'scalar' or p.start_engaged or bevel.chamfered(p):
-        # the batch ends a member at l4, where an engaged start begins (its pull-out is
-        # the question), and does not step the bevel contact of chamfered tips (l5): such
-        # a grid runs on the scalar simulator whatever the engine
+    if engine == 'scalar' or figures or p.start_engaged or bevel.chamfered(p):
+        # the figures' run is already the member's whole engagement (a batch run beside it
+        # only cost time); the batch ends a member at l4, where an engaged start begins (its
+        # pull-out is the question), and does not step the bevel contact of chamfered tips
+        # (l5): such a grid runs on the scalar simulator whatever the engine
         return [Engagement(d, f, *engagement(q, figures))
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     r = batch.run(p, xi0, dw * RPM, F)
-    figs = [engagement(q)[4] for q in members()] if figures else [None] * len(r.t)
-    return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None, fg)
-            for d, f, o, nf, ns, t, fg in zip(dw.tolist(), F.tolist(), r.outcome,
-                                              r.face_impacts, r.side_impacts, r.t, figs)]
+    return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
+            for d, f, o, nf, ns, t in zip(dw.tolist(), F.tolist(), r.outcome,
+                                          r.face_impacts, r.side_impacts, r.t)]
 
 
 def p_free_analytic(p, dw, F):
