@@ -77,6 +77,10 @@ def definition(type_name):
 
 _MAGIC = b'\x89MCAP0\r\n'
 _RECORD = struct.Struct('<BQ')                   # opcode, length of what follows
+# bag-repair turns a corrupt chunk with intact framing into this private record (MCAP keeps
+# 0x80-0xff for them; every reader skips records it does not know), so the chunks after
+# it stay in the file and its bytes are kept for whoever can still recover some of them
+SET_ASIDE = 0x80
 _MESSAGE = struct.Struct('<BQHIQQ')              # + channel, sequence, log time, publish time
 _CHUNK_HEAD = struct.Struct('<QQQI')             # start, end, uncompressed size and CRC
 
@@ -292,15 +296,21 @@ class _Scan:
         self.lost = ''                           # what was dropped, for the report
         self.defs = []                           # (offset, bytes) of Schema/Channel records
         self.last_index = b''                    # rebuilt MessageIndex records of the last chunk
+        self.set_aside = []                      # offsets of corrupt chunks with intact framing
+        self.meta_at = None                      # offset of the data section's last Metadata
+        self.data_end = None                     # offset of the DataEnd record
 
 
 def _scan(f, verify):
     """
     Walk the top-level records; keep everything up to the last whole, intact chunk.
 
-    With ``verify`` every chunk is decompressed and its CRC checked (the first bad one and
-    all after it are dropped); otherwise only the last one.  The last chunk's message
-    indexes are always rebuilt from its messages, as a crash can cut them short.
+    With ``verify`` every chunk is decompressed and its CRC checked; otherwise only the
+    last one.  A bad chunk followed by intact records is set aside (:data:`SET_ASIDE`), a
+    bad one at the end dropped with what a crash tore after it.  Damage that would drop
+    intact chunks after it (a record's length itself damaged) is refused: BagError, the
+    file untouched.  The last chunk's message indexes are always rebuilt from its messages,
+    as a crash can cut them short.
     """
     size = os.fstat(f.fileno()).st_size
     f.seek(0)
@@ -313,18 +323,25 @@ def _scan(f, verify):
         op, n = _RECORD.unpack(f.read(9))
         end = pos + 9 + n
         if end > size:
+            _refuse_cut(f, pos, size, 'a record runs past the end of the file')
             s.lost = f'a torn record ({size - pos} bytes) at the end'
             break
         if op == Opcode.DATA_END:
+            s.data_end = pos
             # finished only with its footer: a close cut short (disk full) is redone
             f.seek(size - 8 - 29)
             s.finished = f.read(9) == _RECORD.pack(Opcode.FOOTER, 20) and \
                 f.seek(size - 8) >= 0 and f.read(8) == _MAGIC
             break
-        if op == Opcode.CHUNK:
-            if verify and not _chunk_messages(f, pos):
+        if op == Opcode.CHUNK and verify and not _chunk_messages(f, pos):
+            if not _framed(f, end, size):
+                _refuse_cut(f, pos + 1, size, f'the chunk at byte {pos} is corrupt')
                 s.lost = f'a corrupt chunk at byte {pos} and the {size - pos} bytes after it'
                 break
+            s.set_aside.append(pos)
+            s.chunks.append(None)                # its message indexes are nobody's
+            s.counts.append({})
+        elif op == Opcode.CHUNK:
             f.seek(pos + 9)
             head = f.read(min(n, 104))
             t0, t1, usize, _ = _CHUNK_HEAD.unpack_from(head)
@@ -336,7 +353,7 @@ def _scan(f, verify):
                 compression=head[32:32 + clen].decode(), compressed_size=dlen,
                 uncompressed_size=usize))
             s.counts.append({})
-        elif op == Opcode.MESSAGE_INDEX and s.chunks:
+        elif op == Opcode.MESSAGE_INDEX and s.chunks and s.chunks[-1] is not None:
             cid, rlen = struct.unpack('<HI', f.read(6))
             s.chunks[-1].message_index_offsets[cid] = pos
             s.chunks[-1].message_index_length += 9 + n
@@ -347,10 +364,39 @@ def _scan(f, verify):
                 ReadDataStream(io.BytesIO(body)))
             (s.schemas if op == Opcode.SCHEMA else s.channels)[rec.id] = rec
             s.defs.append((pos, _RECORD.pack(op, n) + body))
+        elif op == Opcode.METADATA:
+            s.meta_at = pos
         pos = s.end = end
+    s.counts = [c for c, ch in zip(s.counts, s.chunks) if ch is not None]
+    s.chunks = [ch for ch in s.chunks if ch is not None]
     if not s.finished:
         _last_chunk(f, s)
     return s
+
+
+def _framed(f, end, size):
+    """Tell whether a record ends at ``end``: the file's end, or a known record whole there."""
+    if end == size:
+        return False                             # a last chunk: what a crash tears
+    if end + _RECORD.size > size:
+        return False
+    f.seek(end)
+    op, n = _RECORD.unpack(f.read(_RECORD.size))
+    return op in (Opcode.CHUNK, Opcode.MESSAGE_INDEX, Opcode.SCHEMA, Opcode.CHANNEL,
+                  Opcode.METADATA, Opcode.DATA_END, SET_ASIDE) and end + 9 + n <= size
+
+
+def _refuse_cut(f, pos, size, what):
+    """Raise BagError if an intact chunk lies in [pos, size): cutting there would lose it."""
+    import mmap
+    from .bag_read import next_intact_chunk
+    with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+        at = next_intact_chunk(m, pos, size)
+    if at is not None:
+        raise BagError(f'{f.name}: {what}, but an intact chunk follows at byte {at}: this is '
+                       'not the torn end a crash leaves, and cutting the file there would '
+                       'lose it; the bag is left as it was (dogclutch replay reads around '
+                       'the damage)')
 
 
 def _chunk_messages(f, pos):
@@ -413,7 +459,17 @@ def _complete(path, verify):
         with open(f_path, 'r+b') as f:
             s = _scan(f, verify)
             info = _metadata(s, os.path.basename(f_path))
-            if not s.finished:
+            for at in s.set_aside:
+                f.seek(at)
+                f.write(bytes([SET_ASIDE]))
+            if s.finished and s.set_aside:
+                # the summary indexes the chunks set aside: written again without them
+                f.seek(s.meta_at if s.meta_at is not None else s.data_end)
+                f.truncate()
+                _write_summary(f, s, info)
+                f.flush()
+                os.fsync(f.fileno())
+            elif not s.finished:
                 # topics registered after the last chunk are written again after its indexes
                 tail = b''.join(raw for at, raw in s.defs if at >= s.end)
                 f.seek(s.end)
@@ -430,8 +486,12 @@ def _complete(path, verify):
         raise BagError(f'cannot complete {f_path}: {e.strerror}') from None
     n = info['message_count']
     span = info['duration']['nanoseconds'] * 1e-9
-    return (f'{bag}: ' + ('was complete; ' if s.finished else '') +
+    aside = len(s.set_aside)
+    return (f'{bag}: ' + ('was complete; ' if s.finished and not aside else '') +
             f'{len(s.chunks)} chunks, {n} messages, {span:.3f} s kept' +
+            (f'; set aside {aside} corrupt chunk{"s" * (aside > 1)} (at byte '
+             f'{", ".join(map(str, s.set_aside))}), with the chunks after kept'
+             if aside else '') +
             (f'; dropped {s.lost}' if s.lost else ''))
 
 
@@ -439,8 +499,9 @@ def repair(path):
     """
     Make a bag cut short by a crash (SIGKILL, power loss) readable by any MCAP reader.
 
-    Checks every chunk; keeps everything up to the last whole, intact chunk; writes the
-    summary, footer and metadata.yaml.  Returns one line saying what was kept and lost.
+    Checks every chunk; keeps everything up to the last whole, intact chunk, setting aside
+    a corrupt one inside (:func:`_scan`); writes the summary, footer and metadata.yaml.
+    Returns one line saying what was kept and lost.
     """
     return _complete(path, verify=True)
 

@@ -19,7 +19,7 @@ from mcap.records import (Attachment, AttachmentIndex, Channel, ChunkIndex, Data
                           SummaryOffset)
 import zstandard
 
-from .bag import _MAGIC, BagError, mcap_file
+from .bag import _MAGIC, BagError, mcap_file, SET_ASIDE
 
 
 @dataclass(frozen=True)
@@ -125,6 +125,23 @@ def _unpack_chunk(m, body, length):
                 raise _Damaged(f'inside the chunk: {e}', span) from None
         pos += _HEAD.size + n
     return span, recs
+
+
+def next_intact_chunk(m, pos, limit):
+    """Return the offset of the first intact chunk record in ``m[pos:limit]``, or None."""
+    while True:
+        pos = m.find(bytes([Op.CHUNK]), pos, limit)
+        if pos < 0:
+            return None
+        if limit - pos >= _HEAD.size + _CHUNK.size + 8:
+            n = _HEAD.unpack_from(m, pos)[1]
+            if pos + _HEAD.size + n <= limit:
+                try:
+                    _unpack_chunk(m, pos + _HEAD.size, n)
+                    return pos
+                except _Damaged:
+                    pass
+        pos += 1
 
 
 class BagReader:
@@ -258,6 +275,9 @@ class _Scan:
                     self.check_index(pos, _parse(op, self.m[body:nxt]))
                 elif op in _RECORDS:
                     _parse(op, self.m[body:nxt])
+                elif op == SET_ASIDE:
+                    self.index = None
+                    raise _Damaged('a corrupt chunk that bag-repair set aside')
                 else:
                     raise _Damaged(f'unknown record opcode 0x{op:02x}')
             except _Damaged as e:
@@ -320,19 +340,9 @@ class _Scan:
     def resync(self, pos):
         """Return the offset of the next intact chunk from ``pos`` on (or of the data end)."""
         m, limit, start = self.m, self.limit, pos
-        while True:
-            pos = m.find(bytes([Op.CHUNK]), pos, limit)
-            if pos < 0:
-                break
-            if limit - pos >= _HEAD.size + _CHUNK.size + 8:
-                n = _HEAD.unpack_from(m, pos)[1]
-                if pos + _HEAD.size + n <= limit:
-                    try:
-                        _unpack_chunk(m, pos + _HEAD.size, n)
-                        return pos
-                    except _Damaged:
-                        pass
-            pos += 1
+        pos = next_intact_chunk(m, pos, limit)
+        if pos is not None:
+            return pos
         if self.end is not None and self.end - 13 >= start and m[self.end - 13] == Op.DATA_END:
             return self.end - 13             # a data end record is 13 B
         return limit
@@ -432,6 +442,8 @@ class _Scan:
 
 
 def _name(op):
+    if op == SET_ASIDE:
+        return 'set-aside chunk'
     try:
         return Op(op).name.lower().replace('_', ' ')
     except ValueError:

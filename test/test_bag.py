@@ -193,16 +193,44 @@ def test_repair_redoes_a_close_cut_short(tmp_path, cut):
     assert _read_everywhere(bag) == [float(i) for i in range(200)]
 
 
-def test_repair_drops_a_corrupt_chunk_and_what_follows(tmp_path):
+@pytest.mark.parametrize('closed', [False, True])
+def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_path, closed):
+    """A bit flipped inside a chunk loses that chunk only, on a crashed or a closed bag."""
     from dogclutch_ros.bag import repair
-    bag, ends, _ = _crashed(tmp_path)
+    from dogclutch_ros.bag_read import BagReader
+    bag, ends, w = _crashed(tmp_path)
+    if closed:
+        w.close()
     f = bag / 'b_0.mcap'
     data = bytearray(f.read_bytes())
     data[ends[1] + 200] ^= 0x10                              # inside the third chunk
     f.write_bytes(bytes(data))
     line = repair(str(bag))
-    assert '2 chunks' in line and 'corrupt chunk' in line
-    assert _read_everywhere(bag) == [float(i) for i in range(200)]
+    assert '3 chunks, 600 messages' in line and 'set aside 1 corrupt chunk' in line, line
+    assert 'was complete' not in line
+    kept = [float(i) for i in (*range(200), *range(300, 400))]
+    assert _read_everywhere(bag) == kept
+    assert len(f.read_bytes()) >= ends[-1]                   # its bytes are still there
+    r = BagReader(str(bag))
+    got = [m.data for topic, _, _, m in r.messages() if topic == '/x']
+    assert got == kept
+    assert r.integrity == 'corrupt' and 'bag-repair set aside' in r.describe()
+    assert [(x.t_start_ns, x.t_end_ns) for x in r.lost] == [(199_000_000, 300_000_000)]
+    assert '3 chunks, 600 messages' in repair(str(bag))      # again: the same, nothing lost
+
+
+def test_repair_refuses_to_cut_a_bag_whose_damage_intact_chunks_follow(tmp_path):
+    """A record's length damaged mid-file: cutting there would lose what follows; untouched."""
+    from dogclutch_ros.bag import BagError, repair
+    bag, ends, w = _crashed(tmp_path)
+    w.close()
+    f = bag / 'b_0.mcap'
+    data = bytearray(f.read_bytes())
+    data[ends[1] + 1 + 5] ^= 0x40                            # the third chunk's length
+    f.write_bytes(bytes(data))
+    with pytest.raises(BagError, match='an intact chunk follows at byte'):
+        repair(str(bag))
+    assert f.read_bytes() == bytes(data)
 
 
 def test_closed_bag_reads_everywhere(tmp_path):
