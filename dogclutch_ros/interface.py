@@ -99,6 +99,11 @@ JOINT_COMMANDS = Topic('joint_commands', 'sensor_msgs/msg/JointState')
 # sim_node publishes (and records) it from the phases the joint_commands headers carry
 # (phase_names), at the tick each answers: one source, in the stream the plant steps on.
 SHIFT_PHASE = Topic('shift_phase', 'std_msgs/msg/Header', EVENTS)
+# The inputs the plant held over the tick that begins at the stamp, as it applied them (after
+# refusals, command_timeout and the idle inputs): names JOINTS, effort [F_act N, T_s N m,
+# T_g N m]; one message where they change.  A recording's force history (simulate
+# --force-from) is read from it: the commands themselves say what was asked, not what held.
+APPLIED_INPUTS = Topic('applied_inputs', 'sensor_msgs/msg/JointState', LATEST)
 PHASE_SEP = ','
 
 
@@ -121,7 +126,7 @@ STATE = (JOINT_STATES, XI_WRAPPED, DW, CONTACT_FORCE, CONTACT_TORQUE, CONTACT_FO
          CONTACT_TORQUE_PEAK)                       # published every tick
 CHANGES = (LOCATION, GUARD, STAGE)                  # published when they change
 COMMANDS = (ACTUATOR_FORCE, JOINT_COMMANDS)         # sim_node's inputs
-REPORTS = (SHIFT_PHASE,)                # sim_node's, from the phases joint_commands carry
+REPORTS = (SHIFT_PHASE, APPLIED_INPUTS)  # sim_node's, of the commands it took
 TOPICS = {t.name: t for t in STATE + CHANGES + COMMANDS + REPORTS + (CLOCK, DIAGNOSTICS)}
 LAST = CHANGES + REPORTS + STATE + (CLOCK,)     # whose last message a peer waits for at exit
 

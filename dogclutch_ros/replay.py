@@ -40,8 +40,10 @@ def load(path, params=None):
     events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     pending = None
-    # shaft torques commanded over joint_commands: (t, T_s, T_g), each held from its tick
+    # shaft torques the plant held: (t, T_s, T_g), each from its tick on; from applied_inputs
+    # (a recording from before that topic: from the joint_commands, refusals aside)
     torques = [(-1.0, *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))]
+    applied = False
     marks = []           # (t [s], name) of the shift law's phases, by their stamps
 
     def held(t_end):
@@ -106,12 +108,18 @@ def load(path, params=None):
                 events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
         elif key == ifc.STAGE:
             events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
+        elif key == ifc.APPLIED_INPUTS:
+            if not applied:
+                del torques[1:]
+                applied = True
+            torques.append((ifc.seconds(msg.header.stamp), msg.effort[I_SLEEVE],
+                            msg.effort[I_GEAR]))
         elif key == ifc.JOINT_COMMANDS:
             named = dict(zip(msg.name, msg.effort))
             T_s, T_g = torques[-1][1:]
             T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
-            if math.isfinite(T_s) and math.isfinite(T_g):     # sim_node refuses the others
-                torques.append((t, T_s, T_g))
+            if not applied and math.isfinite(T_s) and math.isfinite(T_g):
+                torques.append((t, T_s, T_g))             # sim_node refuses the others
         elif key == ifc.SHIFT_PHASE:
             marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:
@@ -193,20 +201,40 @@ def warn(bag):
 
 
 def force_history(path):
-    """Return the force applied in each recorded tick: ``[(t_start, t_stop, F)]`` [s, s, N]."""
-    out, t_prev = [], 0.0
+    """
+    Return the inputs applied in each recorded tick: ``[(t_start, t_stop, F, T_s, T_g)]``.
+
+    [s, s, N, N m, N m]: F as joint_states gives it, the torques from applied_inputs (None
+    in a recording from before that topic: the parameters' then, unless it has torque
+    commands, which it cannot replay).
+    """
+    out, t_prev, applied, asked = [], 0.0, [], False
     bag = BagReader(path)
     for topic, _, t_ns, msg in bag.messages():
-        t = t_ns * 1e-9
+        t, which = t_ns * 1e-9, ifc.recorded(topic)
         # a lockstep recording starts with the state at t = 0, the end of no tick
-        if ifc.recorded(topic) == ifc.JOINT_STATES and msg.effort and t > t_prev:
-            out.append((t_prev, t, msg.effort[I_AXIAL]))
+        if which == ifc.JOINT_STATES and msg.effort and t > t_prev:
+            out.append([t_prev, t, msg.effort[ifc.I_AXIAL], None, None])
             t_prev = t
+        elif which == ifc.APPLIED_INPUTS:
+            applied.append((ifc.seconds(msg.header.stamp), msg.effort))
+        elif which == ifc.JOINT_COMMANDS:
+            asked = asked or any(n != ifc.AXIAL and e for n, e in zip(msg.name, msg.effort))
     if bag.damage:
         raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
     if not out:
         raise BagError(f'{path} has no /joint_states messages with an applied force')
-    return out
+    if not applied and asked:
+        raise BagError(f'--force-from: {path} has torque commands but no applied_inputs '
+                       '(recorded before sim_node published them): its torques cannot be '
+                       'replayed')
+    i = -1
+    for tick in out:                    # the inputs applied from the tick's start on
+        while i + 1 < len(applied) and applied[i + 1][0] <= tick[0] + 1e-9:
+            i += 1
+        if i >= 0:
+            tick[3], tick[4] = applied[i][1][ifc.I_SLEEVE], applied[i][1][ifc.I_GEAR]
+    return [tuple(tick) for tick in out]
 
 
 def publish(path, rate, delay=2.0):

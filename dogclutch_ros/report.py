@@ -29,8 +29,9 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     """
     Run the engagement; return (simulator, transitions, rows or None).
 
-    The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F)`` held in turn
-    (a recorded history, one entry per tick).  The run goes tick by tick (sim_node's
+    The force is p.F_act, or ``forces``: a list of ``(t_start, t_stop, F, T_s, T_g)`` held
+    in turn (a recorded history, one entry per tick, replay.force_history; a torque None is
+    the parameters').  The run goes tick by tick (sim_node's
     :data:`~dogclutch_ros.quality.TICK`, or the recorded ticks) and stops at the outcome;
     with ``dt_out`` a row is kept every ``dt_out`` seconds and at every transition.  A
     blocked run ends with the tick in which the face came to rest (automaton.at_rest).  The
@@ -42,15 +43,16 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
     sim = quality.SegmentSimulator(p)
     figures = quality.ShiftQuality(p, quality.sample_of(sim.state, p))
     if forces is not None:
-        steps = [(min(t1, t_end), F, True, False) for t0, t1, F in forces if t0 < t_end]
+        steps = [(min(t1, t_end), F, True, False, p.T_s if Ts is None else Ts,
+                  p.T_g if Tg is None else Tg) for t0, t1, F, Ts, Tg in forces if t0 < t_end]
     else:
-        steps = [(t, p.F_act, tick, row) for t, tick, row in _grid(t_end, dt_out)]
+        steps = [(t, p.F_act, tick, row, p.T_s, p.T_g) for t, tick, row in _grid(t_end, dt_out)]
     guard = 0
     rows = None if dt_out is None else [row(sim.state, p, p.F_act, guard)]
     trans = []
     tr_engaged = False
-    for t_stop, F, tick, keep in steps:
-        for tr in quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick):
+    for t_stop, F, tick, keep, T_s, T_g in steps:
+        for tr in quality.advance(sim, figures, t_stop - sim.state.t, F, T_s, T_g, tick):
             guard = tr.guard
             tr_engaged = tr_engaged or guard == 10
             trans.append(tr)
@@ -60,7 +62,7 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
         if blocked and sim.state.t < t_stop:
             # the face at rest: the tick's rest adds time on it only, in the summary's
             # location times as in the figures' phases
-            quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick,
+            quality.advance(sim, figures, t_stop - sim.state.t, F, T_s, T_g, tick,
                             stop_when_done=False)
         if keep:
             rows.append(row(sim.state, p, F, guard))
@@ -70,7 +72,7 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
                 # the rest of the tick, on a copy: the figures end with the tick, as a
                 # recording does, and the summary at the outcome
                 rest = quality.SegmentSimulator(p, sim.state)
-                quality.advance(rest, figures, t_stop - rest.state.t, F, p.T_s, p.T_g, tick,
+                quality.advance(rest, figures, t_stop - rest.state.t, F, T_s, T_g, tick,
                                 stop_when_done=False)
             break
     sim.figures = figures.result()

@@ -83,6 +83,7 @@ class SimNode(Node):
                             unrecorded=(ifc.CLOCK,) if self._publishes_clock else ())
         self._law_done = None         # a shift law's phase on its commands: t [s] of 'done'
         self._phase = None            # and the phase its last command answered in
+        self._applied = None          # (F, T_s, T_g) last published on applied_inputs
         for t, cb in ((ifc.ACTUATOR_FORCE, self._on_command),
                       (ifc.JOINT_COMMANDS, self._on_joint_command)):
             t.subscription(self, cb)
@@ -147,6 +148,7 @@ class SimNode(Node):
         self.sim = Simulator(self.p, ha.initial_state(self.p)._replace(t=t))
         self.sim.MAX_SAMPLES = self.cfg['tick_work_budget']
         self._guard, self._cmd, self._law_done, self._phase = 0, None, None, None
+        self._applied = None
         if self._gate is not None:
             self._gate.reset()                # the restarted state goes out first
         if self._fault:                                  # paused by it: run the new one
@@ -310,6 +312,11 @@ class SimNode(Node):
     def _tick(self):
         t0, c0 = time.perf_counter(), time.thread_time()
         u = self._inputs()
+        if (u.F, u.T_s, u.T_g) != self._applied:         # what holds over this tick
+            self._applied = (u.F, u.T_s, u.T_g)
+            msg = JointState(name=list(ifc.JOINTS), effort=list(self._applied))
+            msg.header.stamp = _stamp(self.sim.state.t)
+            self.out.publish(ifc.APPLIED_INPUTS, msg, self.sim.state.t)
         try:
             self.sim.advance(self.dt, u.F, T_s=u.T_s, T_g=u.T_g)
         except ZenoError as e:                           # the state is the one before

@@ -52,6 +52,26 @@ def test_two_nodes_engage_case2_and_replay_equals_live(tmp_path):
     assert summ['peak_face_force_N'] == pytest.approx(off['peak_face_force_N'], rel=1e-9)
 
 
+def test_a_shift_laws_recording_replays_offline_with_its_torques(tmp_path):
+    # speed_sync commands motor torques: --force-from takes what the plant applied
+    # (applied_inputs), not only the force (it gave g1 g8 g1 g8, not engaged, before)
+    bag, summ, _ = demo(tmp_path, 'config/default.yaml', 'speed_sync', '--lockstep',
+                        '--real-time-factor', '0')
+    assert summ['outcome'] == 'engaged'
+    sim = dogclutch('simulate', '--params', 'config/default.yaml', '--force-from', bag,
+                    '--json')
+    assert sim.returncode == 0, sim.stderr
+    off = json.loads(sim.stdout)
+    assert off['outcome'] == 'engaged'
+    assert [t['guard'] for t in off['transitions']] == [t['guard'] for t in summ['transitions']]
+    for a, b in zip(off['transitions'], summ['transitions']):
+        assert abs(a['t'] - b['t']) < 1e-9
+    from dogclutch_ros.bag_read import read_messages
+    torques = {tuple(m.effort)[1] for topic, _, _, m in read_messages(bag)
+               if topic.endswith('/applied_inputs')}
+    assert len(torques) > 2                            # the law's torque, tick by tick
+
+
 def test_synchronized_avoids_the_face_impact_constant_hits(tmp_path):
     # in lockstep: on a busy machine a late command meets the faces (issue 10)
     fast = ('--lockstep', '--real-time-factor', '0')

@@ -20,8 +20,9 @@ TICK = 1e-3
 
 
 def ticks(forces):
-    """Return a force history ``[(t0, t1, F)]`` on whole ms, as a recording gives it."""
-    return [(k * 1_000_000 * 1e-9, (k + 1) * 1_000_000 * 1e-9, F) for k, F in enumerate(forces)]
+    """Return an input history ``[(t0, t1, F, T_s, T_g)]`` on whole ms, as a recording gives it."""
+    return [(k * 1_000_000 * 1e-9, (k + 1) * 1_000_000 * 1e-9, F, None, None)
+            for k, F in enumerate(forces)]
 
 
 def full_shift_forces(p):
