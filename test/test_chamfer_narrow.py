@@ -364,3 +364,27 @@ def test_no_contact_is_held_wrong_after_the_front_stop_pressed_a_side_contact(se
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:3])
     assert zeno == 0, zeno
     assert passed > 40 and refused > 40, (passed, refused)   # the route, both ways
+
+
+def test_a_tie_at_the_apex_goes_to_the_feature_the_sleeve_moves_into_not_the_rounding():
+    # the trajectory above reached the apex exactly only by the rounding of its times (the
+    # refinement's change kept it away and the mutant 'a tie at the apex decided by
+    # rounding' survived): here the three depths are set equal to within rounding, the
+    # face deeper by 1e-15 m, and the sleeve moves into the face slowest
+    p = case_params('case2').replace(
+        z=20, Phi_b=0.09031695561672372, h_t=0.004318276287099524, k=778949.623582238,
+        d=150.49355147996823, m=7.697878777311525, J_g=0.013969451118361356,
+        J_s=0.13969451118361356, k_t=1725.3088413126052, d_t=0.3366977177906182, mu=0.0,
+        chamfer=0.7545388829769327, chamfer_depth=0.001236263301522834)
+    rho, u = math.sqrt(p.k_t / p.k) / p.r, bevel.reach(p)
+    for side, edge in ((1, p.Phi_b), (-1, p.phi)):
+        s = ha.State(t=0.0, x=p.x0 + u, v=0.0, xi=edge + side * u / (rho * p.r), dw=0.0,
+                     th_c=0.0, w_c=0.0, loc=bevel.L5, ax_on=True, xi_c0=edge, side=side)
+        s = s._replace(x=s.x + 1e-15)
+        for v, dw in ((0.01, side * 0.05 / (rho * p.r)), (0.05, side * 0.01 / (rho * p.r))):
+            t = s._replace(v=v, dw=dw)
+            depths = (t.x - p.x0, bevel.depth(t, p, side, edge),
+                      rho * side * p.r * (t.xi - edge))
+            assert max(depths) - min(depths) < 1e-14, depths
+            want = 'face' if v < 0.03 else 'flank'
+            assert bevel._nearest(t, p, side, edge, 'flank', 'bevel') == want, (side, v)
