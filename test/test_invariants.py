@@ -18,6 +18,7 @@ import pytest
 N_TICKED = 10_000      # engagements checked at every event and tick
 N_STEPPED = 1_000      # engagements also stepped three ways
 TOL_X, TOL_A = 1e-9, 1e-9
+PULL_TOL = 1e-3     # N: far above the rounding of terms up to k x ~ 1e8 N, far below a real pull
 
 
 def _work(a, b, p, u):
@@ -48,6 +49,17 @@ def violations(s, p, E0, W, u):
             bad.append(f'through the front stop: x = {s.x:.9g} m')
         if s.x < p.x_s_i - TOL_X and not (pressed or p.x_s_i - s.x <= comp):
             bad.append(f'through the back stop: x = {s.x:.9g} m')
+    if p.unilateral:
+        # a pressing spring-damper never pulls (the reference check found an undamped stop
+        # pressing from the other stop's kept surface, a pull of 234 N held to the end)
+        if s.ax_on and s.loc in (ha.L1, ha.L2, ha.L3):
+            a, b, c = ha.spring_law(p, ha.stop_level(s, p), ha.stop_sign(s, p))
+            if a * s.x + b * s.v - c < -PULL_TOL:
+                bad.append(f'the axial contact pulls: {a * s.x + b * s.v - c:.3g} N')
+        if s.rel_on and s.loc == ha.L3:
+            a, b, c = ha.flank_law(p, s.xi_c0, s.side)
+            if a * s.xi + b * s.dw - c < -PULL_TOL * p.r:
+                bad.append(f'the flank pulls: {a * s.xi + b * s.dw - c:.3g} N m')
     E = ha.energy(s, p)
     lock = 0.5 * u.F ** 2 / p.k if s.loc == ha.L4 else 0.0   # the lock sets x = x0 + h_t
     if E - E0 - W > 1e-9 * (E0 + abs(W)) + 1e-12 + lock:
@@ -190,3 +202,29 @@ def test_simulate_dt_out_is_node_stepping(seed):
         _, trans, _ = report.simulate(p, dt_out=TICK)
         n = len(trans)
         assert _same(trans, ticked[:n]), d
+
+
+def test_undamped_round_trips_between_the_stops_are_stepped_alike_and_never_pull():
+    # the knife-edge an independent reference found (d = 0): a sleeve leaving the back stop
+    # at rest, undamped, comes back to it at rest after the front stop; it was held there
+    # by a pull (the other stop's kept surface), one shot and ticks disagreeing
+    rng = np.random.default_rng(77)
+    bad, back = [], 0
+    for d in draws(78, 300):
+        p = d.p.replace(d=0.0, d_t=0.0 if rng.random() < 0.5 else d.p.d_t, v_s0=0.0,
+                        mu=0.0 if rng.random() < 0.5 else d.p.mu)
+        F = float(rng.uniform(20.0, 300.0))
+        q = d._replace(p=p, u=ha.inputs(p, F, d.u.T_s, d.u.T_g), ticks=150)
+        problems, _ = run_ticked(q)
+        sim, front = Simulator(p), False
+        for _ in range(q.ticks):                    # a round trip: the front stop, then back
+            for tr in sim.advance(TICK, F, T_s=q.u.T_s, T_g=q.u.T_g) + [sim]:
+                front = front or tr.state.x >= p.x_f
+            if front and sim.state.x < p.x0:
+                back += 1
+                break
+        diff = three_ways(q, rng)
+        if problems or diff:
+            bad.append(f'{(problems or [diff])[0]}  ({p})')
+    assert not bad, f'{len(bad)} of 300: ' + '\n'.join(bad[:3])
+    assert back > 30                                # the back stop is pressed again

@@ -190,6 +190,39 @@ def test_zero_damping_is_lossless_and_sound(name, d, d_t):
         assert E - E0 - W < 1e-9 * (E0 + abs(W)) + 1e-12
 
 
+def test_an_undamped_stop_keeps_its_surface_to_itself():
+    # an independent reference found it (d = 0): the front stop let go at zero compression,
+    # its kept surface 1.3e-16 m outside by rounding and never cleared; the sleeve came back
+    # to the back stop (undamped: at rest where it started), which pressed from that surface
+    # and held it with a pull growing to 234 N to the end: no event in 0.5 s, 7 face
+    # impacts in the reference
+    p = case_params('default', d=0.0, d_t=0.0, dw0_rpm=20.0)
+    one = Simulator(p)
+    trs = one.run(p.t_end)
+    assert [t.guard for t in trs] == [1, 8] * 7
+    ticked = Simulator(p)
+    got = []
+    for _ in range(500):
+        got += ticked.advance(1e-3, p.F_act)
+        s = ticked.state
+        if s.ax_on and s.loc == ha.L1:               # an end stop pressing: never pulling
+            a, b, c = ha.spring_law(p, ha.stop_level(s, p), ha.stop_sign(s, p))
+            assert a * s.x + b * s.v - c >= -1e-3
+    assert [t.guard for t in got] == [1, 8] * 7
+    for a, b in zip(got, trs):
+        assert abs(a.t - b.t) < 1e-9
+
+
+def test_an_undamped_flank_letting_go_on_the_front_stop_engages():
+    # d_t = 0: the flank's release and g7 are one instant; the sleeve sits on the front
+    # stop at dw = -3.6 rpm, inside omega_tol: g10 there (it took g7 and engaged only at
+    # 0.448 s, or not at all in one shot)
+    p = case_params('default', d_t=0.0, T_g=-0.5, xi0_deg=0.5, dw0_rpm=7.0)
+    trs = Simulator(p).run(p.t_end)
+    assert [(t.guard, t.dst) for t in trs] == [(2, L3), (10, ha.L4)]
+    assert trs[-1].t == pytest.approx(0.1416025797, abs=1e-9)
+
+
 def test_a_decayed_transient_does_not_divide_by_zero():
     # issue 9 (6): a transient that has underflowed must not reach log(gf / 0)
     from dogclutch_ros.core.channel import Channel, Fast

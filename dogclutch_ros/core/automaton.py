@@ -676,11 +676,17 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     # pressing the front stop the sleeve is at its surface: x0 + h_t, or d_y < 0 outside it
     # by rounding where an undamped stop let go at zero compression
     at_f = engaged | ((s.d_y < 0.0) & (abs(dw) <= p.omega_tol))
-    eng = ((g7 & (not uni) & engaged) | (rel_release & engaged)
+    # g7 with the flank still pressing (unilateral) is its release too: an undamped flank
+    # (d_t = 0) lets go at zero compression, where the sleeve leaves the flank
+    eng = ((g7 & ((not uni) | s.rel_on) & engaged) | (rel_release & engaged)
            | (xf & ((loc == L1) | xp.not_(s.rel_on)) & at_f))
     g7 = g7 & xp.not_(eng)
     lead = dw >= 0.0
     ax_release = tag == AX_RELEASE
+    # a stop's kept surface is its own: crossing x0 or x0 + x_fed the sleeve has left it (an
+    # undamped stop lets go at zero compression, d_y < 0 by rounding, and no exit is armed
+    # outside its zone; the other stop would press from it, pulling)
+    cross = ((tag == BOUNDARY) | (tag == X0_UP)) & xp.not_(s.ax_on)
     ax_off = eng | leave_face | leave_flank | g45 | ax_release | (tag == AX_EXIT)
     ax_on = w(ax_off, False,
               w(face, face_force(x, s.v, p) >= 0.0,
@@ -700,7 +706,8 @@ def jump(s, w_hit, p, u, xp=SCALAR):
                 w(rel_off, False, w(side | g45 | (tag == REL_CONTACT), True, s.rel_on)),
                 w(side, a * c, w(g45, s.xi - xw + w(lead, p.Phi_b, p.phi), s.xi_c0)),
                 w(side, w(a > 0.0, 1, -1), w(g45, w(lead, 1, -1), l2_side)),
-                w(ax_release, sg * (x - stop_level(s, p, xp)), w(ax_off | face, 0.0, s.d_y)),
+                w(ax_release, sg * (x - stop_level(s, p, xp)),
+                  w(ax_off | face | cross, 0.0, s.d_y)),
                 w(rel_release, s.side * (s.xi - s.xi_c0), w(rel_off | side, 0.0, s.y_t)),
                 s.sx)
     guard = w(eng, 10, w(face, w(g9, 9, 1), w(side, w(a > 0.0, 2, 3),
