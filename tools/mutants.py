@@ -13,7 +13,8 @@ def run(mutants, tests, names=(), first=False):
 
     Each replaces ``old`` by ``new`` once in ``path``, runs pytest on ``tests`` (up to the
     first failure with ``first``: a mutant can make the stepping chatter), prints the tests
-    that failed or "survived", and restores the file.  Return 1 if one survived.
+    that failed, "survived" or "timed out", and restores the file.  Return 1 if one survived
+    or timed out.
     """
     survived = 0
     for name, path, old, new in mutants:
@@ -28,6 +29,12 @@ def run(mutants, tests, names=(), first=False):
             r = subprocess.run([sys.executable, '-m', 'pytest', '-q', *(['-x'] if first else []),
                                 '-p', 'no:warnings', '--tb=no', '-rf', *tests],
                                capture_output=True, text=True, timeout=900)
+        except subprocess.TimeoutExpired:
+            # undecided, not survived: a mutant can make stepping chatter, or the machine
+            # is loaded; the run goes on with the next one
+            print(f'{name}: timed out after 900 s (undecided)', flush=True)
+            survived += 1
+            continue
         finally:
             with open(path, 'w', encoding='utf-8') as f:
                 f.write(src)
