@@ -12,6 +12,7 @@ switches the law to the hold force.
 """
 import math
 import sys
+import time
 
 from rcl_interfaces.srv import GetParameters
 import rclpy
@@ -32,9 +33,10 @@ from .core import automaton as ha
 from .core.automaton import wrap
 from .core.control import (ForceLaw, MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS,
                            ShiftLaw)
-from .core.params import (check_value, from_values, NODE_SPEC, ParameterError, ROS_NAMES, SPEC as
+from .core.params import (check_value, from_values, NODE_SPEC, ParameterError, SPEC as
                           MODEL_SPEC, Spec)
 from .interface import AXIAL, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
+from .throttle import Throttle
 
 F_MAX = 1e5               # [N], as sim_node's F_act range
 
@@ -101,9 +103,9 @@ class ControllerNode(Node):
         for name, value in inputs.overrides:      # the table's message before rcl's
             if name in SPEC:
                 check_one(name, value)
-            elif name not in ROS_NAMES and not name.startswith('qos_overrides.'):
-                self.get_logger().warning(f'-p {name}: {self.get_fully_qualified_name()} has '
-                                          'no such parameter (ignored)')
+            else:
+                ros_args.unknown_override(name, self.get_fully_qualified_name(), SPEC,
+                                          self.get_logger().warning)
         for s in SPECS:
             self.declare_parameter(s.name, s.default, ros_args.descriptor(
                 s, 'a node name' if s.name == 'sim_node' else None))
@@ -135,6 +137,7 @@ class ControllerNode(Node):
         ifc.JOINT_STATES.subscription(self, on_state)
         if not self.lockstep:
             self.create_timer(1.0 / g['rate_hz'], self._on_timer)    # ROS time (use_sim_time)
+        self._others_log = Throttle(5.0)
         self._location = ifc.LOCATION.subscription(self, self._on_location)
         self._refused = False
         self._start = g['start_sim']
@@ -192,11 +195,10 @@ class ControllerNode(Node):
         others = [n for n in (f'{e.node_namespace.rstrip("/")}/{e.node_name}' for e in ends)
                   if n != self.plant_name]
         known = [n for n in others if '_NODE_NAME_UNKNOWN_' not in n]   # not yet discovered
-        if known:
+        if known and self._others_log.allows(time.monotonic()):
             self.get_logger().warning(
                 f'location is also published by {", ".join(known)}, not only by '
-                f'{self.plant_name}: ignored until only {self.plant_name} publishes it',
-                throttle_duration_sec=5.0)
+                f'{self.plant_name}: ignored until only {self.plant_name} publishes it')
         # the matched count also covers a publisher the graph does not show yet
         return not others and len(ends) == self._location.get_publisher_count() == 1
 

@@ -18,11 +18,27 @@ def new_stats(now):
 
     An overrun is a tick whose wall time exceeded its period; a CPU overrun one whose thread
     CPU time did too (the work itself was too long).  The overruns that are not CPU overruns
-    were the thread preempted (or its CPU taken by the VM's host) in the tick.
+    were the thread preempted (or its CPU taken by the VM's host) in the tick.  Late ticks
+    and skipped periods: see :func:`paced`.
     """
-    return {'ticks': 0, 'overruns': 0, 'cpu_overruns': 0, 'late': 0, 'last_late': None,
+    return {'ticks': 0, 'overruns': 0, 'cpu_overruns': 0, 'late': 0, 'skipped': 0,
+            'last_late': None,
             'worst': 0.0, 'worst_cpu': 0.0, 'rejected': 0, 't_wall': now, 't_sim': 0.0,
             'window_ticks': 0}
+
+
+def paced(st, due, t_sim):
+    """
+    Count in ``st`` what the pacer's Due ``due`` says at simulated time ``t_sim`` [s].
+
+    Late: ticks that started more than a period late and were caught up; skipped: periods
+    the plant fell so far behind by that the pacer started again from now (never caught
+    up: simulated time lags the wall clock by them).
+    """
+    if due.late or due.skipped:
+        st['late'] += due.late
+        st['skipped'] += due.skipped
+        st['last_late'] = t_sim
 
 
 def collect_garbage():
@@ -70,9 +86,13 @@ def status(st, now, *, name, state, paused, command_stale, fault, bag, gate, gc_
                     (f', {gate.misses} lockstep misses' if gate else ''))
     if st['late']:
         msgs.append(f'{st["late"]} ticks started more than a period late (caught up)')
+    if st['skipped']:
+        msgs.append(f'{st["skipped"]} tick periods skipped far behind (not caught up: '
+                    'simulated time lags the wall clock by them)')
     values = {'achieved_rate_hz': f'{rate:.1f}', 'real_time_factor': f'{rtf:.3f}',
               'tick_overruns': str(st['overruns']),
               'tick_cpu_overruns': str(st['cpu_overruns']), 'late_ticks': str(st['late']),
+              'skipped_periods': str(st['skipped']),
               'last_late_tick_sim_s': '' if st['last_late'] is None else
               f'{st["last_late"]:.3f}',
               'worst_tick_ms': f'{st["worst"] * 1e3:.3f}',

@@ -42,13 +42,23 @@ def joint_command(names, efforts, held, t, max_force, max_torque):
     """
     Command of a joint_commands message: the named efforts replace those of ``held``.
 
-    Joints it does not name (or names without an effort) keep their held value; other joint
-    names are ignored (a larger robot's).  Raise CommandError if a value is out of range or
-    the message names none of the plant's joints.
+    Joints it does not name keep their held value.  Raise CommandError if the message pairs
+    names and efforts ambiguously (not one effort per name, a name twice), names a joint the
+    plant does not have, names none, or a value is out of range.
     """
-    got = {n: e for n, e in zip(names, efforts) if n in JOINTS}
-    if not got:
+    if len(efforts) != len(names):
+        raise CommandError(f'joint_commands with {len(names)} names and {len(efforts)} '
+                           'efforts: must be one effort per name')
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise CommandError(f'joint_commands naming {", ".join(twice)} more than once')
+    unknown = [n for n in names if n not in JOINTS]
+    if unknown:
+        raise CommandError(f'joint_commands naming {", ".join(repr(n) for n in unknown)}: '
+                           f'the joints are {", ".join(JOINTS)}')
+    if not names:
         raise CommandError(f'joint_commands with no effort for {", ".join(JOINTS)}')
+    got = dict(zip(names, efforts))
     return Command(_checked(f'{AXIAL} effort', got.get(AXIAL, held.F), 'N', max_force),
                    _checked(f'{SLEEVE} effort', got.get(SLEEVE, held.T_s), 'N m', max_torque),
                    _checked(f'{GEAR} effort', got.get(GEAR, held.T_g), 'N m', max_torque), t)

@@ -2,12 +2,28 @@
 Pacer: when sim_node's ticks are due on the wall clock, without ROS.
 
 ``real_time_factor`` r > 0: tick k is due at wall time ``wall0 + k dt / r``; 0: as fast as
-possible (no budget).  A plant far behind (more than 50 ticks) starts again from now
-instead of racing to catch up.
+possible (no budget).  A plant a few ticks behind runs them at once (catches up); far
+behind (more than 50 ticks) it skips those periods instead of racing through them: the pace
+starts again from now, and simulated time stays behind the wall clock by them.
 """
+from dataclasses import dataclass
 import math
 
 FAR_BEHIND = 50          # ticks
+
+
+@dataclass(frozen=True)
+class Due:
+    """
+    What the pacer asks at a wall time: run ``ticks`` now.
+
+    ``late``: of those, how many started more than a period late (caught up now);
+    ``skipped``: periods the plant fell behind by and will not catch up (re-anchored).
+    """
+
+    ticks: int
+    late: int = 0
+    skipped: int = 0
 
 
 class Pacer:
@@ -46,17 +62,17 @@ class Pacer:
 
     def due(self, now, ticks):
         """
-        Return (ticks due at wall time ``now`` after ``ticks`` done, how many of them late).
+        Return the Due ticks at wall time ``now`` with ``ticks`` done.
 
-        Late ones started more than a period late; far behind, the pacer starts again from
-        now and one tick is due.
+        n ticks due: the n - 1 before the last started more than a period late and are
+        caught up now.  Far behind, the pacer starts again from now: one tick is due, the
+        n - 1 periods before it are skipped (none is late).
         """
         n = self._tick0 + int((now - self._wall0) * self.rtf / self.dt) - ticks
-        late = max(0, n - 1)
-        if n > FAR_BEHIND:
-            self.anchor(now, ticks)
-            n = 1
-        return n, late
+        if n > FAR_BEHIND:                    # the one run now is the tick due now
+            self.anchor(now - self.dt / self.rtf, ticks)
+            return Due(1, skipped=n - 1)
+        return Due(max(0, n), late=max(0, n - 1))
 
 
 class Ticker:

@@ -10,7 +10,8 @@ import time
 from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
-from .interface import GEAR, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
+from .interface import I_AXIAL, I_GEAR, I_SLEEVE
+from .lockstep import Command, CommandError, joint_command
 
 READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,) + ifc.REPORTS   # a summary's parts
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
@@ -107,11 +108,14 @@ def load(path, params=None):
         elif key == ifc.STAGE:
             events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
         elif key == ifc.JOINT_COMMANDS:
-            named = dict(zip(msg.name, msg.effort))
-            T_s, T_g = torques[-1][1:]
-            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
-            if math.isfinite(T_s) and math.isfinite(T_g):     # sim_node refuses the others
-                torques.append((t, T_s, T_g))
+            # a command sim_node refused never applied: checked as it checks them, but
+            # for the limits (not recorded)
+            try:
+                cmd = joint_command(list(msg.name), list(msg.effort),
+                                    Command(0.0, *torques[-1][1:], t), t, math.inf, math.inf)
+            except CommandError:
+                continue
+            torques.append((t, cmd.T_s, cmd.T_g))
         elif key == ifc.SHIFT_PHASE:
             marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:

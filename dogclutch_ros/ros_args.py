@@ -14,7 +14,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.impl.implementation_singleton import rclpy_implementation
 
 from .core.param_file import read_sections, rule_value
-from .core.params import check_value, file_values, ParameterError, ROS_NAMES
+from .core.params import check_value, did_you_mean, file_values, ParameterError, ROS_NAMES
 
 RCLError = rclpy_implementation.RCLError      # what rcl raises on arguments it cannot use
 _TAKES_VALUE = ('-r', '--remap', '-e', '--enclave', '--log-level', '--log-config-file',
@@ -73,8 +73,15 @@ def check(inp, fqn, specs, warn):
     for name, value in inp.overrides:
         if name in specs:
             check_value(name, value, specs)
-        elif not name.startswith('qos_overrides.') and name not in ROS_NAMES:
-            warn(f'-p {name}: {fqn} has no such parameter (ignored)')
+        else:
+            unknown_override(name, fqn, specs, warn)
+
+
+def unknown_override(name, fqn, known, warn):
+    """Warn that ``-p name`` sets no parameter of ``fqn`` (none of ``known``'s): rcl ignores it."""
+    if not name.startswith('qos_overrides.') and name not in ROS_NAMES:
+        warn(f'-p {name}: {fqn} has no such parameter' +
+             did_you_mean(name, [*known, *ROS_NAMES]) + ' (ignored)')
 
 
 def descriptor(s, constraints=None):
@@ -85,7 +92,7 @@ def descriptor(s, constraints=None):
                             read_only=s.read_only,
                             dynamic_typing=number)         # -p m:=6 (an integer) is a double
     if number and s.lo is not None and s.hi is not None:
-        if isinstance(s.default, int):
+        if s.integer:
             d.integer_range = [IntegerRange(from_value=s.lo, to_value=s.hi, step=1)]
         else:
             d.floating_point_range = [FloatingPointRange(from_value=float(s.lo),

@@ -38,6 +38,7 @@ from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .pacer import Pacer, Ticker
 from .recorder import Recorder
 from .report import StreamSummary
+from .throttle import Throttle
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPEC.values())}
@@ -74,6 +75,7 @@ class SimNode(Node):
         self._cmd = None                                 # the last valid Command
         self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
         self._stats = diagnostics.new_stats(time.monotonic())
+        self._reject_log = Throttle(1.0)                 # one line a second
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
@@ -224,8 +226,9 @@ class SimNode(Node):
             self._cmd = make(self._cmd or self._idle(), self.sim.state.t)
         except CommandError as e:
             self._stats['rejected'] += 1
-            self.get_logger().warn(f'rejected {e}; holding the last valid command',
-                                   throttle_duration_sec=1.0)
+            if self._reject_log.allows(time.monotonic()):
+                self.get_logger().warning(f'rejected {e}; holding the last valid command' +
+                                          self._reject_log.since())
 
     # --- stepping --------------------------------------------------------------------------
     def _anchor(self):
@@ -270,11 +273,9 @@ class SimNode(Node):
         if self._gate is not None:
             self._lockstep()
         elif rtf > 0:
-            due, late = self.pacer.due(start, self._stats['ticks'])
-            if late:                                     # started a period late: catch up
-                self._stats['late'] += late
-                self._stats['last_late'] = self.sim.state.t
-            for _ in range(max(0, due)):
+            due = self.pacer.due(start, self._stats['ticks'])
+            diagnostics.paced(self._stats, due, self.sim.state.t)
+            for _ in range(due.ticks):
                 if self.done.done():                     # t_end reached: not one tick more
                     break
                 self._tick()
@@ -300,7 +301,7 @@ class SimNode(Node):
             gate.published(self._js_ns, now)
             return
         rtf = self.cfg['real_time_factor']
-        if rtf > 0 and self.pacer.due(now, self._stats['ticks'])[0] < 1:
+        if rtf > 0 and self.pacer.due(now, self._stats['ticks']).ticks < 1:
             return                        # in real time: never before the wall clock
         if gate.may_advance(now):
             self._tick()

@@ -258,12 +258,59 @@ def test_bad_joint_commands_rejected(ros, procs, efforts):
 
 def test_joint_command_keeps_what_it_does_not_name():
     held = Command(10.0, 1.0, 2.0, 0.0)
-    c = joint_command(['wheel', 'gear'], [5.0, -3.0], held, 0.5, 100.0, 10.0)
+    c = joint_command(['gear'], [-3.0], held, 0.5, 100.0, 10.0)
     assert c == Command(10.0, 1.0, -3.0, 0.5)
     with pytest.raises(CommandError, match='no effort'):
-        joint_command(['sleeve_axial'], [], held, 0.5, 100.0, 10.0)
+        joint_command([], [], held, 0.5, 100.0, 10.0)
     with pytest.raises(CommandError, match='sleeve effort'):
         joint_command(['sleeve'], [11.0], held, 0.5, 100.0, 10.0)
+
+
+# each once taken by pairing names and efforts with zip: F = 300 N applied
+MALFORMED = [
+    (['sleeve_axial'], [300.0, 1.0, 2.0], '1 names and 3 efforts'),
+    (['sleeve_axial', 'sleeve_axial'], [300.0], '2 names and 1 efforts'),
+    (['sleeve_axial', 'sleeve_axial'], [300.0, 300.0], 'naming sleeve_axial more than once'),
+    (['sleeve_axial', 'wheel'], [300.0, 0.0], "naming 'wheel': the joints are"),
+    (['sleeve_axial'], [], '1 names and 0 efforts'),
+]
+
+
+@pytest.mark.parametrize('names,efforts,words', MALFORMED)
+def test_a_malformed_joint_command_is_refused_saying_why(names, efforts, words):
+    held = Command(10.0, 1.0, 2.0, 0.0)
+    with pytest.raises(CommandError, match=words):
+        joint_command(names, efforts, held, 0.5, 1000.0, 10.0)
+
+
+@pytest.mark.parametrize('names,efforts,words', MALFORMED[:4])
+def test_a_malformed_joint_command_over_dds_is_rejected_and_the_last_good_holds(
+        ros, procs, names, efforts, words):
+    from sensor_msgs.msg import JointState
+    proc = procs(command_timeout=3600.0)     # freshness is a wall-clock race; not tested here
+    probe = Probe()
+    try:
+        pub = probe.node.create_publisher(JointState, ifc.JOINT_COMMANDS.name, 10)
+        spin_until(probe.node, lambda: pub.get_subscription_count() > 0, proc=proc)
+
+        def applied():
+            pub.publish(JointState(name=[AXIAL], effort=[150.0]))
+            js = probe.msgs['joint_states']
+            return js and js[-1].effort[I_AXIAL] == 150.0
+        spin_until(probe.node, applied, proc=proc)
+
+        def rejected():
+            pub.publish(JointState(name=names, effort=efforts))
+            return probe.diag('rejected_commands') not in (None, '0')
+        spin_until(probe.node, rejected, proc=proc)
+        n = len(probe.msgs['joint_states'])
+        spin_until(probe.node, lambda: len(probe.msgs['joint_states']) > n + 100, proc=proc)
+    finally:
+        probe.destroy()
+    F = [js.effort[I_AXIAL] for js in probe.msgs['joint_states']]
+    assert set(F[F.index(150.0):]) == {150.0}            # the good command held
+    line = next(ln for ln in proc.output().splitlines() if 'rejected joint_commands' in ln)
+    assert words in line and 'holding the last valid command' in line
 
 
 @pytest.mark.parametrize('mode', ['speed_sync', 'recover'])

@@ -4,7 +4,8 @@ import os
 
 from conftest import CONFIG
 from dogclutch_ros.core import from_values, load_file, ParameterError
-from dogclutch_ros.core.params import DEG, RPM, SPECS, to_values
+from dogclutch_ros.core.params import check_value, DEG, did_you_mean, NODE_SPEC, RPM, SPEC, \
+    SPECS, to_values
 import pytest
 
 
@@ -72,3 +73,16 @@ def test_ros_style_numbers_in_files(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_text('/**:\n  ros__parameters:\n    k: 3.0e9\n    rate_hz: 1000.0\n')
     assert load_file(str(f)) == {'k': 3e9}
+
+
+@pytest.mark.parametrize('name', ['tick_work_budget', 'figures_max_ticks', 'realtime_priority'])
+def test_the_tables_counts_are_whole_numbers(name):
+    with pytest.raises(ParameterError, match=f"'{name}' = 2.5 must be an integer"):
+        check_value(name, 2.5, NODE_SPEC)
+    assert check_value(name, 20.0, NODE_SPEC) == 20 and isinstance(
+        check_value(name, 20.0, NODE_SPEC), int)
+
+
+def test_an_unknown_name_gets_the_likely_one():
+    assert did_you_mean('muu', SPEC) == " (did you mean 'mu'?)"
+    assert did_you_mean('zzzzzzzz', SPEC) == ''

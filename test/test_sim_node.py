@@ -248,6 +248,34 @@ def test_bad_commands_rejected_and_state_stays_finite(probe, procs, bad):
     assert 'rejected actuator_force' in proc.output()
 
 
+def test_rejections_are_counted_and_logged_at_most_once_a_second(probe, procs):
+    import re
+    import time
+    t0 = time.monotonic()                      # before the node's first line
+    proc = procs()
+    spin_until(probe.node, lambda: probe.force.get_subscription_count() > 0, proc=proc)
+
+    def counted():
+        probe.send(math.nan)
+        return int(probe.diag('rejected_commands') or 0) >= 300
+    spin_until(probe.node, counted, proc=proc)
+
+    shown = proc.output().count('rejected actuator_force')  # those logged before it counted
+
+    def logged_again():                        # a line a second on: it counts those between
+        probe.send(math.nan)
+        return proc.output().count('rejected actuator_force') > shown
+    spin_until(probe.node, logged_again, proc=proc)
+    assert proc.stop() == 0
+    wall = time.monotonic() - t0               # the node ran within this time
+    lines = [ln for ln in proc.output().splitlines() if 'rejected actuator_force' in ln]
+    # one line a second at most, however loaded the machine: lines are >= 1 s apart
+    assert 2 <= len(lines) <= 1 + wall, (len(lines), wall)
+    held = [int(m) for m in
+            re.findall(r'\((\d+) more since the last such line\)', proc.output())]
+    assert held and sum(held) + len(lines) >= 300        # each one counted, held or shown
+
+
 @pytest.mark.parametrize('over,words', [
     ({'m': -6.0}, ["'m'", '-6', '>= 0.001']),
     ({'z': 2.5}, ["'z'", 'integer']),

@@ -49,6 +49,14 @@ def test_unknown_key_is_a_warning_naming_it(tmp_path):
     assert len(warn) == 1 and "has no parameter 'mass' (ignored)" in warn[0]
 
 
+def test_unknown_p_is_a_warning_with_the_name_it_is_likely_a_typo_of(tmp_path):
+    proc = Proc('sim_node', '--ros-args', '-p', 'muu:=0.1', *RUN_SHORT, log_dir=str(tmp_path))
+    assert proc.wait(60) == 0, proc.output()
+    warn = [ln for ln in proc.output().splitlines() if 'WARN' in ln]
+    assert len(warn) == 1 and warn[0].endswith(
+        "-p muu: /sim_node has no such parameter (did you mean 'mu'?) (ignored)"), warn
+
+
 @pytest.mark.parametrize('rule,words', [
     ('record:=', ["'record:='", 'no value']),
     ('rate_hz:=-5', ["'rate_hz'", '-5', '>= 10']),
@@ -56,6 +64,7 @@ def test_unknown_key_is_a_warning_naming_it(tmp_path):
     ('k:=1e308', ["'k'", '<= 1e+11']),
     ('m:={a: 1}', ["'m:={a: 1}'"]),
     ('m:="6"', ["'m'", 'text, not a number']),
+    ('figures_max_ticks:=2.5', ["'figures_max_ticks'", '2.5', 'integer']),
 ])
 def test_bad_p_value_is_one_line_and_exit_2(tmp_path, rule, words):
     proc = Proc('sim_node', '--ros-args', '-p', rule, log_dir=str(tmp_path))

@@ -32,6 +32,11 @@ class Spec:
     read_only: bool = False
 
     @property
+    def integer(self):
+        """Whether the value is a whole number (a count): the table gives an int default."""
+        return isinstance(self.default, int) and not isinstance(self.default, bool)
+
+    @property
     def range_text(self):
         if isinstance(self.default, (bool, str)) and not self.choices:
             return 'true or false' if isinstance(self.default, bool) else 'a path or empty'
@@ -42,7 +47,8 @@ class Spec:
             parts.append(('> ' if self.lo_open else '>= ') + f'{self.lo:g}')
         if self.hi is not None:
             parts.append(f'<= {self.hi:g}')
-        return ' and '.join(parts) if parts else 'any finite value'
+        text = ' and '.join(parts) if parts else 'any finite value'
+        return 'an integer ' + text if self.integer else text
 
 
 def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=(), read_only=False):
@@ -281,8 +287,9 @@ def check_value(name, value, specs=None):
         raise ParameterError(f"parameter '{name}' = {value!r} is text, not a number ({why})")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"parameter '{name}' = {value!r} is not a number")
-    if name == 'z' and value != int(value):
-        raise ParameterError(f"parameter 'z' = {value!r} must be an integer")
+    if spec.integer and math.isfinite(value) and value != int(value):
+        raise ParameterError(f"parameter '{name}' = {value!r} must be an integer (a whole "
+                             'number)')
     if not math.isfinite(value):
         raise ParameterError(f"parameter '{name}' = {value} {spec.unit} is not finite")
     bad = ((spec.lo is not None and (value < spec.lo or (spec.lo_open and value == spec.lo)))
@@ -290,7 +297,7 @@ def check_value(name, value, specs=None):
     if bad:
         raise ParameterError(f"parameter '{name}' = {value:g} {spec.unit} is out of range: "
                              f'must be {spec.range_text}')
-    return int(value) if name == 'z' else float(value) * spec.to_si
+    return int(value) if spec.integer else float(value) * spec.to_si
 
 
 # rad/s: bound on the contact natural frequencies sqrt(k/m) and sqrt(k_t/J_red) (160 kHz).
@@ -411,6 +418,12 @@ def to_values(p):
 ROS_NAMES = ('use_sim_time', 'start_type_description_service')
 
 
+def did_you_mean(name, names):
+    """Return the text naming the one of ``names`` closest to an unknown ``name`` (or '')."""
+    like = difflib.get_close_matches(name, sorted(names), n=1)
+    return f' (did you mean {like[0]!r}?)' if like else ''
+
+
 def file_values(path, node='/sim_node', warn=None, known=()):
     """
     Known values (file units) a ROS 2 parameter file gives ``node``, read as rcl reads it.
@@ -430,10 +443,8 @@ def file_values(path, node='/sim_node', warn=None, known=()):
         raise ParameterError(f'parameter file {path} sets no parameter of {node}' +
                              (f" (unknown: {', '.join(unknown)})" if unknown else ''))
     if unknown:
-        like = difflib.get_close_matches(unknown[0], sorted(names), n=1)
         what = (f'parameter file {path}: {node} has no parameter '
-                + ', '.join(repr(n) for n in unknown)
-                + (f' (did you mean {like[0]!r}?)' if like else ''))
+                + ', '.join(repr(n) for n in unknown) + did_you_mean(unknown[0], names))
         if warn is None:
             raise ParameterError(what)
         warn(what + ' (ignored)')
