@@ -423,9 +423,14 @@ def _complete(path, verify):
                 f.flush()
                 os.fsync(f.fileno())
         tmp = os.path.join(bag, 'metadata.yaml.tmp')
-        with open(tmp, 'w', encoding='utf-8') as f:
-            yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
-        os.replace(tmp, os.path.join(bag, 'metadata.yaml'))
+        try:
+            with open(tmp, 'w', encoding='utf-8') as f:
+                yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+            os.replace(tmp, os.path.join(bag, 'metadata.yaml'))
+        except BaseException:              # a second signal too: no stray .tmp left
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
     except OSError as e:
         raise BagError(f'cannot complete {f_path}: {e.strerror}') from None
     n = info['message_count']

@@ -117,9 +117,11 @@ def _write_json(path, obj):
         with open(tmp, 'w') as f:
             json.dump(obj, f)
         os.replace(tmp, path)
-    except OSError as e:                                 # the disk that filled up, say
+    except BaseException as e:           # the disk that filled up, or a second signal
         try:
             os.remove(tmp)                               # no half-written file left behind
         except OSError:
             pass
-        raise BagError(f'cannot write {path}: {e.strerror}') from None
+        if isinstance(e, OSError):
+            raise BagError(f'cannot write {path}: {e.strerror}') from None
+        raise

@@ -139,6 +139,10 @@ def load(path, params=None):
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
         raise BagError(wrong + damage)
+    if missing == ['/' + ifc.JOINT_STATES.name] and not bag.damage:
+        # sim_node's start (location, guard) but no tick: stopped paused or in start-up;
+        # no figures, as the summary.json sim_node wrote says
+        return {**summ.result(), 'figures': None, 'shift_phases_s': {}}, rows, bag
     if missing:
         if damage:
             raise BagError(f'{bag.describe()}: no {", ".join(missing)} messages could be read')
@@ -263,11 +267,28 @@ def publish(path, rate, delay=2.0):
         rclpy.try_shutdown()
 
 
+def _no_steps(args, summ, bag):
+    """Say in one line that the recording holds no steps; the JSON and a CSV's header."""
+    skipped = [what for what, asked in (('plot', args.plot), ('figures CSV', args.figures_csv),
+                                        ('playback', args.publish)) if asked]
+    if args.csv:
+        report.write_csv(args.csv, rows=[])
+    if args.json:
+        print(json.dumps({**summ, **integrity(bag)}))
+    else:
+        print(f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
+              'steps (stopped before its first tick: while paused, or in start-up)' +
+              (f'; no {", ".join(skipped)}' if skipped else ''))
+    return 0
+
+
 def main(args):
     """Run ``dogclutch replay``; return the exit code (1: the bag is damaged, see README)."""
     from .core.params import from_values, load_file
     p = from_values(load_file(args.params)) if args.params else None
     summ, rows, bag = load(args.bag, p)
+    if not rows:
+        return _no_steps(args, summ, bag)
     if args.csv:
         report.write_csv(args.csv, rows)
     if args.figures_csv:

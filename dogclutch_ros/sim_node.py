@@ -72,6 +72,7 @@ class SimNode(Node):
                            self.cfg['lockstep_timeout'] if self.cfg['lockstep'] else None)
         self.done = Future()
         self._stop_requested = False
+        self._closing = False                  # close() has begun
         self._cmd = None                                 # the last valid Command
         self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
         self._stats = diagnostics.new_stats(time.monotonic())
@@ -104,6 +105,7 @@ class SimNode(Node):
         self._publish_start()
         fifo = _realtime(int(self.cfg['realtime_priority']), self.get_logger())
         self.get_logger().info(
+            ('paused (~/pause false starts it), then ' if self.paused else '') +
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
             (f', SCHED_FIFO priority {fifo}' if fifo else '') +
@@ -252,11 +254,25 @@ class SimNode(Node):
         SIGINT/SIGTERM handler: stop after the current tick, never inside one.
 
         A KeyboardInterrupt can land on any line, also inside the MCAP writer; a second
-        signal still stops at once.
+        signal still stops at once, saying in one line what it leaves of the recording.
         """
         if self._stop_requested:
+            print(f'sim_node: second signal: stopping at once{self._left()}', file=sys.stderr,
+                  flush=True)
             raise KeyboardInterrupt
         self._stop_requested = True
+
+    def _left(self):
+        """Return what a stop now leaves of the recording being finished, as a clause."""
+        bag = self.out.bag
+        if bag is None or not self._closing:     # before close: it still finishes the file
+            return ''
+        if os.path.exists(os.path.join(bag.path, 'summary.json')):
+            return (f'; {bag.path} is complete, its summary.json without the shift-quality '
+                    f'figures (dogclutch replay {bag.path} gives them)')
+        return (f'; the recording {bag.path} is left incomplete (no summary.json): dogclutch '
+                f'replay {bag.path} reads what it holds, dogclutch bag-repair {bag.path} '
+                'completes it')
 
     def _stopping(self):
         if self._stop_requested and not self.done.done():
@@ -398,6 +414,10 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         # a signal wants out now: no waiting for acknowledgements
         flush = ifc.LAST if self.context.ok() and not self._stop_requested else ()
+        self._closing = True
+        if self.out.bag is not None:
+            self.get_logger().info(f'finishing the recording {self.out.bag.path} (a second '
+                                   'signal now leaves it incomplete)')
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):

@@ -131,3 +131,86 @@ def test_a_summary_that_cannot_be_written_leaves_no_part_file(tmp_path):
     with pytest.raises(BagError, match='cannot write .*summary.json'):
         _write_json(str(path), {'engaged': True})
     assert sorted(p.name for p in tmp_path.iterdir()) == ['summary.json']
+
+
+def test_a_recording_that_never_left_pause_replays_as_no_steps(procs, tmp_path):
+    import json
+    bag = tmp_path / 'paused'
+    proc = procs(start_paused=True, record=str(bag))
+    # the start-up line comes once the recording is open and the start is in it
+    spin_until_output(proc, 'paused (~/pause false starts it), then stepping at 1000 Hz')
+    assert proc.stop(signal.SIGINT) == 0, proc.output()
+    summary = json.loads((bag / 'summary.json').read_text())
+    r = subprocess.run([EXE, 'replay', str(bag)], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == '', r.stderr
+    assert r.stdout.splitlines() == [
+        'paused: a sim_node recording with no steps (stopped before its first tick: while '
+        'paused, or in start-up)']
+    r = subprocess.run([EXE, 'replay', str(bag), '--json'], capture_output=True, text=True)
+    got = json.loads(r.stdout)
+    assert r.returncode == 0 and got.pop('integrity') == 'ok'
+    assert {k: v for k, v in got.items() if k not in ('lost', 'damage')} == summary
+
+
+def spin_until_output(proc, text):
+    """Wait (on the process's output, polled) until ``text`` is in it."""
+    import time
+    while text not in proc.output():
+        assert proc.p.poll() is None, proc.output()
+        time.sleep(0.05)
+
+
+def test_a_second_signal_while_finishing_says_what_it_leaves(probe, procs, tmp_path):
+    bag = tmp_path / 'twice'
+    proc = procs(record=str(bag), real_time_factor=0.0, idle_force=150.0)
+    # a few thousand ticks: finishing (the file's summary, the figures read back) takes
+    # long enough that the second signal lands in it
+    spin_until(probe.node, lambda: float(probe.diag('sim_time_s') or 0) > 3.0, proc=proc)
+    proc.p.send_signal(signal.SIGINT)
+    spin_until_output(proc, f'finishing the recording {bag}')
+    rc = proc.stop(signal.SIGINT)
+    out = proc.output()
+    assert sorted(p.name for p in bag.iterdir() if p.suffix in ('.tmp', '.part')) == []
+    if rc == 0:                           # it had finished before the second signal
+        assert (bag / 'summary.json').exists() and 'second signal' not in out
+        return
+    line = next(ln for ln in out.splitlines() if ln.startswith('sim_node: second signal'))
+    assert rc == 130
+    if (bag / 'summary.json').exists():
+        assert f'{bag} is complete' in line and f'dogclutch replay {bag}' in line
+    else:
+        assert 'left incomplete' in line and f'dogclutch bag-repair {bag}' in line
+        r = subprocess.run([EXE, 'replay', str(bag)], capture_output=True, text=True)
+        assert r.returncode in (0, 1), r.stderr        # read as it is (1: truncated)
+        r = subprocess.run([EXE, 'bag-repair', str(bag)], capture_output=True, text=True)
+        assert r.returncode == 0 and (bag / 'metadata.yaml').exists(), r.stderr
+
+
+def test_an_interrupt_while_writing_metadata_or_summary_leaves_no_temporary_file(
+        tmp_path, monkeypatch):
+    from dogclutch_ros import bag as bagmod, recorder
+    from dogclutch_ros.interface import QoS
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64
+    w = bagmod.BagWriter(str(tmp_path / 'b'))
+    cid = w.add_topic('/x', 'std_msgs/msg/Float64', QoS().rosbag2())
+    assert w.write(cid, serialize_message(Float64(data=1.0)), 0)
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt                  # a second signal, inside the write
+    dump = bagmod.yaml.safe_dump
+
+    def into_a_file(data, stream=None, **k):     # metadata.yaml, not the MCAP's own record
+        return dump(data, **k) if stream is None else interrupted()
+    with monkeypatch.context() as m:
+        m.setattr(bagmod.yaml, 'safe_dump', into_a_file)
+        with pytest.raises(KeyboardInterrupt):
+            w.close()
+    with monkeypatch.context() as m:
+        m.setattr(recorder.json, 'dump', interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            recorder._write_json(str(tmp_path / 'b' / 'summary.json'), {'t_end': 0.0})
+    assert sorted(p.name for p in (tmp_path / 'b').iterdir()) == ['b_0.mcap']
+    r = subprocess.run([EXE, 'bag-repair', str(tmp_path / 'b')], capture_output=True, text=True)
+    assert r.returncode == 0 and 'was complete' in r.stdout, r.stderr      # only metadata
+    assert (tmp_path / 'b' / 'metadata.yaml').exists()
