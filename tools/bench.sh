@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: `bash tools/bench.sh core|node|stall|control|shift|sweep|soak [args]` (bench/bench_NAME.py).
+# Benchmarks: `bash tools/bench.sh core|node|stall|control|shift|sweep|soak|lockstep|reject [args]` (bench/bench_NAME.py).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 bash "$here/bootstrap.sh"
