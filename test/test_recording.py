@@ -162,6 +162,7 @@ def spin_until_output(proc, text):
 
 def test_a_second_signal_while_finishing_says_what_it_leaves(probe, procs, tmp_path):
     bag = tmp_path / 'twice'
+    probe.msgs['diagnostics'].clear()            # the module's probe: earlier nodes' too
     proc = procs(record=str(bag), real_time_factor=0.0, idle_force=150.0)
     # a few thousand ticks: finishing (the file's summary, the figures read back) takes
     # long enough that the second signal lands in it
