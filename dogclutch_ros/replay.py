@@ -10,7 +10,8 @@ import time
 from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
-from .interface import GEAR, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
+from .interface import I_AXIAL, I_GEAR, I_SLEEVE
+from .lockstep import Command, CommandError, joint_command
 
 READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,) + ifc.REPORTS   # a summary's parts
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
@@ -115,11 +116,16 @@ def load(path, params=None):
             torques.append((ifc.seconds(msg.header.stamp), msg.effort[I_SLEEVE],
                             msg.effort[I_GEAR]))
         elif key == ifc.JOINT_COMMANDS:
-            named = dict(zip(msg.name, msg.effort))
-            T_s, T_g = torques[-1][1:]
-            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
-            if not applied and math.isfinite(T_s) and math.isfinite(T_g):
-                torques.append((t, T_s, T_g))             # sim_node refuses the others
+            if applied:
+                continue
+            # a recording from before applied_inputs: a command sim_node refused never
+            # applied, checked as it checks them, but for the limits (not recorded)
+            try:
+                cmd = joint_command(list(msg.name), list(msg.effort),
+                                    Command(0.0, *torques[-1][1:], t), t, math.inf, math.inf)
+            except CommandError:
+                continue
+            torques.append((t, cmd.T_s, cmd.T_g))
         elif key == ifc.SHIFT_PHASE:
             marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:
@@ -143,6 +149,10 @@ def load(path, params=None):
     damage = f' ({bag.describe()})' if bag.damage else ''
     if wrong:
         raise BagError(wrong + damage)
+    if missing == ['/' + ifc.JOINT_STATES.name] and not bag.damage:
+        # sim_node's start (location, guard) but no tick: stopped paused or in start-up;
+        # no figures, as the summary.json sim_node wrote says
+        return {**summ.result(), 'figures': None, 'shift_phases_s': {}}, rows, bag
     if missing:
         if damage:
             raise BagError(f'{bag.describe()}: no {", ".join(missing)} messages could be read')
@@ -287,11 +297,28 @@ def publish(path, rate, delay=2.0):
         rclpy.try_shutdown()
 
 
+def _no_steps(args, summ, bag):
+    """Say in one line that the recording holds no steps; the JSON and a CSV's header."""
+    skipped = [what for what, asked in (('plot', args.plot), ('figures CSV', args.figures_csv),
+                                        ('playback', args.publish)) if asked]
+    if args.csv:
+        report.write_csv(args.csv, rows=[])
+    if args.json:
+        print(json.dumps({**summ, **integrity(bag)}))
+    else:
+        print(f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
+              'steps (stopped before its first tick: while paused, or in start-up)' +
+              (f'; no {", ".join(skipped)}' if skipped else ''))
+    return 0
+
+
 def main(args):
     """Run ``dogclutch replay``; return the exit code (1: the bag is damaged, see README)."""
     from .core.params import from_values, load_file
     p = from_values(load_file(args.params)) if args.params else None
     summ, rows, bag = load(args.bag, p)
+    if not rows:
+        return _no_steps(args, summ, bag)
     if args.csv:
         report.write_csv(args.csv, rows)
     if args.figures_csv:

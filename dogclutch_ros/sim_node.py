@@ -38,6 +38,7 @@ from .lockstep import Command, CommandError, force_command, Gate, joint_command
 from .pacer import Pacer, Ticker
 from .recorder import Recorder
 from .report import StreamSummary
+from .throttle import Throttle
 
 MODEL = [s for s in SPECS if s.name != 't_end']      # t_end is a node setting here
 DECLARED = {s.name: s for s in MODEL + list(NODE_SPEC.values())}
@@ -71,9 +72,11 @@ class SimNode(Node):
                            self.cfg['lockstep_timeout'] if self.cfg['lockstep'] else None)
         self.done = Future()
         self._stop_requested = False
+        self._closing = False                  # close() has begun
         self._cmd = None                                 # the last valid Command
         self._gate = Gate(self.cfg['lockstep_timeout']) if self.cfg['lockstep'] else None
         self._stats = diagnostics.new_stats(time.monotonic())
+        self._reject_log = Throttle(1.0)                 # one line a second
         self._guard = 0
         self.summary = StreamSummary()        # what a replay of the recording will say
         # /clock is not recorded: `ros2 bag play --clock` makes it from the log times
@@ -103,6 +106,7 @@ class SimNode(Node):
         self._publish_start()
         fifo = _realtime(int(self.cfg['realtime_priority']), self.get_logger())
         self.get_logger().info(
+            ('paused (~/pause false starts it), then ' if self.paused else '') +
             f'stepping at {self.cfg["rate_hz"]:g} Hz, real-time factor '
             f'{self.cfg["real_time_factor"]:g}' +
             (f', SCHED_FIFO priority {fifo}' if fifo else '') +
@@ -226,8 +230,9 @@ class SimNode(Node):
             self._cmd = make(self._cmd or self._idle(), self.sim.state.t)
         except CommandError as e:
             self._stats['rejected'] += 1
-            self.get_logger().warn(f'rejected {e}; holding the last valid command',
-                                   throttle_duration_sec=1.0)
+            if self._reject_log.allows(time.monotonic()):
+                self.get_logger().warning(f'rejected {e}; holding the last valid command' +
+                                          self._reject_log.since())
 
     # --- stepping --------------------------------------------------------------------------
     def _anchor(self):
@@ -251,11 +256,25 @@ class SimNode(Node):
         SIGINT/SIGTERM handler: stop after the current tick, never inside one.
 
         A KeyboardInterrupt can land on any line, also inside the MCAP writer; a second
-        signal still stops at once.
+        signal still stops at once, saying in one line what it leaves of the recording.
         """
         if self._stop_requested:
+            print(f'sim_node: second signal: stopping at once{self._left()}', file=sys.stderr,
+                  flush=True)
             raise KeyboardInterrupt
         self._stop_requested = True
+
+    def _left(self):
+        """Return what a stop now leaves of the recording being finished, as a clause."""
+        bag = self.out.bag
+        if bag is None or not self._closing:     # before close: it still finishes the file
+            return ''
+        if os.path.exists(os.path.join(bag.path, 'summary.json')):
+            return (f'; {bag.path} is complete, its summary.json without the shift-quality '
+                    f'figures (dogclutch replay {bag.path} gives them)')
+        return (f'; the recording {bag.path} is left incomplete (no summary.json): dogclutch '
+                f'replay {bag.path} reads what it holds, dogclutch bag-repair {bag.path} '
+                'completes it')
 
     def _stopping(self):
         if self._stop_requested and not self.done.done():
@@ -272,11 +291,9 @@ class SimNode(Node):
         if self._gate is not None:
             self._lockstep()
         elif rtf > 0:
-            due, late = self.pacer.due(start, self._stats['ticks'])
-            if late:                                     # started a period late: catch up
-                self._stats['late'] += late
-                self._stats['last_late'] = self.sim.state.t
-            for _ in range(max(0, due)):
+            due = self.pacer.due(start, self._stats['ticks'])
+            diagnostics.paced(self._stats, due, self.sim.state.t)
+            for _ in range(due.ticks):
                 if self.done.done():                     # t_end reached: not one tick more
                     break
                 self._tick()
@@ -302,7 +319,7 @@ class SimNode(Node):
             gate.published(self._js_ns, now)
             return
         rtf = self.cfg['real_time_factor']
-        if rtf > 0 and self.pacer.due(now, self._stats['ticks'])[0] < 1:
+        if rtf > 0 and self.pacer.due(now, self._stats['ticks']).ticks < 1:
             return                        # in real time: never before the wall clock
         if gate.may_advance(now):
             self._tick()
@@ -404,6 +421,10 @@ class SimNode(Node):
         """Finish the recording, then let reliable subscribers get the last events."""
         # a signal wants out now: no waiting for acknowledgements
         flush = ifc.LAST if self.context.ok() and not self._stop_requested else ()
+        self._closing = True
+        if self.out.bag is not None:
+            self.get_logger().info(f'finishing the recording {self.out.bag.path} (a second '
+                                   'signal now leaves it incomplete)')
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):
