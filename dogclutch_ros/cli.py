@@ -6,7 +6,7 @@ import sys
 
 from . import report
 from .bag import BagError
-from .core.control import MODES, SHIFT_MODES
+from .core.control import MODES
 from .core.params import check_value, file_values, from_values, load_file, ParameterError
 from .core.simulator import ZenoError
 
@@ -173,22 +173,13 @@ def sweep(args):
                  engine=args.engine, figures=not args.no_figures, mode=args.mode)
     os.makedirs(args.out, exist_ok=True)
     sw.write_csv(os.path.join(args.out, 'sweep.csv'), res, axes)
-    plots = sw.write_plots(args.out, res, axes)
+    plots = sw.write_plots(args.out, res, axes, p)
     if args.json:
         print(json.dumps(res))
     else:
         names = [a.name for a in axes if a.name not in sw.PER_ENGAGEMENT]
         for r in res:
-            varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
-            if args.mode in SHIFT_MODES:     # Eq. 12-13 is the constant push's: the law's own
-                t_med, t_90 = r['t_engage_median'], r['t_engage_p90']
-                own = ('time to engage median —, p90 —' if t_med is None else
-                       f'time to engage median {t_med:.4f} s, p90 {t_90:.4f} s')
-            else:
-                own = f"Eq. 12-13: {r['p_free_analytic']:.3f}"
-            print(f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
-                  f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
-                  f"({own})  blocked {r['p_blocked']:.3f}")
+            print(sw.line(r, p, args.mode, names))
         print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))
     return 0
 

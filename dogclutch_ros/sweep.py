@@ -283,6 +283,32 @@ def aggregate(point, rows):
     return out
 
 
+def line(r, p, mode='constant', names=()):
+    """
+    Return the printed line of one grid point ``r`` (:func:`aggregate`) of base Params ``p``.
+
+    A constant push shows the simulated probability of engaging without a face impact with
+    Eq. 12-13's beside it.  Eq. 12-13 count a flank met before ``x_fed`` is covered as a
+    face impact: the printed law's reading.  Under the default (unilateral) law that sleeve
+    is in a side contact, and the simulated value is the gap's share of the arrivals
+    (``Phi_b / phi`` for flat teeth), so the line says whose prediction Eq. 12-13 is.  An
+    engaged start meets no face: neither is shown.  A shift law shows its time to engage.
+    """
+    varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
+    free = f"  without face impact {r['p_engaged_free']:.3f}"
+    if mode in SHIFT_MODES:          # Eq. 12-13 is the constant push's: the law's own
+        t_med, t_90 = r['t_engage_median'], r['t_engage_p90']
+        free += (' (time to engage median —, p90 —)' if t_med is None else
+                 f' (time to engage median {t_med:.4f} s, p90 {t_90:.4f} s)')
+    elif p.start_engaged:
+        free = ''
+    else:
+        whose = ', for contact printed' if p.unilateral else ''
+        free += f" (Eq. 12-13{whose}: {r['p_free_analytic']:.3f})"
+    return (f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
+            f"engaged {r['p_engaged']:.3f}{free}  blocked {r['p_blocked']:.3f}")
+
+
 def fields(axes):
     """CSV columns of a sweep over ``axes``: FIELDS with the other varied names after F_act."""
     extra = tuple(a.name for a in axes if a.name not in PER_ENGAGEMENT)
@@ -417,9 +443,12 @@ def _label(name):
     return LABELS.get(name, f'{name} [{(SPEC.get(name) or SHIFT_SPEC[name]).unit}]')
 
 
-def write_plots(out, results, axes):
+def write_plots(out, results, axes, p):
     """
     Probability along the first varied axis (a curve per value of the others, up to 8).
+
+    ``p``: the base Params; under the default (unilateral) law the Eq. 12-13 curve is
+    labelled as the printed law's prediction (:func:`line`).
 
     With exactly two varied axes (of more than one value) also heat maps of the
     probabilities and of some figures (:data:`HEATMAPS`); more axes: the table (sweep.csv).
@@ -439,7 +468,8 @@ def write_plots(out, results, axes):
             lab = f', {lab}' if lab else ''
             ax.plot(x, [r['p_engaged_free'] for r in rs], 'o-',
                     label=f'simulated, no face impact{lab}')
-            ax.plot(x, [r['p_free_analytic'] for r in rs], '--', label=f'Eq. 12-13{lab}')
+            ax.plot(x, [r['p_free_analytic'] for r in rs], '--',
+                    label=f"Eq. 12-13{' (contact printed)' if p.unilateral else ''}{lab}")
             ax.plot(x, [r['p_engaged'] for r in rs], 's:', label=f'simulated, engaged{lab}')
             ax.plot(x, [r['p_boka'] for r in rs], '-.',
                     label=f'Boka (phi_ff + Phi_b) / phi{lab}')

@@ -78,6 +78,49 @@ def test_a_flank_met_inside_the_overlap_is_no_face_impact():
     assert any(r['p_engaged_free'] > r['p_free_analytic'] + 5.0 / K for r in res), res
 
 
+def test_default_law_flat_teeth_face_impact_only_on_arrival_and_high_speed_engages():
+    # the default geometry: a sleeve that arrives at x0 over the gap is never a face impact,
+    # one that lands on a face slides into the next gap and a flat flank cannot push it back
+    # out, so P(no face impact) is the gap's share Phi_b / phi at every speed and all engage;
+    # the printed law counts a flank met inside the overlap as a face impact and ratchets
+    K = 144
+    dws = [300.0, 1000.0]
+    uni = sweep.run(case_params('case2'), dw_F(dws, [150.0]), K, workers=1, progress=False,
+                    figures=False)
+    p = case_params('case2', contact='printed')
+    pr = sweep.run(p, dw_F(dws, [150.0]), K, workers=1, progress=False, figures=False)
+    for u, q in zip(uni, pr):
+        assert u['p_engaged_free'] == pytest.approx(p.Phi_b / p.phi, abs=1.0 / K), u
+        assert u['p_engaged'] == 1.0, u
+        assert q['p_engaged'] <= q['p_free_analytic'] + 2.0 / K, q        # only direct passes
+        assert u['p_free_analytic'] == q['p_free_analytic'] < u['p_engaged_free'] - 5.0 / K
+
+
+def _sweep_line(tmp_path, params, *more):
+    r = subprocess.run([EXE, 'sweep', '--params', str(params), '--samples', '2', '--workers',
+                        '1', '--no-figures', '--out', str(tmp_path / 'o'), *more],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.splitlines()[0]
+
+
+def test_the_printed_line_says_eq_12_13_is_the_printed_laws_prediction(tmp_path):
+    case2 = os.path.join(CONFIG, 'case2.yaml')
+    line = _sweep_line(tmp_path, case2, '--dw-rpm', '1000')
+    assert 'without face impact 0.000 (Eq. 12-13, for contact printed: 0.022)' in line, line
+    printed = tmp_path / 'printed.yaml'
+    printed.write_text(open(case2).read().replace('contact: unilateral', 'contact: printed'))
+    line = _sweep_line(tmp_path, printed, '--dw-rpm', '1000')
+    assert 'without face impact 0.000 (Eq. 12-13: 0.022)' in line, line
+
+
+def test_an_engaged_start_shows_no_face_impact_figures(tmp_path):
+    # it starts in l4: no face to meet, Eq. 12-13 (an approach from x_s_i) meaningless
+    line = _sweep_line(tmp_path, os.path.join(CONFIG, 'back_taper.yaml'), '--force=-100')
+    assert 'engaged 1.000  blocked 0.000' in line, line
+    assert 'face impact' not in line and 'Eq. 12-13' not in line, line
+
+
 def test_fig11_low_speed_probability_follows_boka():
     p = case_params('case1', t_end=3.0)
     K = 180
