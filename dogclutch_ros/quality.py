@@ -14,8 +14,9 @@ SI units (keys of :data:`FIELDS` and :data:`LISTS`):
   impact and the rest on the face until the gap comes); ``overlap`` l1 with x_s >= x0 before
   any flank is met since the sleeve last passed x0; ``rattle`` l3, and l1 with x_s >= x0
   once a flank was met (the flights between side impacts); ``engaged`` l4.
-- ``face_impacts``, ``side_impacts``: jumps into l2 (g1, printed g9) and into l3 from l1
-  or l2 (g2-g5), as ``automaton.impacts`` counts them.
+- ``face_impacts``, ``side_impacts``, ``bevel_impacts``: jumps into l2 (g1, printed g9),
+  into l3 from l1 or l2 (g2-g5) and onto a bevel from free flight (g12, l1 -> l5, chamfered
+  tips), as ``automaton.impacts`` counts them.
 - ``face_impulses_Ns`` [N s], one per face impact: the momentum the face takes from the
   sleeve's axial motion during the stay in l2 the impact starts, ``m (v_in - v_out)`` at the
   jumps into and out of l2 (or the run's end).  Only F_act and F_c act axially in l2, so
@@ -25,7 +26,10 @@ SI units (keys of :data:`FIELDS` and :data:`LISTS`):
   stay in l3, exactly ``|int (T_c - J_red a_rel) dt|`` (the flank torque's angular impulse
   less the shaft torques' share, ``J_red dw' = J_red a_rel - T_c``, Eq. 21, 23-24).  The
   g10 jump that ends a stay sets dw to 0: the impulse that locks the teeth is counted.
-- ``face_impulse_sum_Ns``, ``side_impulse_sum_Nms``: their sums.
+- ``bevel_impulses_Nms`` [N m s], one per bevel hit: ``J_red |dw_in - dw_out|`` over the
+  stay in l5 (to the jump off the bevel, or onto its face or flank, g13, g14): the mismatch
+  the bevel's tangential part took out.
+- ``face_impulse_sum_Ns``, ``side_impulse_sum_Nms``, ``bevel_impulse_sum_Nms``: their sums.
 - ``peak_face_force_later_N`` [N], ``peak_side_torque_later_Nm`` [N m]: the largest F_c
   of the second and later face impacts' stays, the largest |T_c| of the second and later
   side impacts' (0 without a second impact).
@@ -62,10 +66,10 @@ from .core.simulator import Simulator
 
 PHASES = ('travel', 'face', 'overlap', 'rattle', 'engaged')
 FIELDS = tuple(f't_{ph}_s' for ph in PHASES) + (
-    'face_impacts', 'side_impacts', 'face_impulse_sum_Ns', 'side_impulse_sum_Nms',
-    'peak_face_force_later_N', 'peak_side_torque_later_Nm', 'energy_dissipated_J',
-    'jerk_peak_rad_s3')
-LISTS = ('face_impulses_Ns', 'side_impulses_Nms')
+    'face_impacts', 'side_impacts', 'bevel_impacts', 'face_impulse_sum_Ns',
+    'side_impulse_sum_Nms', 'bevel_impulse_sum_Nms', 'peak_face_force_later_N',
+    'peak_side_torque_later_Nm', 'energy_dissipated_J', 'jerk_peak_rad_s3')
+LISTS = ('face_impulses_Ns', 'side_impulses_Nms', 'bevel_impulses_Nms')
 TICK = 1.0 / NODE_SPEC['rate_hz'].default      # s: sim_node's tick, the jerk's sampling
 
 
@@ -103,15 +107,23 @@ def kinetic(p, x, v, theta_s, omega_s, theta_g, omega_g):
 
 @dataclass
 class Contact:
-    """One impact's stay in l2 (``face``) or l3 (``side``); q is v [m/s] or dw [rad/s]."""
+    """
+    One impact's stay: in l2 (``kind`` 'face'), l3 ('side') or l5 ('bevel').
 
-    face: bool
+    q is v [m/s] for a face, dw [rad/s] otherwise.
+    """
+
+    kind: str
     t_in: float
-    sign: int = 1                 # side: +1 leading flank (g2, g4), -1 trailing (g3, g5)
     t_out: float = None
     q_in: float = None
     q_out: float = None
     peak: float = 0.0
+
+    @property
+    def face(self):
+        """Whether this is a face impact's stay (its q is the axial speed)."""
+        return self.kind == 'face'
 
 
 class _Jump(NamedTuple):
@@ -224,10 +236,10 @@ class ShiftQuality:
         if c is not None:                # every jump ends the stay in l2 or l3
             c.t_out, c.q_out = t, jump.v if c.face else jump.dw
             self._open = None
-        face, side = ha.impacts(src, dst, guard)
-        if face or side:
-            c = Contact(bool(face), t, 1 if guard in (2, 4) else -1)
-            c.q_in = jump.v if face else jump.dw
+        hits = ha.impacts(src, dst, guard)
+        if any(hits):
+            c = Contact(next(k for k, hit in zip(hits._fields, hits) if hit), t)
+            c.q_in = jump.v if c.face else jump.dw
             self.contacts.append(c)
             self._open = c
         if dst == L3:
@@ -311,16 +323,17 @@ class ShiftQuality:
             return None
         if c.face:
             return self.p.m * (c.q_in - end)
-        return c.sign * self.p.J_red * (c.q_in - end)
+        return self.p.J_red * abs(c.q_in - end)   # never negative, on either flank or bevel
 
     def result(self):
         """Return the figures: a dict with the keys of FIELDS and LISTS."""
         if self._last is not None:
             self._advance_phase(self._last.t)
-        faces = [c for c in self.contacts if c.face]
-        sides = [c for c in self.contacts if not c.face]
+        faces, sides, bevels = ([c for c in self.contacts if c.kind == k]
+                                for k in ha.Impacts._fields)
         J_face = [self.impulse(c) for c in faces]
         J_side = [self.impulse(c) for c in sides]
+        J_bevel = [self.impulse(c) for c in bevels]
         first, last = self._first, self._last
         energy = None
         if self.p is not None and last is not None and None not in (first.E, last.E):
@@ -328,13 +341,16 @@ class ShiftQuality:
         out = {f't_{ph}_s': self.time[ph] for ph in PHASES}
         out.update({
             'face_impacts': len(faces), 'side_impacts': len(sides),
+            'bevel_impacts': len(bevels),
             'face_impulse_sum_Ns': None if None in J_face else sum(J_face, 0.0),
             'side_impulse_sum_Nms': None if None in J_side else sum(J_side, 0.0),
+            'bevel_impulse_sum_Nms': None if None in J_bevel else sum(J_bevel, 0.0),
             'peak_face_force_later_N': max([c.peak for c in faces[1:]], default=0.0),
             'peak_side_torque_later_Nm': max([c.peak for c in sides[1:]], default=0.0),
             'energy_dissipated_J': energy,
             'jerk_peak_rad_s3': self.jerk,
             'face_impulses_Ns': J_face, 'side_impulses_Nms': J_side,
+            'bevel_impulses_Nms': J_bevel,
         })
         return out
 

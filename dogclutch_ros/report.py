@@ -128,6 +128,7 @@ def summary(sim, transitions):
                         for tr in transitions],
         'face_impacts': t.face_impacts,
         'side_impacts': t.side_impacts,
+        'bevel_impacts': t.bevel_impacts,
         'peak_face_force_N': t.peak_face_force,
         'peak_side_torque_Nm': t.peak_side_torque,
         'time_in_location_s': {f'l{k}': v for k, v in t.time_in.items()},
@@ -146,9 +147,10 @@ def human(summ, name=''):
         head = f'{o.replace("_", " ")} after {summ["t_end"]:.4f} s'
     guards = ' '.join(f'g{tr["guard"]}' for tr in summ['transitions'])
     tl = summ['time_in_location_s']
+    bevel = f', bevel hits {summ["bevel_impacts"]}' if 'l5' in tl else ''   # chamfered tips
     return '\n'.join([
         f'{name}: {head}' if name else head,
-        f'  face impacts {summ["face_impacts"]}, side impacts {summ["side_impacts"]}',
+        f'  face impacts {summ["face_impacts"]}, side impacts {summ["side_impacts"]}{bevel}',
         f'  peak face force {summ["peak_face_force_N"] / 1e3:.1f} kN, '
         f'peak side torque {summ["peak_side_torque_Nm"] / 1e3:.2f} kN m',
         '  time in ' + ', '.join(f'{k} {v:.4f} s' for k, v in tl.items()),
@@ -177,7 +179,10 @@ def figures_text(fig):
         f'  impulses: face {_num(fig["face_impulse_sum_Ns"], ".4g")} N s ('
         + ' '.join(_num(j, '.3g') for j in fig['face_impulses_Ns']) + '), side '
         f'{_num(fig["side_impulse_sum_Nms"], ".4g")} N m s ('
-        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')',
+        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')'
+        + (f', bevel {_num(fig["bevel_impulse_sum_Nms"], ".4g")} N m s ('
+           + ' '.join(_num(j, '.3g') for j in fig['bevel_impulses_Nms']) + ')'
+           if fig['bevel_impacts'] else ''),
         f'  later impacts: peak face force {fig["peak_face_force_later_N"] / 1e3:.1f} kN, '
         f'peak side torque {fig["peak_side_torque_later_Nm"] / 1e3:.2f} kN m',
         f'  dissipated {_num(fig["energy_dissipated_J"], ".4g")} J, peak gear jerk '
@@ -281,7 +286,7 @@ class StreamSummary:
 
     def __init__(self):
         self.trans, self.loc, self._pending = [], 1, None
-        self.face = self.side = 0
+        self.face = self.side = self.bevel = 0
         self.peak_F = self.peak_T = 0.0
         self.t_end, self.dw = 0.0, None
         self.time_in = {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0}
@@ -306,9 +311,10 @@ class StreamSummary:
             self.loc = loc
             return
         self.trans.append({'t': t, 'from': self.loc, 'to': loc, 'guard': g})
-        face, side = ha.impacts(self.loc, loc, g)
-        self.face += face
-        self.side += side
+        hits = ha.impacts(self.loc, loc, g)
+        self.face += hits.face
+        self.side += hits.side
+        self.bevel += hits.bevel
         self.loc = loc
 
     def sample(self, t, F_c=None, T_c=None, dw=None):
@@ -332,6 +338,7 @@ class StreamSummary:
             'transitions': list(self.trans),
             'face_impacts': self.face,
             'side_impacts': self.side,
+            'bevel_impacts': self.bevel,
             'peak_face_force_N': self.peak_F,
             'peak_side_torque_Nm': self.peak_T,
             'time_in_location_s': {f'l{k}': v for k, v in time_in.items()},

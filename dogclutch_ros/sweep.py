@@ -43,8 +43,8 @@ MODES = ('constant', 'synchronized') + SHIFT_MODES   # the laws a sweep can run 
 PER_ENGAGEMENT = ('dw0_rpm', 'F_act')     # what the batch takes per member
 
 STATS = ('samples', 'p_engaged_free', 'p_engaged', 'p_blocked', 't_engage_median',
-         't_engage_p90', 'face_impacts_mean', 'side_impacts_mean', 'p_free_analytic',
-         'p_boka')
+         't_engage_p90', 'face_impacts_mean', 'side_impacts_mean', 'bevel_impacts_mean',
+         'p_free_analytic', 'p_boka')
 FIELDS = ('dw_rpm', 'F_act') + STATS + quality.FIELDS
 
 
@@ -65,6 +65,7 @@ class Engagement(NamedTuple):
     side_impacts: int
     t_engaged: float
     figures: dict = None
+    bevel_impacts: int = 0        # bevel hits (g12, chamfered tips; the batch has flat tips)
 
 
 def grid(text, name):
@@ -183,32 +184,31 @@ def points(p, axes):
     return out
 
 
-def engagement(p, figures=True):
-    """
-    Simulate one constant-force engagement as ``dogclutch simulate`` does.
-
-    Returns ``(outcome, face, side, t_engaged or None, figures or None)``.
-    """
-    sim, _, _ = report.simulate(p)
+def _row(dw_rpm, F, sim, t, figures):
+    """Return the :class:`Engagement` of a finished scalar run ``sim`` (engaged at t [s])."""
     out = sim.outcome()
-    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
-    return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        sim.state.t if out == OUTCOMES[0] else None, fig
+    return Engagement(dw_rpm, F, out, sim.tally.face_impacts, sim.tally.side_impacts,
+                      t if out == OUTCOMES[0] else None,
+                      {k: sim.figures[k] for k in quality.FIELDS} if figures else None,
+                      sim.tally.bevel_impacts)
 
 
-def law_engagement(p, mode, ctl=(), figures=True):
+def engagement(dw_rpm, F, p, figures=True):
+    """Simulate one constant-force engagement as ``dogclutch simulate`` does (Engagement)."""
+    sim, _, _ = report.simulate(p)
+    return _row(dw_rpm, F, sim, sim.state.t, figures)
+
+
+def law_engagement(dw_rpm, F, p, mode, ctl=(), figures=True):
     """
     Run one engagement of controller ``mode`` in closed loop (``ctl``: shift-law values).
 
-    Returns what :func:`engagement` does; t_engaged is the time of the (last) g10.
+    Returns its :class:`Engagement`; t_engaged is the time of the (last) g10.
     """
     sim = report.simulate_law(p, mode, shift_config(dict(ctl)) if mode in SHIFT_MODES
                               else None)
-    out = sim.outcome()
     t = next((tr.t for tr in reversed(sim.transitions) if tr.guard == 10), None)
-    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
-    return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        t if out == OUTCOMES[0] else None, fig
+    return _row(dw_rpm, F, sim, t, figures)
 
 
 def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()):
@@ -228,14 +228,14 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
         return [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                 for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
     if mode != 'constant':
-        return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
+        return [law_engagement(d, f, q, mode, ctl, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     if engine == 'scalar' or figures or p.start_engaged or bevel.chamfered(p):
         # the figures' run is already the member's whole engagement (a batch run beside it
         # only cost time); the batch ends a member at l4, where an engaged start begins (its
         # pull-out is the question), and does not step the bevel contact of chamfered tips
         # (l5): such a grid runs on the scalar simulator whatever the engine
-        return [Engagement(d, f, *engagement(q, figures))
+        return [engagement(d, f, q, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     r = batch.run(p, xi0, dw * RPM, F)
     return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
@@ -274,6 +274,7 @@ def aggregate(point, rows):
         't_engage_p90': t[min(len(t) - 1, int(0.9 * len(t)))] if t else None,
         'face_impacts_mean': sum(r.face_impacts for r in rows) / n,
         'side_impacts_mean': sum(r.side_impacts for r in rows) / n,
+        'bevel_impacts_mean': sum(r.bevel_impacts for r in rows) / n,
         'p_free_analytic': p_free_analytic(p, dw_rpm * RPM, F),
         'p_boka': p_boka(p, dw_rpm * RPM, F),
     })

@@ -278,3 +278,42 @@ def test_the_command_line_refuses_a_bad_bevel_in_one_line_and_runs_a_good_one(tm
     out = json.loads(r.stdout)
     assert out['outcome'] == 'not_engaged' and out['time_in_location_s']['l5'] > 0.0
     assert {t['guard'] for t in out['transitions']} >= {bevel.G12, bevel.G13, bevel.G14}
+
+
+def test_bevel_hits_are_counted_and_reported_on_their_own():
+    # config/chamfer.yaml at 300 rpm ratchets on the bevels (g12) without ever reaching a
+    # flank (l3): the hits are bevel hits, not side impacts, and every impulse is >= 0
+    r = subprocess.run([os.path.join(os.path.dirname(sys.executable), 'dogclutch'), 'simulate',
+                        '--params', os.path.join(CONFIG, 'chamfer.yaml'), '--json'],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    tr = s['transitions']
+    into_l3 = sum(t['to'] == ha.L3 and t['from'] in (ha.L1, ha.L2) for t in tr)
+    g12 = sum(t['guard'] == bevel.G12 for t in tr)
+    assert s['time_in_location_s']['l3'] == 0.0 and g12 >= 5
+    fig = s['figures']
+    assert (s['side_impacts'], fig['side_impacts']) == (into_l3, into_l3) == (0, 0)
+    assert s['bevel_impacts'] == fig['bevel_impacts'] == len(fig['bevel_impulses_Nms']) == g12
+    assert min(fig['bevel_impulses_Nms']) > 0.0
+    assert fig['bevel_impulse_sum_Nms'] == pytest.approx(sum(fig['bevel_impulses_Nms']))
+    # a recording's summary counts them the same way (the node's location and guard stream)
+    stream = report.StreamSummary()
+    for t in tr:
+        stream.location(t['t'], t['to'])
+        stream.guard(t['t'], t['guard'])
+    out = stream.result()
+    assert (out['face_impacts'], out['side_impacts'], out['bevel_impacts']) == \
+        (s['face_impacts'], 0, g12)
+    human = report.human(s, 'chamfer.yaml')
+    assert f'side impacts 0, bevel hits {g12}' in human and ', bevel 2.' in human, human
+
+
+def test_a_side_impulse_is_never_negative_on_either_flank():
+    # J_red |dw_in - dw_out| (README): leading (g2) and trailing (g3) flanks alike
+    for dw in (300.0, -300.0):
+        p = case_params('case2', dw0_rpm=dw)
+        sim, trans, _ = report.simulate(p)
+        fig = sim.figures
+        assert {t.guard for t in trans} >= {2, 3} and fig['side_impacts'] >= 2
+        assert min(fig['side_impulses_Nms']) > 0.0, fig['side_impulses_Nms']

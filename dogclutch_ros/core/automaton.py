@@ -604,15 +604,26 @@ def at_rest(s, p, u, xp=SCALAR):
     return (s.loc == L2) & s.ax_on & (bound < u.F)
 
 
+class Impacts(NamedTuple):
+    """What a jump starts: a face impact, a side impact or a bevel hit (bools or arrays)."""
+
+    face: object
+    side: object
+    bevel: object
+
+
 def impacts(src, dst, guard):
     """
-    ``(face, side)``: whether a jump is a face impact (into l2) or a side impact (into l3).
+    Return the :class:`Impacts` a jump starts: into l2 (face), into l3 (side), into l5.
 
-    A bevel met from free flight (l1 -> l5, chamfered tips) counts as a side impact; passing
-    between a tooth's face, bevel and flank (to or from l5) is not a new impact.
+    A face impact is a jump into l2 (g1, printed g9), a side impact one into l3 from l1 or
+    l2 (g2-g5), a bevel hit one from free flight onto a bevel (g12, l1 -> l5, chamfered
+    tips: the hit that throws the sleeve back).  Passing between a tooth's face, bevel and
+    flank (to or from l5, g14) is not a new impact.
     """
     hit = (guard != 0) & (src != L5)
-    return hit & (dst == L2), hit & ((dst == L3) & (src != L3) | (dst == L5) & (src == L1))
+    return Impacts(hit & (dst == L2), hit & (dst == L3) & (src != L3),
+                   hit & (dst == L5) & (src == L1))
 
 
 def engaged_now(s, p):

@@ -82,9 +82,9 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
         s = s._replace(t=np.where(hit, s.t + dt, t_end), x=x, v=v, xi=xi, dw=dw,
                        th_c=s.th_c + dt * (s.w_c + 0.5 * a_c * dt), w_c=s.w_c + a_c * dt)
         s, guard = ha.jump(s, hit_w, p, u, ARRAY)
-        face, side = ha.impacts(src, s.loc, guard)
-        out.face_impacts[live] += face
-        out.side_impacts[live] += side
+        hits = ha.impacts(src, s.loc, guard)       # no bevel hits: flat tips only
+        out.face_impacts[live] += hits.face
+        out.side_impacts[live] += hits.side
         events += 1
         if events.max() > max_events:
             i = live[np.argmax(events)]

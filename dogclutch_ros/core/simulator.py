@@ -42,6 +42,7 @@ class Tally:
 
     face_impacts: int = 0
     side_impacts: int = 0
+    bevel_impacts: int = 0              # bevel hits (g12, chamfered tips)
     peak_face_force: float = 0.0        # N
     peak_side_torque: float = 0.0       # N m
     time_in: dict = field(default_factory=lambda: {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0})
@@ -202,9 +203,10 @@ class Simulator:
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
-                face, side = ha.impacts(src, s.loc, guard)
-                tally.face_impacts += face
-                tally.side_impacts += side
+                hits = ha.impacts(src, s.loc, guard)
+                tally.face_impacts += hits.face
+                tally.side_impacts += hits.side
+                tally.bevel_impacts += hits.bevel
             st = ha.stage(s, p)
             if st != self._stage:
                 self._stage = st
