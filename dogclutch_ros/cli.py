@@ -7,7 +7,8 @@ import sys
 from . import report
 from .bag import BagError
 from .core.control import MODES
-from .core.params import check_value, file_values, from_values, load_file, ParameterError
+from .core.params import (check_value, file_values, from_values, load_file, offline_t_end,
+                          ParameterError)
 from .core.simulator import ZenoError
 
 
@@ -122,10 +123,20 @@ def _params(path):
     return from_values(load_file(path))
 
 
-def simulate(args):
-    p = _params(args.params)
+def _offline(p, args):
+    """
+    Params ``p`` with ``--t-end`` applied, refused in one line if an offline run cannot go to it.
+
+    The file's t_end may be one sim_node runs (0: until stopped, or a long run): the file is
+    accepted, and only its use here needs ``--t-end``.
+    """
     if args.t_end is not None:
-        p = p.replace(t_end=check_value('t_end', args.t_end))
+        p = p.replace(t_end=offline_t_end(check_value('t_end', args.t_end), '--t-end'))
+    return p.replace(t_end=offline_t_end(p.t_end, f'in {args.params}'))
+
+
+def simulate(args):
+    p = _offline(_params(args.params), args)
     if not args.dt_out >= p.t_end / MAX_ROWS:           # also NaN
         raise ParameterError(f'--dt-out {args.dt_out:g} s must be >= t_end / {MAX_ROWS} = '
                              f'{p.t_end / MAX_ROWS:g} s (at most {MAX_ROWS} output rows)')
@@ -159,8 +170,10 @@ def simulate(args):
 def sweep(args):
     from . import sweep as sw
     p = _params(args.params)
-    if args.t_end is not None:
-        p = p.replace(t_end=check_value('t_end', args.t_end))
+    if not any(v.partition('=')[0].strip() == 't_end' for v in args.vary):
+        p = _offline(p, args)             # a varied t_end: each value (sweep.axis)
+    elif args.t_end is not None:
+        raise ParameterError('--t-end and --vary t_end: give one')
     if args.samples < 1:
         raise ParameterError(f'--samples {args.samples} must be >= 1')
     if args.workers is not None and args.workers < 1:

@@ -35,7 +35,8 @@ from . import quality, report
 from .core import batch, bevel
 from .core.control import (arrival, free_window, plant_of, shift_config, SHIFT_MODES,
                            SHIFT_SPEC, ShiftLaw)
-from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
+from .core.params import (check_value, from_values, offline_t_end, ParameterError, RPM, SPEC,
+                          to_values)
 from .core.simulator import OUTCOMES
 
 ENGINES = ('batch', 'scalar')
@@ -117,6 +118,8 @@ def axis(name, text, option=None):
     for v in values:
         try:
             check_value(name, v)
+            if name == 't_end':                   # each engagement runs to it
+                offline_t_end(v, 't_end')
         except ParameterError as e:
             raise ParameterError(f'{option}: {e}') from None
     if name == 'z':
@@ -331,8 +334,9 @@ def chunks(pts, K, size):
             for i in range(0, len(items), size)]
 
 
-def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='engagements'):
+def _progress(done, prev, total, t0, stream=None, label='sweep', unit='engagements'):
     """Draw the bar; off a terminal only when a tenth more is done (logs stay short)."""
+    stream = stream or sys.stderr           # the one of the call (tests swap sys.stderr)
     tty = stream.isatty()
     if not tty and done < total and 10 * done // total == 10 * prev // total:
         return

@@ -2,7 +2,7 @@
 Parameter files a user or a hostile tester may hand to ``dogclutch`` and sim_node.
 
 Each case: what the file holds, the exit code both tools give, words of their one line and
-whether sim_node takes the same file the same way (``t_end`` means a different thing there).
+whether sim_node takes the same file the same way.
 """
 import os
 from typing import NamedTuple
@@ -84,7 +84,7 @@ CASES = [
     Case('backlash_over_pitch', P + '    Phi_b_deg: 40.0\n', 2, ("'Phi_b_deg'", 'pitch')),
     Case('contact_choice', P + '    contact: sticky\n', 2, ("'contact'", 'unilateral')),
     Case('node_setting_out_of_range', P + '    rate_hz: -5.0\n', 2, ("'rate_hz'", '>= 10')),
-    Case('t_end_too_long', P + '    t_end: 1.0e9\n', 2, ("'t_end'", '<= 10'), node=False),
+    Case('t_end_too_long', P + '    t_end: 1.0e10\n', 2, ("'t_end'", '<= 1e+09')),
     Case('second_document_list', P + '    m: 6.0\n---\n- 1\n', 2, ('list',)),
     Case('too_large', P + '    m: 6.0\n' + '#' * (1 << 20) + '\n', 2, ('bytes',)),
 ]

@@ -2,6 +2,7 @@
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -158,3 +159,29 @@ def test_plot_is_written_at_exactly_the_given_path(tmp_path, capsys, name, magic
         code, _, err = _in_process(capsys, *cmd, '--plot', str(d / name))
         assert code == 0, err
         assert os.listdir(d) == [name] and (d / name).read_bytes().startswith(magic)
+
+
+@pytest.mark.parametrize('t_end', [0.0, 60.0])
+def test_a_file_sim_node_runs_is_taken_by_every_tool(tmp_path, capsys, t_end):
+    # sim_node runs t_end 0 (until stopped) and 60 s; replay, fit and demo do not run the
+    # model to t_end and take the file; simulate and sweep apply --t-end before checking
+    text = open(os.path.join(CONFIG, 'case2.yaml')).read()
+    for name, v in (('t_end', t_end), ('x_s_i', 0.0009125), ('v_s0', 0.075), ('dw0_rpm', 0.0)):
+        text = re.sub(rf'\n    {name}: [^ \n]*', f'\n    {name}: {v!r}', text)  # _recording's
+    params = tmp_path / 'node.yaml'
+    params.write_text(text)
+    code, out, err = _in_process(capsys, 'replay', _recording(tmp_path / 'bag'),
+                                 '--params', str(params))
+    assert code == 0 and 'side impacts 1' in out, err
+    from dogclutch_ros import demo
+    demo.prepare(str(params), str(tmp_path / 'out' / 'run'), 'constant')    # no refusal
+    sweep = ('sweep', '--samples', '1', '--workers', '1', '--no-figures',
+             '--out', str(tmp_path / 'sw'))
+    for cmd in (('simulate',), sweep):
+        code, out, err = _in_process(capsys, *cmd, '--params', str(params), '--t-end', '0.01')
+        assert code == 0, err
+        code, _, err = _in_process(capsys, *cmd, '--params', str(params))
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        why = 'run until stopped' if t_end == 0.0 else 'longer than an offline run goes'
+        assert f'parameter t_end = {t_end:g} s in {params}' in err and why in err, err
+        assert '0 < t_end <= 10 s' in err and 'pass --t-end S' in err, err

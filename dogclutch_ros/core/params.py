@@ -4,7 +4,7 @@ Model parameters: one table (:data:`SPECS`) for validation, config files and ROS
 Names follow the paper (Table 3 and the nomenclature).  Files and the command line use
 degrees and rpm where the name says so (``Phi_b_deg``, ``dw0_rpm``); :class:`Params` holds SI.
 """
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 import difflib
 from functools import cached_property
 import math
@@ -53,6 +53,10 @@ def _s(name, default, unit, to_si, lo, hi, lo_open, description, choices=(), rea
 # transmissions (r 0.3 m, J 1e3 kg m^2); docs/model.md ("Parameter ranges") gives the reasoning.
 # Bounds are closed unless lo_open.  _cross_checks bounds the contact frequencies, so that the
 # stepping of any accepted set is finite (it scans stiff transients at ~12 samples a period).
+# s: the longest t_end an offline run (dogclutch simulate, sweep) steps to.  Its work is
+# bounded by about 2 omega t_end witness samples a location (docs/model.md, "Numerics"), so it
+# needs a time to stop at, and a bounded one; sim_node's t_end is only a stop time (0: none).
+OFFLINE_T_END = 10.0
 SPECS = (
     _s('z', 10, '-', 1, 1, 1000, False, 'teeth number z (Eq. 1), integer'),
     _s('Phi_b_deg', 5.0, 'deg', DEG, 0.0, 360.0, True,
@@ -123,9 +127,32 @@ SPECS = (
     _s('face_friction', 'coulomb', '-', 1, None, None, False,
        'face friction: coulomb mu r F_c sign(dw), or printed mu r (F_c - F_act) sign(dw)',
        ('coulomb', 'printed')),
-    _s('t_end', 0.5, 's', 1, 0.0, 10.0, True, 'simulated time of an offline run'),
+    _s('t_end', 0.5, 's', 1, 0.0, 1e9, False,
+       'simulated time to stop at; sim_node: 0 = run until stopped (its default); an offline '
+       f'run (dogclutch simulate, sweep) needs 0 < t_end <= {OFFLINE_T_END:g} s'),
 )
 SPEC = {s.name: s for s in SPECS}
+
+
+def offline_t_end(t_end, source):
+    """
+    Return ``t_end`` [s] if an offline run can go to it; else raise one line saying why.
+
+    ``source`` says where it came from: ``'in FILE'`` (then the fix is to pass ``--t-end``),
+    or the name it was given by (``'--t-end'``).
+    """
+    if 0.0 < t_end <= OFFLINE_T_END:
+        return t_end
+    in_file = source.startswith('in ')
+    what = f'parameter t_end = {t_end:g} s {source}' if in_file else f'{source} {t_end:g} s'
+    limit = f'0 < t_end <= {OFFLINE_T_END:g} s'
+    why = (f'means run until stopped (sim_node); an offline run needs a time to stop at, {limit}'
+           if t_end == 0.0 else
+           f'is longer than an offline run goes: it needs {limit} (its work grows with t_end; '
+           'docs/model.md, "Numerics")')
+    fix = ': pass --t-end S (e.g. --t-end 0.5)' if in_file else ''
+    raise ParameterError(f'{what} {why}{fix}')
+
 
 # Settings of sim_node itself (not of the model).  t_end here: 0 = run until stopped.
 NODE_SPECS = (
@@ -148,7 +175,9 @@ NODE_SPECS = (
     _s('tick_work_budget', 100000, '-', 1, 10, 100000000, False,
        'witness samples one tick may take; a tick that needs more pauses the plant (ERROR '
        'diagnostic) until ~/reset, so the node stays responsive'),
-    _s('t_end', 0.0, 's', 1, 0.0, 1e9, False, 'simulated time to stop at; 0 = run until stopped'),
+    # the model's t_end (one range), with the node's default: run until stopped
+    replace(SPEC['t_end'], default=0.0,
+            description='simulated time to stop at; 0 = run until stopped'),
     _s('exit_on_engaged', False, '-', 1, None, None, False,
        'stop the node once it engages (g10 into l4; not an engaged start); while a shift '
        "law's commands carry its phases (joint_commands frame_id), engaged one tick after "
