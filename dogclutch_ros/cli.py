@@ -2,6 +2,8 @@
 import argparse
 import json
 import os
+import select
+import signal
 import sys
 
 from . import report
@@ -118,6 +120,33 @@ def _fail(msg):
     return 2
 
 
+def _reader_gone(stream):
+    """Whether ``stream`` is a pipe whose reader has closed it (``| head`` has read enough)."""
+    try:
+        poll = select.poll()
+        poll.register(stream.fileno(), select.POLLOUT)
+        return any(ev & select.POLLERR for _, ev in poll.poll(0))
+    except (OSError, ValueError, AttributeError):      # closed, or not a file
+        return False
+
+
+def _closed_output(e):
+    """
+    End quietly on a closed stdout or stderr, as a Unix tool ends by SIGPIPE (exit 141).
+
+    The stream is pointed at /dev/null, so that the interpreter's last flush of what is still
+    buffered does not fail once more.  A broken pipe of anything else is an error.
+    """
+    gone = [s for s in (sys.stdout, sys.stderr) if _reader_gone(s)]
+    if not gone:
+        return _fail(e)
+    null = os.open(os.devnull, os.O_WRONLY)
+    for s in gone:
+        os.dup2(null, s.fileno())
+    os.close(null)
+    return 128 + signal.SIGPIPE
+
+
 def _params(path):
     """Params of a parameter file; a name no table knows (a typo) is an error."""
     return from_values(load_file(path))
@@ -225,6 +254,8 @@ def main(argv=None):
             return fit.main(args)
         return {'simulate': simulate, 'replay': replay, 'sweep': sweep,
                 'bag-repair': bag_repair}[args.cmd](args)
+    except BrokenPipeError as e:            # an OSError: the reader of our output is gone
+        return _closed_output(e)
     except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)
     except KeyboardInterrupt:

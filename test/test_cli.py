@@ -185,3 +185,24 @@ def test_a_file_sim_node_runs_is_taken_by_every_tool(tmp_path, capsys, t_end):
         why = 'run until stopped' if t_end == 0.0 else 'longer than an offline run goes'
         assert f'parameter t_end = {t_end:g} s in {params}' in err and why in err, err
         assert '0 < t_end <= 10 s' in err and 'pass --t-end S' in err, err
+
+
+def test_a_closed_output_pipe_ends_quietly(tmp_path):
+    # `dogclutch replay BAG | head -1`: the reader is gone before the output is written;
+    # the command ends as a Unix tool ends by SIGPIPE (exit 141), with nothing on stderr
+    bag = _recording(tmp_path / 'bag')
+    sweep = ['sweep', '--params', os.path.join(CONFIG, 'case2.yaml'), '--samples', '1',
+             '--workers', '1', '--no-figures', '--out', str(tmp_path / 'sw')]
+    for args in (['replay', bag], ['simulate', '--t-end', '0.01'], sweep):
+        r_out, w_out = os.pipe()
+        os.close(r_out)                                 # closed before anything is written
+        p = subprocess.Popen([EXE, *args], stdout=w_out, stderr=subprocess.PIPE)
+        os.close(w_out)
+        err = p.communicate(timeout=120)[1].decode()
+        assert p.returncode == 141 and 'rror' not in err, (args, p.returncode, err)
+    # both closed (2>&1 | head): the progress bar on stderr meets it first
+    r_out, w_out = os.pipe()
+    os.close(r_out)
+    p = subprocess.Popen([EXE, *sweep], stdout=w_out, stderr=w_out)
+    os.close(w_out)
+    assert p.wait(timeout=120) == 141
