@@ -48,6 +48,13 @@ STATS = ('samples', 'p_engaged_free', 'p_engaged', 'p_blocked', 't_engage_median
          'p_free_analytic', 'p_boka')
 FIELDS = ('dw_rpm', 'F_act') + STATS + quality.FIELDS
 
+# The largest sweep run: grid points (each a row of results in memory and of sweep.csv) and
+# engagements (points x --samples; 10^7 take about 8 minutes at the batch's 20,000 a second on
+# two cores, and much longer on the scalar engine).  Larger ones are refused before any work.
+MAX_POINTS = 100_000
+MAX_ENGAGEMENTS = 10_000_000
+IN_FLIGHT_DASK = 64        # units of work a Dask cluster holds at once (the rest wait here)
+
 
 class Axis(NamedTuple):
     """One varied parameter: its name in the parameter table and its values (file units)."""
@@ -82,6 +89,9 @@ def grid(text, name):
         raise ParameterError(f'{name} {text!r} must be A:B:N (N a whole number >= 1) '
                              'or a single value') from None
     n = int(n)
+    if n > MAX_POINTS:                   # before the list is built
+        raise ParameterError(f'{name} {text!r}: {n:,} values, more than the {MAX_POINTS:,} '
+                             'grid points a sweep runs (sweep.MAX_POINTS)')
     return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
@@ -321,25 +331,45 @@ def fields(axes):
 
 def chunks(pts, K, size):
     """
-    Split the grid's engagements into units of work ``(group, Params, items)``.
+    Yield the grid's engagements as units of work ``(group, Params, ctl, items)``.
 
     Items are ``(dw_rpm, F, j)`` in grid order, at most ``size`` a unit, one group a unit
-    (a batch shares its Params).
+    (a batch shares its Params).  A unit's items are made as it is taken, so the memory
+    holds the units in flight, not the whole grid's engagements.
     """
     by_group = {}
     for pt in pts:
-        by_group.setdefault(pt.group, (pt.p, pt.ctl, []))[2].extend(
-            (pt.dw_rpm, pt.F_act, j) for j in range(K))
-    return [(g, q, ctl, items[i:i + size]) for g, (q, ctl, items) in by_group.items()
-            for i in range(0, len(items), size)]
+        by_group.setdefault(pt.group, (pt.p, pt.ctl, []))[2].append(pt)
+    for g, (q, ctl, members) in by_group.items():
+        n = len(members) * K
+        for i in range(0, n, size):
+            yield g, q, ctl, [(members[k // K].dw_rpm, members[k // K].F_act, k % K)
+                              for k in range(i, min(n, i + size))]
+
+
+def check_size(axes, K):
+    """
+    Refuse in one line, before the grid is built, a sweep beyond MAX_POINTS or MAX_ENGAGEMENTS.
+
+    Returns the number of grid points.
+    """
+    n = math.prod(len(a.values) for a in axes)
+    if n > MAX_POINTS:
+        raise ParameterError(f'the grid has {n:,} points: more than the {MAX_POINTS:,} a sweep '
+                             'runs (sweep.MAX_POINTS); vary fewer values')
+    if n * K > MAX_ENGAGEMENTS:
+        raise ParameterError(f'the sweep has {n:,} points x {K:,} samples = {n * K:,} '
+                             f'engagements: more than the {MAX_ENGAGEMENTS:,} a sweep runs '
+                             '(sweep.MAX_ENGAGEMENTS); fewer --samples or values')
+    return n
 
 
 def _progress(done, prev, total, t0, stream=None, label='sweep', unit='engagements'):
     """Draw the bar; off a terminal only when a tenth more is done (logs stay short)."""
     stream = stream or sys.stderr           # the one of the call (tests swap sys.stderr)
     tty = stream.isatty()
-    if not tty and done < total and 10 * done // total == 10 * prev // total:
-        return
+    if not tty and 0 < done < total and 10 * done // total == 10 * prev // total:
+        return                              # 0: the bar starts at once
     rate = done / max(1e-9, time.monotonic() - t0)
     bar = '#' * int(30 * done / total)
     start, end = ('\r', '\n' if done == total else ' ') if tty else ('', '\n')
@@ -368,13 +398,15 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
     if law:
         for pt in points(p, [a for a in axes if a.name in SHIFT_SPEC]):
             shift_config(dict(pt.ctl))           # its cross-checks, before any work
+    total = check_size(axes, K) * K
     pts = points(p, axes)
     if 'sync_dw_rpm' in law:
         check_sync(pts, mode)
-    total = len(pts) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(pts, K, size)
     by_point, done, t0 = {}, 0, time.monotonic()
+    if progress:
+        _progress(0, 0, total, t0)
     for group, rows in _execute(K, tasks, workers, scheduler, engine, figures, mode):
         for r in rows:
             by_point.setdefault((group, r.dw_rpm, r.F_act), []).append(r)
@@ -405,25 +437,45 @@ def check_sync(pts, mode):
 
 
 def _execute(K, tasks, workers, scheduler, engine, figures, mode='constant'):
-    """Yield ``(group, rows)`` of each unit of work as it completes."""
+    """
+    Yield ``(group, rows)`` of each unit of work as it completes.
+
+    Only a few units are in flight at once (a few per worker): ``tasks`` is taken as they
+    finish, so a large sweep holds little of its grid in memory.
+    """
+    tasks = iter(tasks)
     if scheduler is not None:
         from dask.distributed import as_completed, Client
         client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-        futs = {client.submit(run_chunk, q, items, K, engine, figures, mode, ctl,
-                              pure=False): g for g, q, ctl, items in tasks}
-        for fut in as_completed(futs):
-            yield futs[fut], fut.result()
+        futs, ac = {}, as_completed()
+
+        def submit(n):
+            for g, q, ctl, items in itertools.islice(tasks, n):
+                fut = client.submit(run_chunk, q, items, K, engine, figures, mode, ctl,
+                                    pure=False)
+                futs[fut] = g
+                ac.add(fut)
+        submit(IN_FLIGHT_DASK)
+        for fut in ac:                        # as_completed takes futures added meanwhile
+            yield futs.pop(fut), fut.result()
+            submit(1)
         return
     if workers == 1:
         for g, q, ctl, items in tasks:
             yield g, run_chunk(q, items, K, engine, figures, mode, ctl)
         return
-    from concurrent.futures import as_completed, ProcessPoolExecutor
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    limit = 4 * (workers or os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(run_chunk, q, items, K, engine, figures, mode, ctl): g
-                for g, q, ctl, items in tasks}
-        for fut in as_completed(futs):
-            yield futs[fut], fut.result()
+        live = {}
+        while True:
+            for g, q, ctl, items in itertools.islice(tasks, limit - len(live)):
+                live[ex.submit(run_chunk, q, items, K, engine, figures, mode, ctl)] = g
+            if not live:
+                return
+            done, _ = wait(live, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield live.pop(fut), fut.result()
 
 
 def write_csv(path, results, axes=()):

@@ -306,3 +306,29 @@ def test_params_default_to_the_shipped_file_and_a_law_shows_its_time_to_engage(t
     const = subprocess.run([EXE, 'sweep', '--samples', '2', '--out', str(tmp_path / 'c')],
                            capture_output=True, text=True, cwd=os.path.dirname(CONFIG))
     assert const.returncode == 0 and 'Eq. 12-13' in const.stdout, const.stderr
+
+
+@pytest.mark.parametrize('args,words', [
+    (('--samples', '100000000', '--dw-rpm', '0:10:100000'),
+     ('100,000 points x 100,000,000 samples = 10,000,000,000,000 engagements',
+      'more than the 10,000,000', 'MAX_ENGAGEMENTS')),
+    (('--dw-rpm', '0:10:200000'), ("--dw-rpm '0:10:200000': 200,000 values", '100,000')),
+    (('--dw-rpm', '0:10:1000', '--force', '100:200:1000'),
+     ('1,000,000 points', 'more than the 100,000', 'MAX_POINTS'))])
+def test_a_sweep_beyond_its_limits_is_refused_before_any_work(tmp_path, args, words):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
+                        '--no-figures', '--workers', '1', '--out', str(tmp_path / 'o'), *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert all(w in r.stderr for w in words), r.stderr
+    assert not (tmp_path / 'o').exists()
+
+
+def test_progress_starts_at_once(tmp_path):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                        '--dw-rpm', '0:500:3', '--samples', '4', '--no-figures', '--workers',
+                        '2', '--out', str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    bars = r.stderr.splitlines()
+    assert bars[0].startswith('sweep [') and ' 0/12 engagements' in bars[0], r.stderr
+    assert ' 12/12 engagements' in bars[-1]
