@@ -5,7 +5,7 @@
 # At 300 rpm it is still bouncing between the back stop and the bevels after 0.5 s:
 #   dogclutch simulate --params config/chamfer.yaml
 # The ratcheting speed over the bevel angle: README, "Tooth geometry", the sweep
-#   dogclutch sweep --params config/chamfer.yaml --vary dw0_rpm=0:600:13 \
+#   dogclutch sweep --params config/chamfer.yaml --vary dw0_rpm=0:600:25 \
 #     --vary chamfer_deg=15:60:4 --samples 8 --no-figures --out out/chamfer
 # Units: SI, except where the name says _deg or _rpm.
 /**:                    # the plant: sim_node under any name or namespace, and dogclutch

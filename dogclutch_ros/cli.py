@@ -105,9 +105,18 @@ def _check_outputs(args):
     """Refuse, before any work, output paths that cannot be written as given."""
     for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
-        if path and (os.path.isdir(path) or not os.path.isdir(os.path.dirname(path) or '.')):
-            raise ParameterError(f'--{opt.replace("_", "-")} {path}: not a file in an existing '
-                                 'folder')
+        if not path:
+            continue
+        name = f'--{opt.replace("_", "-")} {path}'
+        if os.path.isdir(path):
+            raise ParameterError(f'{name}: a folder, not a file')
+        # a missing folder is made when the file is written (report.made_folder); the
+        # nearest one that exists must be a folder
+        up = os.path.dirname(os.path.abspath(path))
+        while not os.path.exists(up):
+            up = os.path.dirname(up)
+        if not os.path.isdir(up):
+            raise ParameterError(f'{name}: {up} is a file, not a folder')
     if getattr(args, 'plot', None):
         report.image_format(args.plot)
     out = getattr(args, 'out', None)

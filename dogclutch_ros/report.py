@@ -62,7 +62,8 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
             # location times as in the figures' phases
             quality.advance(sim, figures, t_stop - sim.state.t, F, p.T_s, p.T_g, tick,
                             stop_when_done=False)
-        if keep:
+        if keep and sim.state.t > rows[-1][0]:
+            # (a step that ended at a transition, the outcome's g10 say, has its row)
             rows.append(row(sim.state, p, F, guard))
         # an engaged start runs on (to its pull-out, g11); an engagement (g10) ends the run
         if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) or blocked:
@@ -190,9 +191,20 @@ def figures_text(fig):
     ]
 
 
+def made_folder(path):
+    """
+    Return ``path`` once its folder exists: a missing one is made, as ``sweep --out`` does.
+
+    Every output file of the command line is written through here (the CLI checked before
+    any work that the path can be made: cli._check_outputs).
+    """
+    os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
+    return path
+
+
 def write_figures_csv(path, fig):
     """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces)."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
+    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
         w.writerow(quality.FIELDS + quality.LISTS)
         w.writerow([fig[k] for k in quality.FIELDS]
@@ -202,7 +214,7 @@ def write_figures_csv(path, fig):
 
 def write_csv(path, rows):
     """Write trajectory rows with the COLUMNS header."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
+    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
         w.writerow(COLUMNS + (PEAK_COLUMNS if rows and len(rows[0]) > len(COLUMNS) else ()))
         w.writerows(rows)
@@ -271,7 +283,7 @@ def write_plot(path, rows, p, title='', spans=()):
     if title:
         ax[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format=fmt)
+    fig.savefig(made_folder(path), dpi=110, format=fmt)
     plt.close(fig)
 
 

@@ -43,7 +43,30 @@ def test_human_summary_csv_and_plot(tmp_path):
                              'stage']
     assert {r['guard'] for r in rows} >= {'1', '6', '2', '7', '3', '10'}
     assert rows[-1]['location'] == '4' and rows[-1]['stage'] == '4'
+    times = [float(r['t']) for r in rows]
+    assert times == sorted(set(times)), 'a time twice: a row repeated'    # the last was
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_missing_output_folders_are_made_as_sweep_out_makes_them(tmp_path, capsys):
+    # the README's `--plot out/case2.png` on a fresh clone, where out/ does not exist yet
+    fresh = tmp_path / 'fresh'
+    args = ('simulate', '--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.05')
+    code, _, err = _in_process(capsys, *args, '--plot', str(fresh / 'out' / 'case2.png'),
+                               '--csv', str(fresh / 'a' / 'b' / 't.csv'),
+                               '--figures-csv', str(fresh / 'f' / 'f.csv'))
+    assert code == 0, err
+    assert {p.relative_to(fresh).as_posix() for p in fresh.rglob('*.*')} == {
+        'out/case2.png', 'a/b/t.csv', 'f/f.csv'}
+    code, _, err = _in_process(capsys, 'replay', _recording(tmp_path / 'bag'),
+                               '--csv', str(tmp_path / 'r' / 'r.csv'))
+    assert code == 0 and (tmp_path / 'r' / 'r.csv').exists(), err
+    # a path through a file, or a folder, cannot be written: one line before any work
+    (tmp_path / 'file').write_text('')
+    for path, words in ((tmp_path / 'file' / 'x.png', 'is a file, not a folder'),
+                        (tmp_path / 'r', 'a folder, not a file')):
+        code, out, err = _in_process(capsys, *args, '--plot', str(path))
+        assert code == 2 and words in err and not out and len(err.splitlines()) == 1, err
 
 
 def test_t_end_limits_the_run():

@@ -72,3 +72,13 @@ def test_ros_style_numbers_in_files(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_text('/**:\n  ros__parameters:\n    k: 3.0e9\n    rate_hz: 1000.0\n')
     assert load_file(str(f)) == {'k': 3e9}
+
+
+def test_a_unitless_value_is_named_without_a_unit():
+    # the table writes no unit as '-': "'z' = 0 - is out of range" read as a minus
+    for values, text in (({'z': 0}, "'z' = 0 is out of range"),
+                         ({'mu': 5.0}, "'mu' = 5 is out of range"),
+                         ({'m': 0.0}, "'m' = 0 kg is out of range")):
+        with pytest.raises(ParameterError) as e:
+            from_values(values)
+        assert text in str(e.value), e.value

@@ -285,6 +285,11 @@ def _si_name(name):
     return name
 
 
+def _unit(spec):
+    """`` unit`` after a value in a message; nothing for a unitless one (written '-')."""
+    return '' if spec.unit == '-' else f' {spec.unit}'
+
+
 def check_value(name, value, specs=None):
     """Validate one file-unit value; return it converted to SI. Raise ParameterError."""
     specs = SPEC if specs is None else specs
@@ -313,11 +318,11 @@ def check_value(name, value, specs=None):
     if name == 'z' and value != int(value):
         raise ParameterError(f"parameter 'z' = {value!r} must be an integer")
     if not math.isfinite(value):
-        raise ParameterError(f"parameter '{name}' = {value} {spec.unit} is not finite")
+        raise ParameterError(f"parameter '{name}' = {value}{_unit(spec)} is not finite")
     bad = ((spec.lo is not None and (value < spec.lo or (spec.lo_open and value == spec.lo)))
            or (spec.hi is not None and value > spec.hi))
     if bad:
-        raise ParameterError(f"parameter '{name}' = {value:g} {spec.unit} is out of range: "
+        raise ParameterError(f"parameter '{name}' = {value:g}{_unit(spec)} is out of range: "
                              f'must be {spec.range_text}')
     return int(value) if name == 'z' else float(value) * spec.to_si
 
