@@ -17,7 +17,8 @@ import time
 from . import interface as ifc, replay, report
 from .bag import BagError
 from .bag_read import BagReader
-from .core.control import MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS, ShiftLaw
+from .core.control import (ForceLaw, MODES, plant_of, shift_config, SHIFT_MODES, SHIFT_SPECS,
+                           ShiftLaw)
 from .core.param_file import node_values
 from .core.params import (check_value, file_values, from_values, load_file, NODE_SPEC,
                           ParameterError)
@@ -87,6 +88,29 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     return p, sim, ['--params-file', params, '--params-file', mode_file, *lock]
 
 
+def push_lateness(rows, p):
+    """
+    How late [s] a synchronized push started for its window, from a recording's ``rows``.
+
+    The law starts a push from rest so that the sleeve meets x0 mid-window (ForceLaw.wait_time,
+    Eq. 12-13): from the state at the push's recorded start (the last row before F_act > 0)
+    that wait is 0, or one pitch of rotation, for a push on time.  Positive: late (a command
+    over DDS that reached the plant after its tick), negative: early.  None without a push or
+    a mismatch.
+    """
+    col = {c: k for k, c in enumerate(report.COLUMNS)}
+    i = next((k for k, r in enumerate(rows) if r[col['F_act']] > 0.0), None)
+    if not i:
+        return None
+    s, F = rows[i - 1], rows[i][col['F_act']]
+    dw = s[col['dw']]
+    if dw == 0.0:
+        return None
+    law = ForceLaw('synchronized', F=F, plant=plant_of(p), latency=0.0)
+    wait, period = law.wait_time(s[col['x_s']], s[col['xi_wrapped']], dw), p.phi / abs(dw)
+    return period - wait if wait > 0.5 * period else -wait
+
+
 def finish(bag, params, mode, p=None):
     """Print the summary of the recording ``bag`` and write its plot; return the exit code."""
     p = from_values(model(params, mode)[0]) if p is None else p
@@ -95,6 +119,13 @@ def finish(bag, params, mode, p=None):
     report.write_plot(png, rows, p, title=os.path.basename(bag), spans=reader.spans)
     report.write_figures_csv(figures, summ['figures'])
     print(report.human(summ, f'{os.path.basename(params)}, controller {mode}'))
+    late = push_lateness(rows, p) if mode == 'synchronized' else None
+    if late is not None:             # its window is a few ms wide (README, Quick start)
+        when = ('on time' if abs(late) < 0.5e-3 else     # within half a tick of its mark
+                f'{abs(late) * 1e3:.1f} ms {"late" if late > 0 else "early"}')
+        print(f'  synchronized push {when} for its window' + (
+            ' (met the face: a command over DDS came late; --lockstep pairs each command '
+            'with its tick)' if summ['face_impacts'] else ''))
     print(f'  recording {bag}\n  plot {png}\n  figures {figures}')
     if reader.damage:
         sys.stdout.flush()

@@ -172,3 +172,25 @@ def test_a_file_without_a_controller_section_runs_its_defaults(tmp_path, mode):
              out=tmp_path / 'out')
     assert r.returncode == 0 and not errors(r), r.stdout + r.stderr
     assert 'engaged at' in r.stdout
+
+
+@pytest.mark.parametrize('late', [0.0, 0.013, -0.004])
+def test_the_summary_measures_how_late_the_synchronized_push_came(late):
+    # a 13 ms command delay over DDS (the tester's loaded machine) put the push past its
+    # window: the recording's rows give the delay (the sleeve waits at rest until the push)
+    from conftest import case_params
+    from dogclutch_ros import demo, report
+    from dogclutch_ros.core import automaton as ha, Simulator
+    from dogclutch_ros.core.control import ForceLaw, plant_of
+    p = case_params('default')
+    law = ForceLaw('synchronized', F=p.F_act, plant=plant_of(p), latency=0.0)
+    wait = law.wait_time(p.x_s_i, ha.wrap(p.xi0, p.phi), p.dw0)
+    n_push = round((wait + late) / 1e-3)                    # the tick the push starts on
+    sim = Simulator(p)
+    rows = [report.row(sim.state, p, 0.0, 0)]
+    for k in range(n_push + 5):
+        F = p.F_act if k >= n_push else 0.0
+        sim.advance(1e-3, F)
+        rows.append(report.row(sim.state, p, F, 0))
+    assert demo.push_lateness(rows, p) == pytest.approx(n_push * 1e-3 - wait, abs=1e-9)
+    assert demo.push_lateness(rows[:n_push], p) is None      # no push yet
