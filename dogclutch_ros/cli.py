@@ -2,12 +2,15 @@
 import argparse
 import json
 import os
+import select
+import signal
 import sys
 
 from . import report
 from .bag import BagError
-from .core.control import MODES, SHIFT_MODES
-from .core.params import check_value, file_values, from_values, load_file, ParameterError
+from .core.control import MODES
+from .core.params import (check_value, file_values, from_values, load_file, offline_t_end,
+                          ParameterError)
 from .core.simulator import ZenoError
 
 
@@ -102,9 +105,18 @@ def _check_outputs(args):
     """Refuse, before any work, output paths that cannot be written as given."""
     for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
-        if path and (os.path.isdir(path) or not os.path.isdir(os.path.dirname(path) or '.')):
-            raise ParameterError(f'--{opt.replace("_", "-")} {path}: not a file in an existing '
-                                 'folder')
+        if not path:
+            continue
+        name = f'--{opt.replace("_", "-")} {path}'
+        if os.path.isdir(path):
+            raise ParameterError(f'{name}: a folder, not a file')
+        # a missing folder is made when the file is written (report.made_folder); the
+        # nearest one that exists must be a folder
+        up = os.path.dirname(os.path.abspath(path))
+        while not os.path.exists(up):
+            up = os.path.dirname(up)
+        if not os.path.isdir(up):
+            raise ParameterError(f'{name}: {up} is a file, not a folder')
     if getattr(args, 'plot', None):
         report.image_format(args.plot)
     out = getattr(args, 'out', None)
@@ -117,15 +129,52 @@ def _fail(msg):
     return 2
 
 
+def _reader_gone(stream):
+    """Whether ``stream`` is a pipe whose reader has closed it (``| head`` has read enough)."""
+    try:
+        poll = select.poll()
+        poll.register(stream.fileno(), select.POLLOUT)
+        return any(ev & select.POLLERR for _, ev in poll.poll(0))
+    except (OSError, ValueError, AttributeError):      # closed, or not a file
+        return False
+
+
+def _closed_output(e):
+    """
+    End quietly on a closed stdout or stderr, as a Unix tool ends by SIGPIPE (exit 141).
+
+    The stream is pointed at /dev/null, so that the interpreter's last flush of what is still
+    buffered does not fail once more.  A broken pipe of anything else is an error.
+    """
+    gone = [s for s in (sys.stdout, sys.stderr) if _reader_gone(s)]
+    if not gone:
+        return _fail(e)
+    null = os.open(os.devnull, os.O_WRONLY)
+    for s in gone:
+        os.dup2(null, s.fileno())
+    os.close(null)
+    return 128 + signal.SIGPIPE
+
+
 def _params(path):
     """Params of a parameter file; a name no table knows (a typo) is an error."""
     return from_values(load_file(path))
 
 
-def simulate(args):
-    p = _params(args.params)
+def _offline(p, args):
+    """
+    Params ``p`` with ``--t-end`` applied, refused in one line if an offline run cannot go to it.
+
+    The file's t_end may be one sim_node runs (0: until stopped, or a long run): the file is
+    accepted, and only its use here needs ``--t-end``.
+    """
     if args.t_end is not None:
-        p = p.replace(t_end=check_value('t_end', args.t_end))
+        p = p.replace(t_end=offline_t_end(check_value('t_end', args.t_end), '--t-end'))
+    return p.replace(t_end=offline_t_end(p.t_end, f'in {args.params}'))
+
+
+def simulate(args):
+    p = _offline(_params(args.params), args)
     if not args.dt_out >= p.t_end / MAX_ROWS:           # also NaN
         raise ParameterError(f'--dt-out {args.dt_out:g} s must be >= t_end / {MAX_ROWS} = '
                              f'{p.t_end / MAX_ROWS:g} s (at most {MAX_ROWS} output rows)')
@@ -159,8 +208,10 @@ def simulate(args):
 def sweep(args):
     from . import sweep as sw
     p = _params(args.params)
-    if args.t_end is not None:
-        p = p.replace(t_end=check_value('t_end', args.t_end))
+    if not any(v.partition('=')[0].strip() == 't_end' for v in args.vary):
+        p = _offline(p, args)             # a varied t_end: each value (sweep.axis)
+    elif args.t_end is not None:
+        raise ParameterError('--t-end and --vary t_end: give one')
     if args.samples < 1:
         raise ParameterError(f'--samples {args.samples} must be >= 1')
     if args.workers is not None and args.workers < 1:
@@ -173,22 +224,13 @@ def sweep(args):
                  engine=args.engine, figures=not args.no_figures, mode=args.mode)
     os.makedirs(args.out, exist_ok=True)
     sw.write_csv(os.path.join(args.out, 'sweep.csv'), res, axes)
-    plots = sw.write_plots(args.out, res, axes)
+    plots = sw.write_plots(args.out, res, axes, p)
     if args.json:
         print(json.dumps(res))
     else:
         names = [a.name for a in axes if a.name not in sw.PER_ENGAGEMENT]
         for r in res:
-            varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
-            if args.mode in SHIFT_MODES:     # Eq. 12-13 is the constant push's: the law's own
-                t_med, t_90 = r['t_engage_median'], r['t_engage_p90']
-                own = ('time to engage median —, p90 —' if t_med is None else
-                       f'time to engage median {t_med:.4f} s, p90 {t_90:.4f} s')
-            else:
-                own = f"Eq. 12-13: {r['p_free_analytic']:.3f}"
-            print(f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
-                  f"engaged {r['p_engaged']:.3f}  without face impact {r['p_engaged_free']:.3f} "
-                  f"({own})  blocked {r['p_blocked']:.3f}")
+            print(sw.line(r, p, args.mode, names))
         print(f"  written: {os.path.join(args.out, 'sweep.csv')}, " + ', '.join(plots))
     return 0
 
@@ -221,6 +263,8 @@ def main(argv=None):
             return fit.main(args)
         return {'simulate': simulate, 'replay': replay, 'sweep': sweep,
                 'bag-repair': bag_repair}[args.cmd](args)
+    except BrokenPipeError as e:            # an OSError: the reader of our output is gone
+        return _closed_output(e)
     except (ParameterError, BagError, OSError, ZenoError) as e:
         return _fail(e)
     except KeyboardInterrupt:

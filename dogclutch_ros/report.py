@@ -64,7 +64,8 @@ def simulate(p, t_end=None, dt_out=None, forces=None):
             # location times as in the figures' phases
             quality.advance(sim, figures, t_stop - sim.state.t, F, T_s, T_g, tick,
                             stop_when_done=False)
-        if keep:
+        if keep and sim.state.t > rows[-1][0]:
+            # (a step that ended at a transition, the outcome's g10 say, has its row)
             rows.append(row(sim.state, p, F, guard))
         # an engaged start runs on (to its pull-out, g11); an engagement (g10) ends the run
         if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) or blocked:
@@ -130,6 +131,7 @@ def summary(sim, transitions):
                         for tr in transitions],
         'face_impacts': t.face_impacts,
         'side_impacts': t.side_impacts,
+        'bevel_impacts': t.bevel_impacts,
         'peak_face_force_N': t.peak_face_force,
         'peak_side_torque_Nm': t.peak_side_torque,
         'time_in_location_s': {f'l{k}': v for k, v in t.time_in.items()},
@@ -148,9 +150,10 @@ def human(summ, name=''):
         head = f'{o.replace("_", " ")} after {summ["t_end"]:.4f} s'
     guards = ' '.join(f'g{tr["guard"]}' for tr in summ['transitions'])
     tl = summ['time_in_location_s']
+    bevel = f', bevel hits {summ["bevel_impacts"]}' if 'l5' in tl else ''   # chamfered tips
     return '\n'.join([
         f'{name}: {head}' if name else head,
-        f'  face impacts {summ["face_impacts"]}, side impacts {summ["side_impacts"]}',
+        f'  face impacts {summ["face_impacts"]}, side impacts {summ["side_impacts"]}{bevel}',
         f'  peak face force {summ["peak_face_force_N"] / 1e3:.1f} kN, '
         f'peak side torque {summ["peak_side_torque_Nm"] / 1e3:.2f} kN m',
         '  time in ' + ', '.join(f'{k} {v:.4f} s' for k, v in tl.items()),
@@ -179,7 +182,10 @@ def figures_text(fig):
         f'  impulses: face {_num(fig["face_impulse_sum_Ns"], ".4g")} N s ('
         + ' '.join(_num(j, '.3g') for j in fig['face_impulses_Ns']) + '), side '
         f'{_num(fig["side_impulse_sum_Nms"], ".4g")} N m s ('
-        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')',
+        + ' '.join(_num(j, '.3g') for j in fig['side_impulses_Nms']) + ')'
+        + (f', bevel {_num(fig["bevel_impulse_sum_Nms"], ".4g")} N m s ('
+           + ' '.join(_num(j, '.3g') for j in fig['bevel_impulses_Nms']) + ')'
+           if fig['bevel_impacts'] else ''),
         f'  later impacts: peak face force {fig["peak_face_force_later_N"] / 1e3:.1f} kN, '
         f'peak side torque {fig["peak_side_torque_later_Nm"] / 1e3:.2f} kN m',
         f'  dissipated {_num(fig["energy_dissipated_J"], ".4g")} J, peak gear jerk '
@@ -187,9 +193,20 @@ def figures_text(fig):
     ]
 
 
+def made_folder(path):
+    """
+    Return ``path`` once its folder exists: a missing one is made, as ``sweep --out`` does.
+
+    Every output file of the command line is written through here (the CLI checked before
+    any work that the path can be made: cli._check_outputs).
+    """
+    os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
+    return path
+
+
 def write_figures_csv(path, fig):
     """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces)."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
+    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
         w.writerow(quality.FIELDS + quality.LISTS)
         w.writerow([fig[k] for k in quality.FIELDS]
@@ -199,7 +216,7 @@ def write_figures_csv(path, fig):
 
 def write_csv(path, rows):
     """Write trajectory rows with the COLUMNS header."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
+    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
         w = csv.writer(f)
         w.writerow(COLUMNS + (PEAK_COLUMNS if rows and len(rows[0]) > len(COLUMNS) else ()))
         w.writerows(rows)
@@ -268,7 +285,7 @@ def write_plot(path, rows, p, title='', spans=()):
     if title:
         ax[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format=fmt)
+    fig.savefig(made_folder(path), dpi=110, format=fmt)
     plt.close(fig)
 
 
@@ -283,7 +300,7 @@ class StreamSummary:
 
     def __init__(self):
         self.trans, self.loc, self._pending = [], 1, None
-        self.face = self.side = 0
+        self.face = self.side = self.bevel = 0
         self.peak_F = self.peak_T = 0.0
         self.t_end, self.dw = 0.0, None
         self.time_in = {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0}
@@ -308,9 +325,10 @@ class StreamSummary:
             self.loc = loc
             return
         self.trans.append({'t': t, 'from': self.loc, 'to': loc, 'guard': g})
-        face, side = ha.impacts(self.loc, loc, g)
-        self.face += face
-        self.side += side
+        hits = ha.impacts(self.loc, loc, g)
+        self.face += hits.face
+        self.side += hits.side
+        self.bevel += hits.bevel
         self.loc = loc
 
     def sample(self, t, F_c=None, T_c=None, dw=None):
@@ -334,6 +352,7 @@ class StreamSummary:
             'transitions': list(self.trans),
             'face_impacts': self.face,
             'side_impacts': self.side,
+            'bevel_impacts': self.bevel,
             'peak_face_force_N': self.peak_F,
             'peak_side_torque_Nm': self.peak_T,
             'time_in_location_s': {f'l{k}': v for k, v in time_in.items()},

@@ -35,7 +35,8 @@ from . import quality, report
 from .core import batch, bevel
 from .core.control import (arrival, free_window, plant_of, shift_config, SHIFT_MODES,
                            SHIFT_SPEC, ShiftLaw)
-from .core.params import check_value, from_values, ParameterError, RPM, SPEC, to_values
+from .core.params import (check_value, from_values, offline_t_end, ParameterError, RPM, SPEC,
+                          to_values)
 from .core.simulator import OUTCOMES
 
 ENGINES = ('batch', 'scalar')
@@ -43,9 +44,16 @@ MODES = ('constant', 'synchronized') + SHIFT_MODES   # the laws a sweep can run 
 PER_ENGAGEMENT = ('dw0_rpm', 'F_act')     # what the batch takes per member
 
 STATS = ('samples', 'p_engaged_free', 'p_engaged', 'p_blocked', 't_engage_median',
-         't_engage_p90', 'face_impacts_mean', 'side_impacts_mean', 'p_free_analytic',
-         'p_boka')
+         't_engage_p90', 'face_impacts_mean', 'side_impacts_mean', 'bevel_impacts_mean',
+         'p_free_analytic', 'p_boka')
 FIELDS = ('dw_rpm', 'F_act') + STATS + quality.FIELDS
+
+# The largest sweep run: grid points (each a row of results in memory and of sweep.csv) and
+# engagements (points x --samples; 10^7 take about 8 minutes at the batch's 20,000 a second on
+# two cores, and much longer on the scalar engine).  Larger ones are refused before any work.
+MAX_POINTS = 100_000
+MAX_ENGAGEMENTS = 10_000_000
+IN_FLIGHT_DASK = 64        # units of work a Dask cluster holds at once (the rest wait here)
 
 
 class Axis(NamedTuple):
@@ -65,6 +73,7 @@ class Engagement(NamedTuple):
     side_impacts: int
     t_engaged: float
     figures: dict = None
+    bevel_impacts: int = 0        # bevel hits (g12, chamfered tips; the batch has flat tips)
 
 
 def grid(text, name):
@@ -80,6 +89,9 @@ def grid(text, name):
         raise ParameterError(f'{name} {text!r} must be A:B:N (N a whole number >= 1) '
                              'or a single value') from None
     n = int(n)
+    if n > MAX_POINTS:                   # before the list is built
+        raise ParameterError(f'{name} {text!r}: {n:,} values, more than the {MAX_POINTS:,} '
+                             'grid points a sweep runs (sweep.MAX_POINTS)')
     return [a] if n == 1 else [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
@@ -116,6 +128,8 @@ def axis(name, text, option=None):
     for v in values:
         try:
             check_value(name, v)
+            if name == 't_end':                   # each engagement runs to it
+                offline_t_end(v, 't_end')
         except ParameterError as e:
             raise ParameterError(f'{option}: {e}') from None
     if name == 'z':
@@ -183,32 +197,31 @@ def points(p, axes):
     return out
 
 
-def engagement(p, figures=True):
-    """
-    Simulate one constant-force engagement as ``dogclutch simulate`` does.
-
-    Returns ``(outcome, face, side, t_engaged or None, figures or None)``.
-    """
-    sim, _, _ = report.simulate(p)
+def _row(dw_rpm, F, sim, t, figures):
+    """Return the :class:`Engagement` of a finished scalar run ``sim`` (engaged at t [s])."""
     out = sim.outcome()
-    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
-    return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        sim.state.t if out == OUTCOMES[0] else None, fig
+    return Engagement(dw_rpm, F, out, sim.tally.face_impacts, sim.tally.side_impacts,
+                      t if out == OUTCOMES[0] else None,
+                      {k: sim.figures[k] for k in quality.FIELDS} if figures else None,
+                      sim.tally.bevel_impacts)
 
 
-def law_engagement(p, mode, ctl=(), figures=True):
+def engagement(dw_rpm, F, p, figures=True):
+    """Simulate one constant-force engagement as ``dogclutch simulate`` does (Engagement)."""
+    sim, _, _ = report.simulate(p)
+    return _row(dw_rpm, F, sim, sim.state.t, figures)
+
+
+def law_engagement(dw_rpm, F, p, mode, ctl=(), figures=True):
     """
     Run one engagement of controller ``mode`` in closed loop (``ctl``: shift-law values).
 
-    Returns what :func:`engagement` does; t_engaged is the time of the (last) g10.
+    Returns its :class:`Engagement`; t_engaged is the time of the (last) g10.
     """
     sim = report.simulate_law(p, mode, shift_config(dict(ctl)) if mode in SHIFT_MODES
                               else None)
-    out = sim.outcome()
     t = next((tr.t for tr in reversed(sim.transitions) if tr.guard == 10), None)
-    fig = {k: sim.figures[k] for k in quality.FIELDS} if figures else None
-    return out, sim.tally.face_impacts, sim.tally.side_impacts, \
-        t if out == OUTCOMES[0] else None, fig
+    return _row(dw_rpm, F, sim, t, figures)
 
 
 def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()):
@@ -228,14 +241,14 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
         return [p.replace(dw0=d * RPM, F_act=f, xi0=x)
                 for d, f, x in zip(dw.tolist(), F.tolist(), xi0.tolist())]
     if mode != 'constant':
-        return [Engagement(d, f, *law_engagement(q, mode, ctl, figures))
+        return [law_engagement(d, f, q, mode, ctl, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     if engine == 'scalar' or figures or p.start_engaged or bevel.chamfered(p):
         # the figures' run is already the member's whole engagement (a batch run beside it
         # only cost time); the batch ends a member at l4, where an engaged start begins (its
         # pull-out is the question), and does not step the bevel contact of chamfered tips
         # (l5): such a grid runs on the scalar simulator whatever the engine
-        return [Engagement(d, f, *engagement(q, figures))
+        return [engagement(d, f, q, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     r = batch.run(p, xi0, dw * RPM, F)
     return [Engagement(d, f, OUTCOMES[o], int(nf), int(ns), float(t) if o == 0 else None)
@@ -274,6 +287,7 @@ def aggregate(point, rows):
         't_engage_p90': t[min(len(t) - 1, int(0.9 * len(t)))] if t else None,
         'face_impacts_mean': sum(r.face_impacts for r in rows) / n,
         'side_impacts_mean': sum(r.side_impacts for r in rows) / n,
+        'bevel_impacts_mean': sum(r.bevel_impacts for r in rows) / n,
         'p_free_analytic': p_free_analytic(p, dw_rpm * RPM, F),
         'p_boka': p_boka(p, dw_rpm * RPM, F),
     })
@@ -281,6 +295,32 @@ def aggregate(point, rows):
         vals = [r.figures[k] for r in rows if r.figures is not None and r.figures[k] is not None]
         out[k] = math.fsum(vals) / len(vals) if vals else None   # exact: in any order
     return out
+
+
+def line(r, p, mode='constant', names=()):
+    """
+    Return the printed line of one grid point ``r`` (:func:`aggregate`) of base Params ``p``.
+
+    A constant push shows the simulated probability of engaging without a face impact with
+    Eq. 12-13's beside it.  Eq. 12-13 count a flank met before ``x_fed`` is covered as a
+    face impact: the printed law's reading.  Under the default (unilateral) law that sleeve
+    is in a side contact, and the simulated value is the gap's share of the arrivals
+    (``Phi_b / phi`` for flat teeth), so the line says whose prediction Eq. 12-13 is.  An
+    engaged start meets no face: neither is shown.  A shift law shows its time to engage.
+    """
+    varied = ''.join(f'{n} {r[n]:g}  ' for n in names)
+    free = f"  without face impact {r['p_engaged_free']:.3f}"
+    if mode in SHIFT_MODES:          # Eq. 12-13 is the constant push's: the law's own
+        t_med, t_90 = r['t_engage_median'], r['t_engage_p90']
+        free += (' (time to engage median —, p90 —)' if t_med is None else
+                 f' (time to engage median {t_med:.4f} s, p90 {t_90:.4f} s)')
+    elif p.start_engaged:
+        free = ''
+    else:
+        whose = ', for contact printed' if p.unilateral else ''
+        free += f" (Eq. 12-13{whose}: {r['p_free_analytic']:.3f})"
+    return (f"{varied}dw {r['dw_rpm']:8.2f} rpm  F {r['F_act']:7.1f} N  "
+            f"engaged {r['p_engaged']:.3f}{free}  blocked {r['p_blocked']:.3f}")
 
 
 def fields(axes):
@@ -291,24 +331,45 @@ def fields(axes):
 
 def chunks(pts, K, size):
     """
-    Split the grid's engagements into units of work ``(group, Params, items)``.
+    Yield the grid's engagements as units of work ``(group, Params, ctl, items)``.
 
     Items are ``(dw_rpm, F, j)`` in grid order, at most ``size`` a unit, one group a unit
-    (a batch shares its Params).
+    (a batch shares its Params).  A unit's items are made as it is taken, so the memory
+    holds the units in flight, not the whole grid's engagements.
     """
     by_group = {}
     for pt in pts:
-        by_group.setdefault(pt.group, (pt.p, pt.ctl, []))[2].extend(
-            (pt.dw_rpm, pt.F_act, j) for j in range(K))
-    return [(g, q, ctl, items[i:i + size]) for g, (q, ctl, items) in by_group.items()
-            for i in range(0, len(items), size)]
+        by_group.setdefault(pt.group, (pt.p, pt.ctl, []))[2].append(pt)
+    for g, (q, ctl, members) in by_group.items():
+        n = len(members) * K
+        for i in range(0, n, size):
+            yield g, q, ctl, [(members[k // K].dw_rpm, members[k // K].F_act, k % K)
+                              for k in range(i, min(n, i + size))]
 
 
-def _progress(done, prev, total, t0, stream=sys.stderr, label='sweep', unit='engagements'):
+def check_size(axes, K):
+    """
+    Refuse in one line, before the grid is built, a sweep beyond MAX_POINTS or MAX_ENGAGEMENTS.
+
+    Returns the number of grid points.
+    """
+    n = math.prod(len(a.values) for a in axes)
+    if n > MAX_POINTS:
+        raise ParameterError(f'the grid has {n:,} points: more than the {MAX_POINTS:,} a sweep '
+                             'runs (sweep.MAX_POINTS); vary fewer values')
+    if n * K > MAX_ENGAGEMENTS:
+        raise ParameterError(f'the sweep has {n:,} points x {K:,} samples = {n * K:,} '
+                             f'engagements: more than the {MAX_ENGAGEMENTS:,} a sweep runs '
+                             '(sweep.MAX_ENGAGEMENTS); fewer --samples or values')
+    return n
+
+
+def _progress(done, prev, total, t0, stream=None, label='sweep', unit='engagements'):
     """Draw the bar; off a terminal only when a tenth more is done (logs stay short)."""
+    stream = stream or sys.stderr           # the one of the call (tests swap sys.stderr)
     tty = stream.isatty()
-    if not tty and done < total and 10 * done // total == 10 * prev // total:
-        return
+    if not tty and 0 < done < total and 10 * done // total == 10 * prev // total:
+        return                              # 0: the bar starts at once
     rate = done / max(1e-9, time.monotonic() - t0)
     bar = '#' * int(30 * done / total)
     start, end = ('\r', '\n' if done == total else ' ') if tty else ('', '\n')
@@ -337,13 +398,15 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
     if law:
         for pt in points(p, [a for a in axes if a.name in SHIFT_SPEC]):
             shift_config(dict(pt.ctl))           # its cross-checks, before any work
+    total = check_size(axes, K) * K
     pts = points(p, axes)
     if 'sync_dw_rpm' in law:
         check_sync(pts, mode)
-    total = len(pts) * K
     size = chunk or max(1, min(16384, -(-total // (4 * (workers or os.cpu_count() or 1)))))
     tasks = chunks(pts, K, size)
     by_point, done, t0 = {}, 0, time.monotonic()
+    if progress:
+        _progress(0, 0, total, t0)
     for group, rows in _execute(K, tasks, workers, scheduler, engine, figures, mode):
         for r in rows:
             by_point.setdefault((group, r.dw_rpm, r.F_act), []).append(r)
@@ -374,25 +437,45 @@ def check_sync(pts, mode):
 
 
 def _execute(K, tasks, workers, scheduler, engine, figures, mode='constant'):
-    """Yield ``(group, rows)`` of each unit of work as it completes."""
+    """
+    Yield ``(group, rows)`` of each unit of work as it completes.
+
+    Only a few units are in flight at once (a few per worker): ``tasks`` is taken as they
+    finish, so a large sweep holds little of its grid in memory.
+    """
+    tasks = iter(tasks)
     if scheduler is not None:
         from dask.distributed import as_completed, Client
         client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-        futs = {client.submit(run_chunk, q, items, K, engine, figures, mode, ctl,
-                              pure=False): g for g, q, ctl, items in tasks}
-        for fut in as_completed(futs):
-            yield futs[fut], fut.result()
+        futs, ac = {}, as_completed()
+
+        def submit(n):
+            for g, q, ctl, items in itertools.islice(tasks, n):
+                fut = client.submit(run_chunk, q, items, K, engine, figures, mode, ctl,
+                                    pure=False)
+                futs[fut] = g
+                ac.add(fut)
+        submit(IN_FLIGHT_DASK)
+        for fut in ac:                        # as_completed takes futures added meanwhile
+            yield futs.pop(fut), fut.result()
+            submit(1)
         return
     if workers == 1:
         for g, q, ctl, items in tasks:
             yield g, run_chunk(q, items, K, engine, figures, mode, ctl)
         return
-    from concurrent.futures import as_completed, ProcessPoolExecutor
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    limit = 4 * (workers or os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(run_chunk, q, items, K, engine, figures, mode, ctl): g
-                for g, q, ctl, items in tasks}
-        for fut in as_completed(futs):
-            yield futs[fut], fut.result()
+        live = {}
+        while True:
+            for g, q, ctl, items in itertools.islice(tasks, limit - len(live)):
+                live[ex.submit(run_chunk, q, items, K, engine, figures, mode, ctl)] = g
+            if not live:
+                return
+            done, _ = wait(live, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield live.pop(fut), fut.result()
 
 
 def write_csv(path, results, axes=()):
@@ -417,9 +500,12 @@ def _label(name):
     return LABELS.get(name, f'{name} [{(SPEC.get(name) or SHIFT_SPEC[name]).unit}]')
 
 
-def write_plots(out, results, axes):
+def write_plots(out, results, axes, p):
     """
     Probability along the first varied axis (a curve per value of the others, up to 8).
+
+    ``p``: the base Params; under the default (unilateral) law the Eq. 12-13 curve is
+    labelled as the printed law's prediction (:func:`line`).
 
     With exactly two varied axes (of more than one value) also heat maps of the
     probabilities and of some figures (:data:`HEATMAPS`); more axes: the table (sweep.csv).
@@ -439,7 +525,8 @@ def write_plots(out, results, axes):
             lab = f', {lab}' if lab else ''
             ax.plot(x, [r['p_engaged_free'] for r in rs], 'o-',
                     label=f'simulated, no face impact{lab}')
-            ax.plot(x, [r['p_free_analytic'] for r in rs], '--', label=f'Eq. 12-13{lab}')
+            ax.plot(x, [r['p_free_analytic'] for r in rs], '--',
+                    label=f"Eq. 12-13{' (contact printed)' if p.unilateral else ''}{lab}")
             ax.plot(x, [r['p_engaged'] for r in rs], 's:', label=f'simulated, engaged{lab}')
             ax.plot(x, [r['p_boka'] for r in rs], '-.',
                     label=f'Boka (phi_ff + Phi_b) / phi{lab}')

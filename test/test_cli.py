@@ -2,6 +2,7 @@
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -42,7 +43,30 @@ def test_human_summary_csv_and_plot(tmp_path):
                              'stage']
     assert {r['guard'] for r in rows} >= {'1', '6', '2', '7', '3', '10'}
     assert rows[-1]['location'] == '4' and rows[-1]['stage'] == '4'
+    times = [float(r['t']) for r in rows]
+    assert times == sorted(set(times)), 'a time twice: a row repeated'    # the last was
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_missing_output_folders_are_made_as_sweep_out_makes_them(tmp_path, capsys):
+    # the README's `--plot out/case2.png` on a fresh clone, where out/ does not exist yet
+    fresh = tmp_path / 'fresh'
+    args = ('simulate', '--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.05')
+    code, _, err = _in_process(capsys, *args, '--plot', str(fresh / 'out' / 'case2.png'),
+                               '--csv', str(fresh / 'a' / 'b' / 't.csv'),
+                               '--figures-csv', str(fresh / 'f' / 'f.csv'))
+    assert code == 0, err
+    assert {p.relative_to(fresh).as_posix() for p in fresh.rglob('*.*')} == {
+        'out/case2.png', 'a/b/t.csv', 'f/f.csv'}
+    code, _, err = _in_process(capsys, 'replay', _recording(tmp_path / 'bag'),
+                               '--csv', str(tmp_path / 'r' / 'r.csv'))
+    assert code == 0 and (tmp_path / 'r' / 'r.csv').exists(), err
+    # a path through a file, or a folder, cannot be written: one line before any work
+    (tmp_path / 'file').write_text('')
+    for path, words in ((tmp_path / 'file' / 'x.png', 'is a file, not a folder'),
+                        (tmp_path / 'r', 'a folder, not a file')):
+        code, out, err = _in_process(capsys, *args, '--plot', str(path))
+        assert code == 2 and words in err and not out and len(err.splitlines()) == 1, err
 
 
 def test_t_end_limits_the_run():
@@ -158,3 +182,50 @@ def test_plot_is_written_at_exactly_the_given_path(tmp_path, capsys, name, magic
         code, _, err = _in_process(capsys, *cmd, '--plot', str(d / name))
         assert code == 0, err
         assert os.listdir(d) == [name] and (d / name).read_bytes().startswith(magic)
+
+
+@pytest.mark.parametrize('t_end', [0.0, 60.0])
+def test_a_file_sim_node_runs_is_taken_by_every_tool(tmp_path, capsys, t_end):
+    # sim_node runs t_end 0 (until stopped) and 60 s; replay, fit and demo do not run the
+    # model to t_end and take the file; simulate and sweep apply --t-end before checking
+    text = open(os.path.join(CONFIG, 'case2.yaml')).read()
+    for name, v in (('t_end', t_end), ('x_s_i', 0.0009125), ('v_s0', 0.075), ('dw0_rpm', 0.0)):
+        text = re.sub(rf'\n    {name}: [^ \n]*', f'\n    {name}: {v!r}', text)  # _recording's
+    params = tmp_path / 'node.yaml'
+    params.write_text(text)
+    code, out, err = _in_process(capsys, 'replay', _recording(tmp_path / 'bag'),
+                                 '--params', str(params))
+    assert code == 0 and 'side impacts 1' in out, err
+    from dogclutch_ros import demo
+    demo.prepare(str(params), str(tmp_path / 'out' / 'run'), 'constant')    # no refusal
+    sweep = ('sweep', '--samples', '1', '--workers', '1', '--no-figures',
+             '--out', str(tmp_path / 'sw'))
+    for cmd in (('simulate',), sweep):
+        code, out, err = _in_process(capsys, *cmd, '--params', str(params), '--t-end', '0.01')
+        assert code == 0, err
+        code, _, err = _in_process(capsys, *cmd, '--params', str(params))
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        why = 'run until stopped' if t_end == 0.0 else 'longer than an offline run goes'
+        assert f'parameter t_end = {t_end:g} s in {params}' in err and why in err, err
+        assert '0 < t_end <= 10 s' in err and 'pass --t-end S' in err, err
+
+
+def test_a_closed_output_pipe_ends_quietly(tmp_path):
+    # `dogclutch replay BAG | head -1`: the reader is gone before the output is written;
+    # the command ends as a Unix tool ends by SIGPIPE (exit 141), with nothing on stderr
+    bag = _recording(tmp_path / 'bag')
+    sweep = ['sweep', '--params', os.path.join(CONFIG, 'case2.yaml'), '--samples', '1',
+             '--workers', '1', '--no-figures', '--out', str(tmp_path / 'sw')]
+    for args in (['replay', bag], ['simulate', '--t-end', '0.01'], sweep):
+        r_out, w_out = os.pipe()
+        os.close(r_out)                                 # closed before anything is written
+        p = subprocess.Popen([EXE, *args], stdout=w_out, stderr=subprocess.PIPE)
+        os.close(w_out)
+        err = p.communicate(timeout=120)[1].decode()
+        assert p.returncode == 141 and 'rror' not in err, (args, p.returncode, err)
+    # both closed (2>&1 | head): the progress bar on stderr meets it first
+    r_out, w_out = os.pipe()
+    os.close(r_out)
+    p = subprocess.Popen([EXE, *sweep], stdout=w_out, stderr=w_out)
+    os.close(w_out)
+    assert p.wait(timeout=120) == 141

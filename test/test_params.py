@@ -86,3 +86,13 @@ def test_the_tables_counts_are_whole_numbers(name):
 def test_an_unknown_name_gets_the_likely_one():
     assert did_you_mean('muu', SPEC) == " (did you mean 'mu'?)"
     assert did_you_mean('zzzzzzzz', SPEC) == ''
+
+
+def test_a_unitless_value_is_named_without_a_unit():
+    # the table writes no unit as '-': "'z' = 0 - is out of range" read as a minus
+    for values, text in (({'z': 0}, "'z' = 0 is out of range"),
+                         ({'mu': 5.0}, "'mu' = 5 is out of range"),
+                         ({'m': 0.0}, "'m' = 0 kg is out of range")):
+        with pytest.raises(ParameterError) as e:
+            from_values(values)
+        assert text in str(e.value), e.value

@@ -78,6 +78,49 @@ def test_a_flank_met_inside_the_overlap_is_no_face_impact():
     assert any(r['p_engaged_free'] > r['p_free_analytic'] + 5.0 / K for r in res), res
 
 
+def test_default_law_flat_teeth_face_impact_only_on_arrival_and_high_speed_engages():
+    # the default geometry: a sleeve that arrives at x0 over the gap is never a face impact,
+    # one that lands on a face slides into the next gap and a flat flank cannot push it back
+    # out, so P(no face impact) is the gap's share Phi_b / phi at every speed and all engage;
+    # the printed law counts a flank met inside the overlap as a face impact and ratchets
+    K = 144
+    dws = [300.0, 1000.0]
+    uni = sweep.run(case_params('case2'), dw_F(dws, [150.0]), K, workers=1, progress=False,
+                    figures=False)
+    p = case_params('case2', contact='printed')
+    pr = sweep.run(p, dw_F(dws, [150.0]), K, workers=1, progress=False, figures=False)
+    for u, q in zip(uni, pr):
+        assert u['p_engaged_free'] == pytest.approx(p.Phi_b / p.phi, abs=1.0 / K), u
+        assert u['p_engaged'] == 1.0, u
+        assert q['p_engaged'] <= q['p_free_analytic'] + 2.0 / K, q        # only direct passes
+        assert u['p_free_analytic'] == q['p_free_analytic'] < u['p_engaged_free'] - 5.0 / K
+
+
+def _sweep_line(tmp_path, params, *more):
+    r = subprocess.run([EXE, 'sweep', '--params', str(params), '--samples', '2', '--workers',
+                        '1', '--no-figures', '--out', str(tmp_path / 'o'), *more],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.splitlines()[0]
+
+
+def test_the_printed_line_says_eq_12_13_is_the_printed_laws_prediction(tmp_path):
+    case2 = os.path.join(CONFIG, 'case2.yaml')
+    line = _sweep_line(tmp_path, case2, '--dw-rpm', '1000')
+    assert 'without face impact 0.000 (Eq. 12-13, for contact printed: 0.022)' in line, line
+    printed = tmp_path / 'printed.yaml'
+    printed.write_text(open(case2).read().replace('contact: unilateral', 'contact: printed'))
+    line = _sweep_line(tmp_path, printed, '--dw-rpm', '1000')
+    assert 'without face impact 0.000 (Eq. 12-13: 0.022)' in line, line
+
+
+def test_an_engaged_start_shows_no_face_impact_figures(tmp_path):
+    # it starts in l4: no face to meet, Eq. 12-13 (an approach from x_s_i) meaningless
+    line = _sweep_line(tmp_path, os.path.join(CONFIG, 'back_taper.yaml'), '--force=-100')
+    assert 'engaged 1.000  blocked 0.000' in line, line
+    assert 'face impact' not in line and 'Eq. 12-13' not in line, line
+
+
 def test_fig11_low_speed_probability_follows_boka():
     p = case_params('case1', t_end=3.0)
     K = 180
@@ -115,7 +158,8 @@ def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
     for args, words in ((('--dw-rpm', '100:500'), ("--dw-rpm '100:500'",)),
                         (('--dw-rpm', 'nan'), ('dw0_rpm', 'nan', 'not finite')),
                         (('--dw-rpm', '100', '--force', 'inf'), ('F_act', 'inf', 'not finite')),
-                        (('--dw-rpm', '100', '--t-end', '0'), ('t_end', 'out of range', '> 0'))):
+                        (('--dw-rpm', '100', '--t-end', '0'),
+                         ('--t-end 0 s', 'until stopped', '0 < t_end <= 10 s'))):
         bad = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
                               '--out', str(tmp_path), *args], capture_output=True, text=True)
         assert bad.returncode == 2 and 'Traceback' not in bad.stderr, bad.stderr
@@ -262,3 +306,29 @@ def test_params_default_to_the_shipped_file_and_a_law_shows_its_time_to_engage(t
     const = subprocess.run([EXE, 'sweep', '--samples', '2', '--out', str(tmp_path / 'c')],
                            capture_output=True, text=True, cwd=os.path.dirname(CONFIG))
     assert const.returncode == 0 and 'Eq. 12-13' in const.stdout, const.stderr
+
+
+@pytest.mark.parametrize('args,words', [
+    (('--samples', '100000000', '--dw-rpm', '0:10:100000'),
+     ('100,000 points x 100,000,000 samples = 10,000,000,000,000 engagements',
+      'more than the 10,000,000', 'MAX_ENGAGEMENTS')),
+    (('--dw-rpm', '0:10:200000'), ("--dw-rpm '0:10:200000': 200,000 values", '100,000')),
+    (('--dw-rpm', '0:10:1000', '--force', '100:200:1000'),
+     ('1,000,000 points', 'more than the 100,000', 'MAX_POINTS'))])
+def test_a_sweep_beyond_its_limits_is_refused_before_any_work(tmp_path, args, words):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
+                        '--no-figures', '--workers', '1', '--out', str(tmp_path / 'o'), *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert all(w in r.stderr for w in words), r.stderr
+    assert not (tmp_path / 'o').exists()
+
+
+def test_progress_starts_at_once(tmp_path):
+    r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                        '--dw-rpm', '0:500:3', '--samples', '4', '--no-figures', '--workers',
+                        '2', '--out', str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    bars = r.stderr.splitlines()
+    assert bars[0].startswith('sweep [') and ' 0/12 engagements' in bars[0], r.stderr
+    assert ' 12/12 engagements' in bars[-1]
