@@ -29,11 +29,16 @@ ARRAY = SimpleNamespace(where=np.where, copysign=np.copysign, maximum=np.maximum
                         not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot,
                         atan2=np.arctan2, floor=np.floor, log=np.log)
 
-# xp's operations on floats, as :func:`rule` writes them (where, not_, any: by _ForFloats)
-_FLOAT_OPS = {'minimum': 'min', 'maximum': 'max', 'sqrt': 'math.sqrt', 'log': 'math.log',
+# xp's operations on floats, as :func:`rule` writes them (where, not_, any, minimum, maximum:
+# by _ForFloats)
+_FLOAT_OPS = {'sqrt': 'math.sqrt', 'log': 'math.log',
               'exp': 'math.exp', 'copysign': 'math.copysign', 'floor': 'math.floor',
               'cos': 'math.cos', 'sin': 'math.sin', 'hypot': 'math.hypot',
               'atan2': 'math.atan2'}
+# xp.minimum(a, b) as min(a, b) picks it, b only where b < a (a at a tie or a nan); maximum
+# b where b > a.  Written as a comparison: the builtins' argument parsing cost ~0.1 us a call,
+# some 550 calls in case 1's run (the search's bounds, horizon, nudge)
+_PICK = {'minimum': ast.Gt, 'maximum': ast.Lt}
 _RULES = set()                   # (module, name) of each rule, so a rule's call finds .scalar
 
 
@@ -48,6 +53,7 @@ class _ForFloats(ast.NodeTransformer):
     def __init__(self, module):
         self.module = module
         self.where = set()
+        self.temps = 0                           # names of minimum's, maximum's operands
 
     def visit_FunctionDef(self, node):
         for st in ast.walk(node):                # the names bound to xp.where
@@ -80,6 +86,13 @@ class _ForFloats(ast.NodeTransformer):
             return node.args[0]
         if f.attr == 'not_':
             return ast.UnaryOp(ast.Not(), node.args[0])
+        if f.attr in _PICK:                      # b if a > b else a: each operand once
+            a, b = (f'_xp_{self.temps}', f'_xp_{self.temps + 1}')
+            self.temps += 2
+            test = ast.Compare(ast.NamedExpr(ast.Name(a, ast.Store()), node.args[0]),
+                               [_PICK[f.attr]()],
+                               [ast.NamedExpr(ast.Name(b, ast.Store()), node.args[1])])
+            return ast.IfExp(test, ast.Name(b, ast.Load()), ast.Name(a, ast.Load()))
         node.func = ast.parse(_FLOAT_OPS[f.attr], mode='eval').body
         return node
 
