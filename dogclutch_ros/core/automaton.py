@@ -62,6 +62,22 @@ class State(NamedTuple):
     sx: int = 0
 
 
+# The continuous part of a State, its first fields in this order (moved below relies on it)
+FLOW = ('t', 'x', 'v', 'xi', 'dw', 'th_c', 'w_c')
+if State._fields[:len(FLOW)] != FLOW:
+    raise ImportError('State must begin with the fields of FLOW')
+
+
+def moved(s, t, x, v, xi, dw, th_c, w_c):
+    """
+    Return ``s`` at time t [s] with its channels moved there, its discrete part kept.
+
+    ``s._replace`` of the FLOW fields, in a third of its time (~1.5 us saved a segment: the
+    Simulator's every segment ends with one).
+    """
+    return State(t, x, v, xi, dw, th_c, w_c, *s[len(FLOW):])
+
+
 class Inputs(NamedTuple):
     """
     Inputs held over a step: actuator force ``F`` [N], shaft torques ``T_s``, ``T_g`` [N m].
@@ -261,8 +277,14 @@ def _slides(p, xp, *states):
     state (floats) that is not and does not become engaged skips them: a 1 kHz step in
     l1-l3 pays nothing for them.  Rows (a batch) take them all.
     """
-    return sliding(p) and (p.mu_flank > 0.0 or xp is not SCALAR
-                           or any(st.loc == L4 for st in states))
+    if not sliding(p):
+        return False
+    if p.mu_flank > 0.0 or xp is not SCALAR:
+        return True
+    for st in states:           # a loop, not any() of a generator: 3 calls a segment
+        if st.loc == L4:
+            return True
+    return False
 
 
 @rule

@@ -187,9 +187,8 @@ class Simulator:
             self._account(s, ax, rel, t_ev)
             x, v = ax.at(t_ev)
             xi, dw = rel.at(t_ev)
-            s = s._replace(t=s.t + t_ev if hit is not None else t_end, x=x, v=v, xi=xi, dw=dw,
-                           th_c=s.th_c + t_ev * (s.w_c + 0.5 * a_c * t_ev),
-                           w_c=s.w_c + a_c * t_ev)
+            s = ha.moved(s, s.t + t_ev if hit is not None else t_end, x, v, xi, dw,
+                         s.th_c + t_ev * (s.w_c + 0.5 * a_c * t_ev), s.w_c + a_c * t_ev)
             if hit is None:
                 return s, out
             src, before = s.loc, s
