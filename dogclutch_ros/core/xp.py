@@ -47,11 +47,15 @@ class _ForFloats(ast.NodeTransformer):
     ``xp.where(c, a, b)`` to ``a if c else b``, ``xp.not_`` to ``not``, the others to math's.
 
     And a mask's ``&``, ``|`` to ``and``, ``or``: on the definitions' bools they are the
-    same, and short-circuit.  A name bound to ``xp.where`` (``w = xp.where``) is where.
+    same, and short-circuit.  A name bound to ``xp.where`` (``w = xp.where``) is where.  A
+    record (a NamedTuple of the module, ``Witness(a, b, c, tag)``) given all its fields is
+    made by ``tuple.__new__``, as its own ``__new__`` makes it, without that Python frame
+    (~0.2 us of ~0.4: some 300 records in case 1's run).
     """
 
-    def __init__(self, module):
+    def __init__(self, module, scope, local):
         self.module = module
+        self.scope, self.local = scope, local    # fn's globals and local names
         self.where = set()
         self.temps = 0                           # names of minimum's, maximum's operands
 
@@ -78,6 +82,9 @@ class _ForFloats(ast.NodeTransformer):
         if isinstance(f, ast.Name) and (self.module, f.id) in _RULES:   # a rule calling one
             node.func = ast.Attribute(f, 'scalar', ast.Load())
             return node
+        if isinstance(f, ast.Name) and self._whole_record(f.id, node):
+            return ast.Call(ast.Attribute(ast.Name('tuple', ast.Load()), '__new__', ast.Load()),
+                            [f, ast.Tuple(node.args, ast.Load())], [])
         if not _is_xp(f):
             return node
         if f.attr == 'where':
@@ -95,6 +102,14 @@ class _ForFloats(ast.NodeTransformer):
             return ast.IfExp(test, ast.Name(b, ast.Load()), ast.Name(a, ast.Load()))
         node.func = ast.parse(_FLOAT_OPS[f.attr], mode='eval').body
         return node
+
+    def _whole_record(self, name, call):
+        """Tell whether ``call`` makes the module's NamedTuple ``name`` from all its fields."""
+        cls = self.scope.get(name)
+        return (name not in self.local and isinstance(cls, type) and issubclass(cls, tuple)
+                and hasattr(cls, '_fields') and not call.keywords
+                and len(call.args) == len(cls._fields)
+                and not any(isinstance(a, ast.Starred) for a in call.args))
 
 
 def _is_xp(node, attr=None):
@@ -119,7 +134,8 @@ def rule(fn):
         raise ImportError(f'{module} must import math for its rules compiled for floats')
     tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
     tree.body[0].decorator_list = []
-    tree = ast.fix_missing_locations(_ForFloats(module).visit(tree))
+    tree = ast.fix_missing_locations(
+        _ForFloats(module, fn.__globals__, fn.__code__.co_varnames).visit(tree))
     ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
     _RULES.add((module, fn.__name__))
     scope = {}
