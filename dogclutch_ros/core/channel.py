@@ -318,8 +318,11 @@ class Channel:
                     if g1 >= 0.0:
                         t = _refine(self._gd(a, b, c), 0.0, g0, lim, g1)
             elif not matters:
-                t = _reached(self._g(a, b, c), _upcross(G, 0.0, lim, g0 < 0.0, None), G, lim,
-                             None)
+                # reached keeps inf (no root) as it is: it is called on a root only (59 of
+                # case 1's 81 witnesses here have none)
+                t = _upcross(G, 0.0, lim, g0 < 0.0, None)
+                if t < math.inf:
+                    t = _reached(self._g(a, b, c), t, G, lim, None)
                 if t == math.inf:
                     # the root rounded just past the end (g as the state will be computed)
                     t = lim if g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0 else None
@@ -376,12 +379,14 @@ class Channel:
         g_h = g(t_h)
         if armed and g_h >= 0.0:                  # crossed exactly at the horizon
             return t_h
-        tr = _reached(g, _upcross(G, t_h, lim, armed or g_h < 0.0, None), G, lim, None)
+        tr = _upcross(G, t_h, lim, armed or g_h < 0.0, None)
+        if tr < math.inf:                         # reached keeps inf: a root only
+            tr = _reached(g, tr, G, lim, None)
         if tr == math.inf:
             return None
         lo, hi = _root_bracket(tr, t_h, T, None)
         glo, ghi = g(lo), g(hi)
-        return _refine(self._gd(a, b, c), lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
+        return _refine(gd, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
 
     def _g(self, a, b, c):
         def g(t):
