@@ -84,7 +84,7 @@ MUTANTS = (
      'elif s.loc == L3 and s.ax_on and s.x >= p.x0 and bevel.chamfered(p):',
      'elif False:'),
     ('a flank under the front stop refused only past the middle', S,
-     'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, span / p.r, p.k_t',
+     'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, bevel.span(p) / p.r, p.k_t',
      'ch, q0, a, at, deep, stiff = rel, s.xi, s.side, s.xi_c0, 0.5 * (p.phi - p.Phi_b), p.k_t'),
     # friction on the bevel (test_bevel_friction.py)
     ('no friction on the bevel', F,

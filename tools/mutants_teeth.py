@@ -49,8 +49,8 @@ MUTANTS = (
      'if p.back_taper > 0.0 and teeth.wedged(p):',
      'if False:'),
     ('engaged start stops at once', R,
-     'if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) \\',
-     'if (sim.state.loc == ha.L4) \\'),
+     'if (sim.state.loc == ha.L4 and (tr_engaged or not p.start_engaged)) or blocked:',
+     'if (sim.state.loc == ha.L4) or blocked:'),
 )
 
 
