@@ -20,6 +20,7 @@ import time
 import zlib
 
 from mcap.data_stream import ReadDataStream, RecordBuilder
+from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata,
                           MetadataIndex, Schema, Statistics, SummaryOffset)
@@ -333,13 +334,20 @@ def _scan(f, verify):
             s.finished = f.read(9) == _RECORD.pack(Opcode.FOOTER, 20) and \
                 f.seek(size - 8) >= 0 and f.read(8) == _MAGIC
             break
+        if op != Opcode.METADATA:
+            s.meta_at = None                     # only a Metadata just before DataEnd
         if op == Opcode.CHUNK and verify and not _chunk_messages(f, pos):
-            if not _framed(f, end, size):
-                _refuse_cut(f, pos + 1, size, f'the chunk at byte {pos} is corrupt')
+            # set aside only with an intact chunk after it: a last one is the torn end
+            if _intact_after(f, pos + 1, size) is None:
                 s.lost = f'a corrupt chunk at byte {pos} and the {size - pos} bytes after it'
                 break
+            if not _framed(f, end, size):
+                _refuse_cut(f, pos + 1, size, f'the chunk at byte {pos} is corrupt')
             s.set_aside.append(pos)
             s.chunks.append(None)                # its message indexes are nobody's
+            s.counts.append({})
+        elif op == SET_ASIDE:                    # set aside by an earlier repair
+            s.chunks.append(None)
             s.counts.append({})
         elif op == Opcode.CHUNK:
             f.seek(pos + 9)
@@ -360,8 +368,15 @@ def _scan(f, verify):
             s.counts[-1][cid] = rlen // 16
         elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
             body = f.read(n)
-            rec = (Schema if op == Opcode.SCHEMA else Channel).read(
-                ReadDataStream(io.BytesIO(body)))
+            kind = 'schema' if op == Opcode.SCHEMA else 'channel'
+            try:
+                rec = (Schema if op == Opcode.SCHEMA else Channel).read(
+                    ReadDataStream(io.BytesIO(body)))
+            except (McapError, ValueError, struct.error, UnicodeDecodeError) as e:
+                raise BagError(f'{f.name}: the {kind} record at byte {pos} is damaged ({e}): '
+                               'bag-repair cannot write a summary without it; the bag is '
+                               'left as it was (dogclutch replay reads around the damage)'
+                               ) from None
             (s.schemas if op == Opcode.SCHEMA else s.channels)[rec.id] = rec
             s.defs.append((pos, _RECORD.pack(op, n) + body))
         elif op == Opcode.METADATA:
@@ -386,12 +401,17 @@ def _framed(f, end, size):
                   Opcode.METADATA, Opcode.DATA_END, SET_ASIDE) and end + 9 + n <= size
 
 
-def _refuse_cut(f, pos, size, what):
-    """Raise BagError if an intact chunk lies in [pos, size): cutting there would lose it."""
+def _intact_after(f, pos, size):
+    """Return the offset of the first intact chunk in [pos, size), or None."""
     import mmap
     from .bag_read import next_intact_chunk
     with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
-        at = next_intact_chunk(m, pos, size)
+        return next_intact_chunk(m, pos, size)
+
+
+def _refuse_cut(f, pos, size, what):
+    """Raise BagError if an intact chunk lies in [pos, size): cutting there would lose it."""
+    at = _intact_after(f, pos, size)
     if at is not None:
         raise BagError(f'{f.name}: {what}, but an intact chunk follows at byte {at}: this is '
                        'not the torn end a crash leaves, and cutting the file there would '
@@ -450,8 +470,10 @@ def _complete(path, verify):
     """
     Give the bag at ``path`` its summary, footer and metadata.yaml; return what was kept.
 
-    The file is cut after its last whole chunk (the rest is what a crash tore) and the
-    rebuilt message indexes of that chunk are appended before the summary.
+    An unfinished file is cut after its last whole, intact chunk (the rest is what a crash
+    tore) and the rebuilt message indexes of that chunk are appended before the summary; a
+    finished one with chunks set aside gets its summary again; corrupt chunks inside are
+    set aside (:func:`_scan`).
     """
     bag = os.path.dirname(path) if os.path.isfile(path) else path
     f_path = mcap_file(bag)
@@ -459,17 +481,20 @@ def _complete(path, verify):
         with open(f_path, 'r+b') as f:
             s = _scan(f, verify)
             info = _metadata(s, os.path.basename(f_path))
-            for at in s.set_aside:
-                f.seek(at)
-                f.write(bytes([SET_ASIDE]))
             if s.finished and s.set_aside:
-                # the summary indexes the chunks set aside: written again without them
+                # the summary indexes the chunks set aside: cut first (an interrupted repair
+                # leaves an unfinished file the next one completes), then mark, then write
                 f.seek(s.meta_at if s.meta_at is not None else s.data_end)
                 f.truncate()
+                f.flush()
+                os.fsync(f.fileno())
+                _set_aside(f, s)
+                f.seek(0, os.SEEK_END)
                 _write_summary(f, s, info)
                 f.flush()
                 os.fsync(f.fileno())
             elif not s.finished:
+                _set_aside(f, s)
                 # topics registered after the last chunk are written again after its indexes
                 tail = b''.join(raw for at, raw in s.defs if at >= s.end)
                 f.seek(s.end)
@@ -498,6 +523,13 @@ def _complete(path, verify):
              f'{", ".join(map(str, s.set_aside))}), with the chunks after kept'
              if aside else '') +
             (f'; dropped {s.lost}' if s.lost else ''))
+
+
+def _set_aside(f, s):
+    """Turn the corrupt chunks :func:`_scan` set aside into :data:`SET_ASIDE` records."""
+    for at in s.set_aside:
+        f.seek(at)
+        f.write(bytes([SET_ASIDE]))
 
 
 def repair(path):

@@ -10,8 +10,7 @@ import time
 from . import interface as ifc, report
 from .bag import BagError
 from .bag_read import BagReader, read_messages
-from .interface import I_AXIAL, I_GEAR, I_SLEEVE
-from .lockstep import Command, CommandError, joint_command
+from .interface import GEAR, I_AXIAL, I_GEAR, I_SLEEVE, SLEEVE
 
 READ = ifc.STATE + ifc.CHANGES + (ifc.JOINT_COMMANDS,) + ifc.REPORTS   # a summary's parts
 REQUIRED = (ifc.JOINT_STATES, ifc.LOCATION, ifc.GUARD)
@@ -118,14 +117,13 @@ def load(path, params=None):
         elif key == ifc.JOINT_COMMANDS:
             if applied:
                 continue
-            # a recording from before applied_inputs: a command sim_node refused never
-            # applied, checked as it checks them, but for the limits (not recorded)
-            try:
-                cmd = joint_command(list(msg.name), list(msg.effort),
-                                    Command(0.0, *torques[-1][1:], t), t, math.inf, math.inf)
-            except CommandError:
-                continue
-            torques.append((t, cmd.T_s, cmd.T_g))
+            # a recording from before applied_inputs: by the rule its sim_node applied
+            # (names it does not know ignored, non-finite torques refused)
+            named = dict(zip(msg.name, msg.effort))
+            T_s, T_g = torques[-1][1:]
+            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
+            if math.isfinite(T_s) and math.isfinite(T_g):
+                torques.append((t, T_s, T_g))
         elif key == ifc.SHIFT_PHASE:
             marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:

@@ -120,7 +120,7 @@ def test_disk_work_runs_on_the_writer_thread(tmp_path, monkeypatch):
     w.close()
 
 
-def _crashed(tmp_path, chunks=4, per_chunk=100):
+def _crashed(tmp_path, chunks=4, per_chunk=100, sizes=None):
     """Write a bag of ``chunks`` whole chunks, not closed (as after SIGKILL); return its writer."""
     from sensor_msgs.msg import JointState
     w = BagWriter(str(tmp_path / 'b'))
@@ -128,7 +128,7 @@ def _crashed(tmp_path, chunks=4, per_chunk=100):
     cj = w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', QoS(depth=7).rosbag2())
     ends = []
     for c in range(chunks):
-        for i in range(c * per_chunk, (c + 1) * per_chunk):
+        for i in range(c * per_chunk, c * per_chunk + (sizes[c] if sizes else per_chunk)):
             w.write(cx, serialize_message(Float64(data=float(i))), i * 1_000_000)
             w.write(cj, serialize_message(JointState(position=[float(i)])), i * 1_000_000)
         w.sync()
@@ -198,7 +198,7 @@ def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_pat
     """A bit flipped inside a chunk loses that chunk only, on a crashed or a closed bag."""
     from dogclutch_ros.bag import repair
     from dogclutch_ros.bag_read import BagReader
-    bag, ends, w = _crashed(tmp_path)
+    bag, ends, w = _crashed(tmp_path, sizes=(100, 100, 50, 100))    # unequal: counts checked
     if closed:
         w.close()
     f = bag / 'b_0.mcap'
@@ -207,8 +207,8 @@ def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_pat
     f.write_bytes(bytes(data))
     line = repair(str(bag))
     assert '3 chunks, 600 messages' in line and 'set aside 1 corrupt chunk' in line, line
-    assert 'was complete' not in line
-    kept = [float(i) for i in (*range(200), *range(300, 400))]
+    assert 'was complete' not in line and 'dropped' not in line
+    kept = [float(i) for i in (*range(200), *range(300, 400))]          # chunk 3: 200-249
     assert _read_everywhere(bag) == kept
     assert len(f.read_bytes()) >= ends[-1]                   # its bytes are still there
     r = BagReader(str(bag))
@@ -216,7 +216,23 @@ def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_pat
     assert got == kept
     assert r.integrity == 'corrupt' and 'bag-repair set aside' in r.describe()
     assert [(x.t_start_ns, x.t_end_ns) for x in r.lost] == [(199_000_000, 300_000_000)]
-    assert '3 chunks, 600 messages' in repair(str(bag))      # again: the same, nothing lost
+    again = repair(str(bag))                                # the same, nothing lost
+    assert again.endswith('was complete; 3 chunks, 600 messages, 0.399 s kept'), again
+    assert _read_everywhere(bag) == kept
+
+
+def test_repair_drops_a_corrupt_last_chunk_of_a_crashed_bag(tmp_path):
+    """Nothing intact after it: the torn end a crash leaves, dropped (not set aside)."""
+    from dogclutch_ros.bag import repair
+    bag, ends, _ = _crashed(tmp_path, chunks=3)
+    f = bag / 'b_0.mcap'
+    data = bytearray(f.read_bytes())
+    data[ends[1] + 200] ^= 0x10                              # inside the last chunk
+    f.write_bytes(bytes(data))
+    line = repair(str(bag))
+    assert '2 chunks, 400 messages' in line and 'dropped a corrupt chunk' in line, line
+    assert 'set aside' not in line
+    assert _read_everywhere(bag) == [float(i) for i in range(200)]
 
 
 def test_repair_refuses_to_cut_a_bag_whose_damage_intact_chunks_follow(tmp_path):
@@ -299,3 +315,18 @@ def test_too_far_behind_stops_recording_once(tmp_path, monkeypatch):
     w.close()
     got = [m.data for _, _, _, m in read_messages(str(tmp_path / 'b'))]
     assert got == [float(i) for i in range(len(got))] and 0 < len(got) < 100
+
+
+def test_repair_of_a_damaged_schema_record_is_one_error_and_leaves_the_bag(tmp_path):
+    from dogclutch_ros.bag import BagError, repair
+    bag, ends, _ = _crashed(tmp_path, chunks=2)
+    f = bag / 'b_0.mcap'
+    data = bytearray(f.read_bytes())
+    pos = 8
+    while data[pos] != 0x03:                      # the first top-level Schema record
+        pos += 9 + int.from_bytes(data[pos + 1:pos + 9], 'little')
+    data[pos + 9 + 2:pos + 9 + 6] = b'\xff\xff\xff\x7f'     # its name's length, past the end
+    f.write_bytes(bytes(data))
+    with pytest.raises(BagError, match=r'the schema record at byte \d+ is damaged'):
+        repair(str(bag))
+    assert f.read_bytes() == bytes(data)
