@@ -718,8 +718,9 @@ def jump(s, w_hit, p, u, xp=SCALAR):
     ax_release = tag == AX_RELEASE
     # a stop's kept surface is its own: crossing x0 or x0 + x_fed the sleeve has left it (an
     # undamped stop lets go at zero compression, d_y < 0 by rounding, and no exit is armed
-    # outside its zone; the other stop would press from it, pulling)
-    cross = ((tag == BOUNDARY) | (tag == X0_UP)) & xp.not_(s.ax_on)
+    # outside its zone; the other stop would press from it, pulling).  A stop's d_y > 0
+    # never gets there (its exit comes first); a chamfer's bevel keeps its own across x0
+    cross = ((tag == BOUNDARY) | (tag == X0_UP)) & xp.not_(s.ax_on) & (s.d_y < 0.0)
     ax_off = eng | leave_face | leave_flank | g45 | ax_release | (tag == AX_EXIT)
     ax_on = w(ax_off, False,
               w(face, face_force(x, s.v, p) >= 0.0,
