@@ -193,6 +193,15 @@ def test_repair_redoes_a_close_cut_short(tmp_path, cut):
     assert _read_everywhere(bag) == [float(i) for i in range(200)]
 
 
+def _flip(bag, at):
+    """Flip one bit of the bag's file at byte ``at``; return the file's path."""
+    f = bag / 'b_0.mcap'
+    data = bytearray(f.read_bytes())
+    data[at] ^= 0x10
+    f.write_bytes(bytes(data))
+    return f
+
+
 @pytest.mark.parametrize('closed', [False, True])
 def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_path, closed):
     """A bit flipped inside a chunk loses that chunk only, on a crashed or a closed bag."""
@@ -201,10 +210,7 @@ def test_repair_sets_a_corrupt_chunk_aside_and_keeps_the_chunks_after_it(tmp_pat
     bag, ends, w = _crashed(tmp_path, sizes=(100, 100, 50, 100))    # unequal: counts checked
     if closed:
         w.close()
-    f = bag / 'b_0.mcap'
-    data = bytearray(f.read_bytes())
-    data[ends[1] + 200] ^= 0x10                              # inside the third chunk
-    f.write_bytes(bytes(data))
+    f = _flip(bag, ends[1] + 200)                            # inside the third chunk
     line = repair(str(bag))
     assert '3 chunks, 600 messages' in line and 'set aside 1 corrupt chunk' in line, line
     assert 'was complete' not in line and 'dropped' not in line
@@ -225,10 +231,7 @@ def test_repair_drops_a_corrupt_last_chunk_of_a_crashed_bag(tmp_path):
     """Nothing intact after it: the torn end a crash leaves, dropped (not set aside)."""
     from dogclutch_ros.bag import repair
     bag, ends, _ = _crashed(tmp_path, chunks=3)
-    f = bag / 'b_0.mcap'
-    data = bytearray(f.read_bytes())
-    data[ends[1] + 200] ^= 0x10                              # inside the last chunk
-    f.write_bytes(bytes(data))
+    _flip(bag, ends[1] + 200)                                # inside the last chunk
     line = repair(str(bag))
     assert '2 chunks, 400 messages' in line and 'dropped a corrupt chunk' in line, line
     assert 'set aside' not in line
