@@ -40,16 +40,14 @@ def load(path, params=None):
     events = []          # (t, kind, args) of the figures, fed before the tick they end in
     rows, seen, wrong = [], {}, None
     pending = None
-    # shaft torques the plant held: (t, T_s, T_g), each from its tick on; from applied_inputs
-    # (a recording from before that topic: from the joint_commands, refusals aside)
-    torques = [(-1.0, *((params.T_s, params.T_g) if params is not None else (0.0, 0.0)))]
-    applied = False
+    inputs = RecordedInputs()
     marks = []           # (t [s], name) of the shift law's phases, by their stamps
 
-    def held(t_end):
-        """T_s, T_g [N m] over the tick ending at t_end: the last command before it."""
-        i = bisect.bisect_left(torques, (t_end - 1e-12,)) - 1
-        return torques[i][1:]
+    def held(t_start):
+        """T_s, T_g [N m] over the tick beginning at t_start [s] (the file's, or 0, unsaid)."""
+        T_s, T_g = inputs.over(t_start)
+        d_s, d_g = (0.0, 0.0) if params is None else (params.T_s, params.T_g)
+        return d_s if T_s is None else T_s, d_g if T_g is None else T_g
 
     def flush(p):
         js = p['js']
@@ -68,9 +66,9 @@ def load(path, params=None):
             t, kind, args = events.pop(0)
             getattr(figures, kind)(t, *args)
         E = None if params is None else quality.kinetic(params, x, v, th_s, w_s, th_g, w_g)
-        t_prev = figures.last_t
+        t_prev = figures.last_t                # the tick ending at p['t'] began there
         figures.step(quality.Sample(p['t'], x, v, th_s, w_s, th_g, w_g,
-                                    p.get(ifc.DW, 0.0), figures.loc, E), F, *held(p['t']))
+                                    p.get(ifc.DW, 0.0), figures.loc, E), F, *held(t_prev))
         if p['t'] > t_prev:
             figures.peak(t_prev, p['t'], p.get(ifc.CONTACT_FORCE_PEAK, 0.0),
                          p.get(ifc.CONTACT_TORQUE_PEAK, 0.0))
@@ -108,29 +106,15 @@ def load(path, params=None):
                 events.append((tr['t'], 'transition', (tr['from'], tr['to'], tr['guard'])))
         elif key == ifc.STAGE:
             events.append((round(t * 1e9) * 1e-9, 'stage', (msg.data,)))
-        elif key == ifc.APPLIED_INPUTS:
-            if not applied:
-                del torques[1:]
-                applied = True
-            torques.append((ifc.seconds(msg.header.stamp), msg.effort[I_SLEEVE],
-                            msg.effort[I_GEAR]))
-        elif key == ifc.JOINT_COMMANDS:
-            if applied:
-                continue
-            # a recording from before applied_inputs: by the rule its sim_node applied
-            # (names it does not know ignored, non-finite torques refused)
-            named = dict(zip(msg.name, msg.effort))
-            T_s, T_g = torques[-1][1:]
-            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
-            if math.isfinite(T_s) and math.isfinite(T_g):
-                torques.append((t, T_s, T_g))
+        elif key in (ifc.APPLIED_INPUTS, ifc.JOINT_COMMANDS):
+            inputs.take(key, t, msg)
         elif key == ifc.SHIFT_PHASE:
             marks.append((ifc.seconds(msg.stamp), msg.frame_id))
         elif key == ifc.JOINT_STATES:
             if pending is not None:
                 flush(pending)
             elif params is not None and not rows:
-                _check_start(msg, t, params, path, *held(t + 1e-12))
+                _check_start(msg, t, params, path, *held(0.0))   # its first tick's
             pending = {'t': t, 'js': msg}
             summ.sample(t)
         else:
@@ -212,37 +196,79 @@ def force_history(path):
     """
     Return the inputs applied in each recorded tick: ``[(t_start, t_stop, F, T_s, T_g)]``.
 
-    [s, s, N, N m, N m]: F as joint_states gives it, the torques from applied_inputs (None
-    in a recording from before that topic: the parameters' then, unless it has torque
-    commands, which it cannot replay).
+    [s, s, N, N m, N m]: F as joint_states gives it, the torques as :class:`RecordedInputs`
+    gives them (the ones replay's figures take; None: the parameters').  A recording from
+    before applied_inputs whose commands name a shaft torque (0 included) is refused: what
+    its plant held is not in it.
     """
-    out, t_prev, applied, asked = [], 0.0, [], False
+    out, t_prev, inputs = [], 0.0, RecordedInputs()
     bag = BagReader(path)
     for topic, _, t_ns, msg in bag.messages():
         t, which = t_ns * 1e-9, ifc.recorded(topic)
         # a lockstep recording starts with the state at t = 0, the end of no tick
         if which == ifc.JOINT_STATES and msg.effort and t > t_prev:
-            out.append([t_prev, t, msg.effort[ifc.I_AXIAL], None, None])
+            out.append((t_prev, t, msg.effort[ifc.I_AXIAL]))
             t_prev = t
-        elif which == ifc.APPLIED_INPUTS:
-            applied.append((ifc.seconds(msg.header.stamp), msg.effort))
-        elif which == ifc.JOINT_COMMANDS:
-            asked = asked or any(n != ifc.AXIAL and e for n, e in zip(msg.name, msg.effort))
+        else:
+            inputs.take(which, t, msg)
     if bag.damage:
         raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
     if not out:
         raise BagError(f'{path} has no /joint_states messages with an applied force')
-    if not applied and asked:
-        raise BagError(f'--force-from: {path} has torque commands but no applied_inputs '
-                       '(recorded before sim_node published them): its torques cannot be '
-                       'replayed')
-    i = -1
-    for tick in out:                    # the inputs applied from the tick's start on
-        while i + 1 < len(applied) and applied[i + 1][0] <= tick[0] + 1e-9:
-            i += 1
-        if i >= 0:
-            tick[3], tick[4] = applied[i][1][ifc.I_SLEEVE], applied[i][1][ifc.I_GEAR]
-    return [tuple(tick) for tick in out]
+    if inputs.commanded and not inputs.applied:
+        raise BagError(f'--force-from: {path} commands shaft torques ({SLEEVE}/{GEAR} efforts '
+                       'in joint_commands) but has no applied_inputs (recorded before sim_node '
+                       'published them): what its plant held after max_torque and '
+                       'command_timeout is not in it, so its torques cannot be replayed')
+    return [(t0, t1, F, *inputs.over(t0)) for t0, t1, F in out]
+
+
+class RecordedInputs:
+    """
+    The shaft torques T_s, T_g [N m] a recording's plant held, tick by tick.
+
+    The one reader of them for replay (its figures) and ``simulate --force-from``, so the
+    two never take different torques from one bag.  From applied_inputs: what the plant held
+    over the tick that begins at the stamp.  A recording from before that topic has only
+    the commands, taken by the rule its plant applied them (recorded at the plant's time when
+    taken, so held from the tick beginning then; names it did not know ignored, a non-finite
+    torque refused); its max_torque refusals and command_timeout are not in the bag:
+    ``commanded`` says whether such a recording commands a shaft torque at all.
+    """
+
+    STAMP_TOL = 1e-9     # [s] a stamp's and a log time's rounding to whole nanoseconds
+
+    def __init__(self):
+        self._t = []             # [s] where the held torques change, in order
+        self._T = []             # (T_s, T_g) [N m] from there on; None: the parameters'
+        self.applied = False     # read from applied_inputs
+        self.commanded = False   # joint_commands (before applied_inputs) name T_s or T_g
+
+    def take(self, which, t, msg):
+        """Take ``msg`` of topic ``which`` recorded at ``t`` [s]; other topics' are ignored."""
+        if which == ifc.APPLIED_INPUTS:
+            if not self.applied:         # the plant's own record: the commands give way
+                self._t, self._T, self.applied = [], [], True
+            self._change(ifc.seconds(msg.header.stamp), msg.effort[I_SLEEVE],
+                         msg.effort[I_GEAR])
+        elif which == ifc.JOINT_COMMANDS and not self.applied:
+            named = dict(zip(msg.name, msg.effort))
+            if SLEEVE not in named and GEAR not in named:
+                return
+            self.commanded = True        # an effort of 0 too: a command, not the parameters'
+            T_s, T_g = self._T[-1] if self._T else (None, None)
+            T_s, T_g = named.get(SLEEVE, T_s), named.get(GEAR, T_g)
+            if all(T is None or math.isfinite(T) for T in (T_s, T_g)):
+                self._change(t, T_s, T_g)
+
+    def _change(self, t, T_s, T_g):
+        self._t.append(t)
+        self._T.append((T_s, T_g))
+
+    def over(self, t_start):
+        """Return (T_s, T_g) [N m] held over the tick from ``t_start`` [s] on; None: unsaid."""
+        i = bisect.bisect_right(self._t, t_start + self.STAMP_TOL) - 1
+        return self._T[i] if i >= 0 else (None, None)
 
 
 def publish(path, rate, delay=2.0):

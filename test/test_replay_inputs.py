@@ -1,0 +1,103 @@
+"""
+The shaft torques a recording's plant held, as ``dogclutch replay`` and ``--force-from`` read them.
+
+Both read them through one reader (replay.RecordedInputs), so the same bag never gives the
+figures one torque and the forced replay another.
+"""
+import os
+import subprocess
+import sys
+
+from conftest import CONFIG
+from dogclutch_ros import quality, replay
+from dogclutch_ros.bag import BagWriter
+from dogclutch_ros.interface import QoS
+import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt8
+
+EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
+MS = 1_000_000                   # ns
+
+
+def _bag(path, applied=(), commands=()):
+    """
+    Write a sim_node-like recording of three 1 ms ticks with a force of 150 N.
+
+    ``applied``: (stamp [ns], T_s, T_g) on applied_inputs; ``commands``: (t [ns], names,
+    efforts) on joint_commands.
+    """
+    w = BagWriter(str(path))
+    cid = {t: w.add_topic(t, ty, QoS().rosbag2()) for t, ty in (
+        ('/location', 'std_msgs/msg/UInt8'), ('/guard', 'std_msgs/msg/UInt8'),
+        ('/joint_states', 'sensor_msgs/msg/JointState'),
+        ('/applied_inputs', 'sensor_msgs/msg/JointState'),
+        ('/joint_commands', 'sensor_msgs/msg/JointState'))}
+    msgs = [(0, '/location', UInt8(data=1)), (0, '/guard', UInt8(data=0))]
+    for t, T_s, T_g in applied:
+        m = JointState(name=['sleeve_axial', 'sleeve', 'gear'], effort=[150.0, T_s, T_g])
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        msgs.append((t, '/applied_inputs', m))
+    for t, names, efforts in commands:
+        msgs.append((t, '/joint_commands', JointState(name=names, effort=efforts)))
+    for i in (1, 2, 3):
+        msgs.append((i * MS, '/joint_states', JointState(
+            position=[1e-4 * i, 0.01 * i, 0.0], velocity=[0.1, 10.0, 0.0], effort=[150.0])))
+    for t, topic, m in sorted(msgs, key=lambda m: m[0]):      # in log-time order
+        w.write(cid[topic], serialize_message(m), t)
+    w.close()
+    return str(path)
+
+
+def _replayed_torques(bag, monkeypatch):
+    """Return [(t_end, T_s, T_g)] of the ticks as replay's figures took them."""
+    seen = []
+    step = quality.ShiftQuality.step
+
+    def spy(self, s, F, T_s, T_g, tick=True):
+        seen.append((s.t, T_s, T_g))
+        return step(self, s, F, T_s, T_g, tick)
+    monkeypatch.setattr(quality.ShiftQuality, 'step', spy)
+    replay.load(bag)
+    return seen
+
+
+def test_replay_and_force_from_take_the_same_torques_in_every_tick(tmp_path, monkeypatch):
+    # a change stamped inside the tick (1, 2] ms holds from the next tick on, for both
+    bag = _bag(tmp_path / 'b', applied=[(0, 0.0, 0.0), (3 * MS // 2, 50.0, -5.0)])
+    forced = [(t1, T_s, T_g) for _, t1, _, T_s, T_g in replay.force_history(bag)]
+    assert forced == [(pytest.approx(0.001), 0.0, 0.0), (pytest.approx(0.002), 0.0, 0.0),
+                      (pytest.approx(0.003), 50.0, -5.0)]
+    assert _replayed_torques(bag, monkeypatch) == forced
+
+
+def test_a_change_at_a_ticks_start_holds_over_that_tick(tmp_path, monkeypatch):
+    bag = _bag(tmp_path / 'b', applied=[(0, 0.0, 0.0), (2 * MS, 50.0, -5.0)])
+    forced = [(t1, T_s, T_g) for _, t1, _, T_s, T_g in replay.force_history(bag)]
+    assert [T for _, T, _ in forced] == [0.0, 0.0, 50.0]
+    assert _replayed_torques(bag, monkeypatch) == forced
+
+
+def _force_from(bag, params='back_taper.yaml'):
+    return subprocess.run([EXE, 'simulate', '--params', os.path.join(CONFIG, params),
+                           '--force-from', bag, '--json'],
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize('effort', [0.0, 30.0])
+def test_an_old_recording_that_commands_a_torque_is_refused_by_force_from(tmp_path, effort):
+    # before applied_inputs: the commands are all it has; a torque of 0 is commanded too
+    # (the file's T_s is 200 N m: taking the file's would replay another engagement)
+    bag = _bag(tmp_path / 'b', commands=[(0, ['sleeve_axial', 'sleeve'], [150.0, effort])])
+    r = _force_from(bag)
+    assert r.returncode == 2 and r.stdout == '', r.stdout + r.stderr
+    err = r.stderr.strip()
+    assert '\n' not in err and 'Traceback' not in err, err
+    assert 'applied_inputs' in err and 'cannot be replayed' in err and bag in err, err
+
+
+def test_an_old_recording_of_force_commands_only_replays_on_the_files_torques(tmp_path):
+    bag = _bag(tmp_path / 'b', commands=[(0, ['sleeve_axial'], [150.0])])
+    assert [h[3:] for h in replay.force_history(bag)] == [(None, None)] * 3
+    assert _force_from(bag).returncode == 0
