@@ -86,6 +86,17 @@ CASES = [
     Case('node_setting_out_of_range', P + '    rate_hz: -5.0\n', 2, ("'rate_hz'", '>= 10')),
     Case('t_end_too_long', P + '    t_end: 1.0e10\n', 2, ("'t_end'", '<= 1e+09')),
     Case('second_document_list', P + '    m: 6.0\n---\n- 1\n', 2, ('list',)),
+    Case('duplicate_parameter', P + '    m: 6.0\n    k: 3.0e9\n    m: 7.0\n', 2,
+         ("'m'", 'twice', 'line 5', 'line 3', 'duplicate_parameter.yaml')),
+    Case('duplicate_dotted', P + '    a:\n      b: 1\n    a.b: 2\n', 2,
+         ("'a.b'", 'twice', 'line 5', 'line 4')),
+    Case('duplicate_section', P + '    m: 6.0\n' + P + '    k: 3.0e9\n', 2,
+         ('second section for /**', 'line 5', 'line 2', 'duplicate_section.yaml')),
+    Case('duplicate_section_spelled_two_ways', 'sim_node:\n  ros__parameters:\n    m: 6.0\n'
+         '/sim_node:\n  ros__parameters:\n    k: 3.0e9\n', 2,
+         ('second section for /sim_node', 'line 5', 'line 2')),
+    Case('same_parameter_in_two_sections_ok', P + '    m: 6.0\n/*:\n  ros__parameters:\n'
+         '    m: 7.0\n', 0, ()),
     Case('too_large', P + '    m: 6.0\n' + '#' * (1 << 20) + '\n', 2, ('bytes',)),
 ]
 

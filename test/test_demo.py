@@ -24,16 +24,21 @@ def errors(r):
             if ': error:' in ln or '[ERROR]' in ln]
 
 
-def with_lines(tmp_path, text):
+def with_force(tmp_path, F=None):
+    """The default file with the controller's ``F`` [N] (its one section: a second is refused)."""
     path = tmp_path / 'p.yaml'
     with open(DEFAULT) as f:
-        path.write_text(f.read() + text)
+        text = f.read()
+    if F is not None:
+        assert '    F: 150.0 ' in text
+        text = text.replace('    F: 150.0 ', f'    F: {F} ')
+    path.write_text(text)
     return str(path)
 
 
 def test_a_controller_refusing_its_parameters_stops_the_demo_at_once(tmp_path):
     # the controller's own table refuses F (sim_node is running by then, waiting for it)
-    params = with_lines(tmp_path, '/**/controller_node:\n  ros__parameters:\n    F: 1.0e+9\n')
+    params = with_force(tmp_path, '1.0e+9')
     r = demo('--lockstep', '--params', params, out=tmp_path / 'out')
     assert r.returncode == 2, r.stdout + r.stderr
     lines = errors(r)
@@ -43,7 +48,7 @@ def test_a_controller_refusing_its_parameters_stops_the_demo_at_once(tmp_path):
 
 
 def test_full_shift_with_printed_contact_is_refused_before_any_node(tmp_path):
-    params = with_lines(tmp_path, '')
+    params = with_force(tmp_path)
     with open(params) as f:
         text = f.read().replace('contact: unilateral', 'contact: printed')
     with open(params, 'w') as f:
@@ -129,7 +134,7 @@ def test_a_failed_run_keeps_a_bag_with_data_and_removes_the_rest(tmp_path):
 
 def test_ctrl_c_ends_the_demo_quietly_and_keeps_the_recording(tmp_path, ros):
     """A terminal's Ctrl-C reaches the demo and both nodes: no traceback, the bag is kept."""
-    params = with_lines(tmp_path, '/**/controller_node:\n  ros__parameters:\n    F: 0.0\n')
+    params = with_force(tmp_path, '0.0')
     with open(params) as f:
         text = f.read()
     assert '    t_end: 0.5\n' in text

@@ -78,10 +78,10 @@ def test_rcl_reads_files_as_the_loader_does(tmp_path):
     from rclpy.node import Node
     from dogclutch_ros.core.param_file import node_values
     f = tmp_path / 'p.yaml'
-    f.write_text('/**:\n  ros__parameters:\n    p0: 1\n/*:\n  ros__parameters:\n    p1: 2\n' +
-                 'sim_node:\n  ros__parameters:\n    p0: 3\n' +
-                 '/**:\n  ros__parameters:\n' +
-                 ''.join(f'    s{i}: {t}\n' for i, t in enumerate(RCL_SCALARS)))
+    f.write_text('/**:\n  ros__parameters:\n    p0: 1\n' +
+                 ''.join(f'    s{i}: {t}\n' for i, t in enumerate(RCL_SCALARS)) +
+                 '/*:\n  ros__parameters:\n    p1: 2\n' +
+                 'sim_node:\n  ros__parameters:\n    p0: 3\n')
     ctx = Context()
     rclpy.init(args=['--ros-args', '--params-file', str(f)], context=ctx)
     try:

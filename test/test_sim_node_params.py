@@ -15,7 +15,8 @@ NODE_CASES = [c for c in CASES if c.name in {
     'not_yaml', 'yaml_list', 'no_ros_parameters', 'directory', 'missing', 'fifo', 'binary',
     'alias', 'wrong_node_key', 'empty', 'comment_only', 'unknown_only', 'quoted_number',
     'nan', 'k_1e308', 'm_1e-12', 'axial_frequency', 'node_setting_out_of_range',
-    'value_before_ros_parameters', 'mixed_array', 'empty_array'}]
+    'value_before_ros_parameters', 'mixed_array', 'empty_array', 'duplicate_parameter',
+    'duplicate_section'}]
 RUN_SHORT = ('-p', 't_end:=0.01', '-p', 'real_time_factor:=0.0')
 
 

@@ -127,14 +127,22 @@ def _key(node):
     return node.value
 
 
-def _params(node, prefix, out):
-    """Flatten ``ros__parameters`` (nested mappings give dotted names, as in ROS)."""
+def _params(node, prefix, out, lines):
+    """
+    Flatten ``ros__parameters`` (nested mappings give dotted names, as in ROS).
+
+    A name given twice (``a.b`` also as ``a: {b: ...}``) is refused: rcl would take the last
+    without a word, and which one the author meant is a guess.
+    """
     for k, v in node.value:
-        name = prefix + _key(k)
+        name, line = prefix + _key(k), k.start_mark.line + 1
         if isinstance(v, yaml.MappingNode):
-            _params(v, name + '.', out)
-        else:
-            out[name] = _value(v)
+            _params(v, name + '.', out, lines)
+            continue
+        if name in lines:
+            raise _Bad(f"line {line}: parameter '{name}' is given twice in one section "
+                       f'(first on line {lines[name]})')
+        out[name], lines[name] = _value(v), line
     return out
 
 
@@ -147,7 +155,11 @@ def _sections(node, ns, out):
             if not isinstance(v, yaml.MappingNode):
                 raise _Bad(f'line {line}: ros__parameters of {ns} must be a mapping of names '
                            'to values')
-            out.append(Section(ns, _params(v, '', {}), line))
+            first = next((s.line for s in out if s.key == ns), None)
+            if first is not None:          # rcl would merge them: a pasted block's leftover
+                raise _Bad(f'line {line}: a second section for {ns} (the first on line '
+                           f'{first}): give each node its parameters in one section')
+            out.append(Section(ns, _params(v, '', {}, {}), line))
             continue
         tokens = key.strip('/').split('/')
         if not all(_TOKEN.fullmatch(t) for t in tokens):
