@@ -25,7 +25,7 @@ def errors(r):
 
 
 def with_force(tmp_path, F=None):
-    """The default file with the controller's ``F`` [N] (its one section: a second is refused)."""
+    """Write the default file with the controller's ``F`` [N], in its one section."""
     path = tmp_path / 'p.yaml'
     with open(DEFAULT) as f:
         text = f.read()
