@@ -76,6 +76,24 @@ def rss_bytes(pid):
     raise AssertionError(f'no VmRSS for process {pid}')
 
 
+# [s] the longest wait for an event (a line a process prints): far above what a loaded
+# machine takes, far below a CI job's limit, so a hang fails naming what never came
+WAIT_S = 120.0
+
+
+def wait_output(proc, text, timeout=WAIT_S):
+    """Wait (polling its output) until ``proc`` has printed ``text``; fail saying it did not."""
+    end = time.monotonic() + timeout
+    while text not in proc.output():
+        if proc.p.poll() is not None and text not in proc.output():
+            raise AssertionError(f'process ended ({proc.p.returncode}) without printing '
+                                 f'{text!r}; its output:\n{proc.output()}')
+        if time.monotonic() > end:
+            raise AssertionError(f'{text!r} not printed in {timeout:g} s; the output so far:'
+                                 f'\n{proc.output()}')
+        time.sleep(0.05)
+
+
 def spin_until(node, cond, timeout=30.0, proc=None):
     """Spin ``node`` until ``cond()`` is true; fail with the process output otherwise."""
     import rclpy

@@ -38,14 +38,6 @@ def node(exe, ros_arguments, log_dir):
                         f'__node:={exe}', log_dir=log_dir)
 
 
-def started(proc, text, timeout=60):
-    """Wait until ``proc`` has logged ``text`` (its start-up is over)."""
-    end = time.monotonic() + timeout
-    while text not in proc.output():
-        assert proc.p.poll() is None and time.monotonic() < end, proc.output()
-        time.sleep(0.05)
-
-
 def clean(*procs):
     for pr in procs:
         out = pr.output()
@@ -172,8 +164,8 @@ def test_ctrl_c_stops_both_nodes_without_traceback_and_closes_the_bag(tmp_path):
     sim = node('sim_node', run.sim, str(tmp_path))
     ctl = node('controller_node', run.controller, str(tmp_path))
     try:
-        started(sim, 'stepping at')
-        started(ctl, 'commanding at')
+        rosutil.wait_output(sim, 'stepping at')         # its start-up is over
+        rosutil.wait_output(ctl, 'commanding at')
         # after start-up: a SIGINT during the imports or ControllerNode.__init__ is the nodes'
         # (README, "ros2 launch")
         time.sleep(1.0)                                     # unpaused, stepping

@@ -8,7 +8,7 @@ import sys
 from dogclutch_ros.bag_read import read_messages
 import pytest
 import rosutil
-from rosutil import Probe, spin_until, stamp_s
+from rosutil import Probe, spin_until, stamp_s, wait_output
 
 rosutil.isolate()
 EXE = os.path.join(os.path.dirname(sys.executable), 'dogclutch')
@@ -138,7 +138,7 @@ def test_a_recording_that_never_left_pause_replays_as_no_steps(procs, tmp_path):
     bag = tmp_path / 'paused'
     proc = procs(start_paused=True, record=str(bag))
     # the start-up line comes once the recording is open and the start is in it
-    spin_until_output(proc, 'paused (~/pause false starts it), then stepping at 1000 Hz')
+    wait_output(proc, 'paused (~/pause false starts it), then stepping at 1000 Hz')
     assert proc.stop(signal.SIGINT) == 0, proc.output()
     summary = json.loads((bag / 'summary.json').read_text())
     r = subprocess.run([EXE, 'replay', str(bag)], capture_output=True, text=True)
@@ -152,14 +152,6 @@ def test_a_recording_that_never_left_pause_replays_as_no_steps(procs, tmp_path):
     assert {k: v for k, v in got.items() if k not in ('lost', 'damage')} == summary
 
 
-def spin_until_output(proc, text):
-    """Wait (on the process's output, polled) until ``text`` is in it."""
-    import time
-    while text not in proc.output():
-        assert proc.p.poll() is None, proc.output()
-        time.sleep(0.05)
-
-
 def test_a_second_signal_while_finishing_says_what_it_leaves(probe, procs, tmp_path):
     bag = tmp_path / 'twice'
     probe.msgs['diagnostics'].clear()            # the module's probe: earlier nodes' too
@@ -168,7 +160,7 @@ def test_a_second_signal_while_finishing_says_what_it_leaves(probe, procs, tmp_p
     # long enough that the second signal lands in it
     spin_until(probe.node, lambda: float(probe.diag('sim_time_s') or 0) > 3.0, proc=proc)
     proc.p.send_signal(signal.SIGINT)
-    spin_until_output(proc, f'finishing the recording {bag}')
+    wait_output(proc, f'finishing the recording {bag}')
     rc = proc.stop(signal.SIGINT)
     out = proc.output()
     assert sorted(p.name for p in bag.iterdir() if p.suffix in ('.tmp', '.part')) == []
@@ -215,3 +207,17 @@ def test_an_interrupt_while_writing_metadata_or_summary_leaves_no_temporary_file
     r = subprocess.run([EXE, 'bag-repair', str(tmp_path / 'b')], capture_output=True, text=True)
     assert r.returncode == 0 and 'was complete' in r.stdout, r.stderr      # only metadata
     assert (tmp_path / 'b' / 'metadata.yaml').exists()
+
+
+def test_a_wait_for_output_that_never_comes_fails_naming_it(tmp_path):
+    # a hang fails in the deadline with the text and the output so far, not in CI's 90 min
+    import time
+    proc = rosutil.Proc('python', '-c', 'import time; print("started", flush=True); '
+                        'time.sleep(60)', log_dir=str(tmp_path))
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(AssertionError, match="'stepping at' not printed in 1 s") as e:
+            wait_output(proc, 'stepping at', timeout=1.0)
+        assert time.monotonic() - t0 < 10.0 and 'started' in str(e.value)
+    finally:
+        proc.stop(signal.SIGKILL)
