@@ -68,7 +68,7 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     if mode in SHIFT_MODES:             # the law's own refusals, before any process starts
         cvals = section_values(params, '/controller_node') or {}    # none: its defaults
         cfg = shift_config({s.name: cvals[s.name] for s in SHIFT_SPECS if s.name in cvals})
-        ShiftLaw(mode, plant_of(p, 1.0 / file_values(params).get('rate_hz', 1000.0)), cfg)
+        ShiftLaw(mode, plant_of(p, tick_of(params)), cfg)
     if os.path.lexists(bag):
         raise BagError(f'recording {bag} already exists; refusing to overwrite it')
     os.makedirs(os.path.dirname(bag) or '.', exist_ok=True)
@@ -86,6 +86,25 @@ def prepare(params, bag, mode, lockstep=False, real_time_factor=None):
     with open(mode_file, 'w') as f:
         f.write(f'/**/controller_node:\n  ros__parameters:\n    mode: {mode}\n')
     return p, sim, ['--params-file', params, '--params-file', mode_file, *lock]
+
+
+def tick_of(params):
+    """Return the plant's tick [s] in a run of the file ``params``: 1 / its ``rate_hz``."""
+    return 1.0 / file_values(params).get('rate_hz', NODE_SPEC['rate_hz'].default)
+
+
+def push_timing(late, tick):
+    """
+    Say how a synchronized push ``late`` [s] (push_lateness) met its mark, ticks ``tick`` [s].
+
+    The law starts its push on a tick and sizes the force for the rest, so a push on time
+    is on its mark; a command that missed its tick is a whole tick or more off.  Half a tick
+    tells the two apart at any rate (a fixed 0.5 ms would take a 10 kHz plant's push five
+    ticks late for one on time).
+    """
+    if abs(late) < 0.5 * tick:
+        return 'on time'
+    return f'{abs(late) * 1e3:.{1 if tick >= 1e-3 else 2}f} ms {"late" if late > 0 else "early"}'
 
 
 def push_lateness(rows, p):
@@ -121,9 +140,7 @@ def finish(bag, params, mode, p=None):
     print(report.human(summ, f'{os.path.basename(params)}, controller {mode}'))
     late = push_lateness(rows, p) if mode == 'synchronized' else None
     if late is not None:             # its window is a few ms wide (README, Quick start)
-        when = ('on time' if abs(late) < 0.5e-3 else     # within half a tick of its mark
-                f'{abs(late) * 1e3:.1f} ms {"late" if late > 0 else "early"}')
-        print(f'  synchronized push {when} for its window' + (
+        print(f'  synchronized push {push_timing(late, tick_of(params))} for its window' + (
             ' (met the face: a command over DDS came late; --lockstep pairs each command '
             'with its tick)' if summ['face_impacts'] else ''))
     print(f'  recording {bag}\n  plot {png}\n  figures {figures}')

@@ -199,3 +199,22 @@ def test_the_summary_measures_how_late_the_synchronized_push_came(late):
         rows.append(report.row(sim.state, p, F, 0))
     assert demo.push_lateness(rows, p) == pytest.approx(n_push * 1e-3 - wait, abs=1e-9)
     assert demo.push_lateness(rows[:n_push], p) is None      # no push yet
+
+
+@pytest.mark.parametrize('rate_hz,late,said', [
+    (1000.0, 0.0003, 'on time'), (1000.0, 0.013, '13.0 ms late'),
+    (1000.0, -0.004, '4.0 ms early'),
+    (10000.0, 0.0003, '0.30 ms late'),          # three 0.1 ms ticks late: not on time
+    (10000.0, 0.00004, 'on time'),
+    (250.0, 0.0015, 'on time'),                 # within half a 4 ms tick of its mark
+    (250.0, 0.004, '4.0 ms late')])
+def test_on_time_is_within_half_a_tick_at_the_files_rate(tmp_path, rate_hz, late, said):
+    from dogclutch_ros import demo
+    with open(DEFAULT) as f:
+        text = f.read()
+    head = '/**:                    # the plant: sim_node under any name or namespace, ' \
+        'and dogclutch\n  ros__parameters:\n'
+    assert head in text
+    path = tmp_path / 'rate.yaml'               # the plant's rate in its own section
+    path.write_text(text.replace(head, head + f'    rate_hz: {rate_hz}\n'))
+    assert demo.push_timing(late, demo.tick_of(str(path))) == said
