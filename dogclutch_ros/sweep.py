@@ -395,10 +395,10 @@ def run(p, axes, K, workers=None, scheduler=None, progress=True, chunk=None,
     if law and mode not in SHIFT_MODES:
         raise ParameterError(f'--vary {law[0]} is a shift law parameter: it needs --mode '
                              f'{", ".join(SHIFT_MODES)} (not {mode})')
+    total = check_size(axes, K) * K             # before any point is built
     if law:
         for pt in points(p, [a for a in axes if a.name in SHIFT_SPEC]):
             shift_config(dict(pt.ctl))           # its cross-checks, before any work
-    total = check_size(axes, K) * K
     pts = points(p, axes)
     if 'sync_dw_rpm' in law:
         check_sync(pts, mode)

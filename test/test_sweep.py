@@ -308,13 +308,31 @@ def test_params_default_to_the_shipped_file_and_a_law_shows_its_time_to_engage(t
     assert const.returncode == 0 and 'Eq. 12-13' in const.stdout, const.stderr
 
 
+# three shift-law axes of 1,000 values: 10^9 grid points, each a Params if it were built
+HUGE_LAW_GRID = ('--mode', 'speed_sync', '--vary', 'sync_tau=0.001:0.01:1000', '--vary',
+                 'phase_tol_deg=0.1:1:1000', '--vary', 'hold_force=10:30:1000')
+
+
+def test_a_huge_grid_is_refused_before_any_point_is_built(tmp_path, monkeypatch, capsys):
+    from dogclutch_ros import cli
+
+    def built(*a):
+        raise AssertionError('grid points built for a sweep it refuses')
+    monkeypatch.setattr(sweep, 'points', built)
+    code = cli.main(['sweep', '--params', os.path.join(CONFIG, 'default.yaml'), '--out',
+                     str(tmp_path / 'o'), *HUGE_LAW_GRID])
+    assert code == 2 and 'MAX_POINTS' in capsys.readouterr().err
+    assert not (tmp_path / 'o').exists()
+
+
 @pytest.mark.parametrize('args,words', [
     (('--samples', '100000000', '--dw-rpm', '0:10:100000'),
      ('100,000 points x 100,000,000 samples = 10,000,000,000,000 engagements',
       'more than the 10,000,000', 'MAX_ENGAGEMENTS')),
     (('--dw-rpm', '0:10:200000'), ("--dw-rpm '0:10:200000': 200,000 values", '100,000')),
     (('--dw-rpm', '0:10:1000', '--force', '100:200:1000'),
-     ('1,000,000 points', 'more than the 100,000', 'MAX_POINTS'))])
+     ('1,000,000 points', 'more than the 100,000', 'MAX_POINTS')),
+    (HUGE_LAW_GRID, ('1,000,000,000 points', 'more than the 100,000', 'MAX_POINTS'))])
 def test_a_sweep_beyond_its_limits_is_refused_before_any_work(tmp_path, args, words):
     r = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'default.yaml'),
                         '--no-figures', '--workers', '1', '--out', str(tmp_path / 'o'), *args],
