@@ -127,7 +127,7 @@ def _key(node):
     return node.value
 
 
-def _params(node, prefix, out, lines):
+def _params(node, prefix, out, lines, ns):
     """
     Flatten ``ros__parameters`` (nested mappings give dotted names, as in ROS).
 
@@ -137,11 +137,11 @@ def _params(node, prefix, out, lines):
     for k, v in node.value:
         name, line = prefix + _key(k), k.start_mark.line + 1
         if isinstance(v, yaml.MappingNode):
-            _params(v, name + '.', out, lines)
+            _params(v, name + '.', out, lines, ns)
             continue
         if name in lines:
-            raise _Bad(f"line {line}: parameter '{name}' is given twice in one section "
-                       f'(first on line {lines[name]})')
+            raise _Bad(f"line {line}: parameter '{name}' is given twice in the section for "
+                       f'{ns} (first on line {lines[name]})')
         out[name], lines[name] = _value(v), line
     return out
 
@@ -159,7 +159,7 @@ def _sections(node, ns, out):
             if first is not None:          # rcl would merge them: a pasted block's leftover
                 raise _Bad(f'line {line}: a second section for {ns} (the first on line '
                            f'{first}): give each node its parameters in one section')
-            out.append(Section(ns, _params(v, '', {}, {}), line))
+            out.append(Section(ns, _params(v, '', {}, {}, ns), line))
             continue
         tokens = key.strip('/').split('/')
         if not all(_TOKEN.fullmatch(t) for t in tokens):
