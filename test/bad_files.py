@@ -87,7 +87,7 @@ CASES = [
     Case('t_end_too_long', P + '    t_end: 1.0e10\n', 2, ("'t_end'", '<= 1e+09')),
     Case('second_document_list', P + '    m: 6.0\n---\n- 1\n', 2, ('list',)),
     Case('duplicate_parameter', P + '    m: 6.0\n    k: 3.0e9\n    m: 7.0\n', 2,
-         ("'m'", 'twice', 'line 5', 'line 3', 'duplicate_parameter.yaml')),
+         ("'m'", 'twice', 'section for /**', 'line 5', 'line 3', 'duplicate_parameter.yaml')),
     Case('duplicate_dotted', P + '    a:\n      b: 1\n    a.b: 2\n', 2,
          ("'a.b'", 'twice', 'line 5', 'line 4')),
     Case('duplicate_section', P + '    m: 6.0\n' + P + '    k: 3.0e9\n', 2,
