@@ -53,6 +53,10 @@ def snapshots():
             ('back_taper', 0.010, 'l4 held under 200 N m, back-taper 3 deg', {}),
             ('back_taper', 0.010, 'l4 sliding out, flat flanks', {'back_taper_deg': 0.0, **pull}),
             ('back_taper', 0.010, 'l4 sliding out, back-taper 3 deg', pull),
+            # back-tapered flanks in side impacts (issue 14): the inclined flank contact l6
+            ('case2', 0.0297, 'l1 -> l3 -> l1 side impact in the step, flat flanks', {}),
+            ('case2', 0.0297, 'l1 -> l6 -> l1 side impact in the step, back-taper 3 deg',
+             {'back_taper_deg': 3.0}),
             # chamfered tips (issue 14): the inclined bevel contact l5 and the lines it arms
             ('chamfer', 0.015, 'l2 resting on a chamfered face', {}),
             ('chamfer', 0.015, 'l2 resting on the same face, flat tips', flat),

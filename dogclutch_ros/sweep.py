@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import quality, report
-from .core import batch, bevel
+from .core import batch, bevel, taper
 from .core.control import (arrival, free_window, plant_of, shift_config, SHIFT_MODES,
                            SHIFT_SPEC, ShiftLaw)
 from .core.params import (check_value, from_values, offline_t_end, ParameterError, RPM, SPEC,
@@ -243,11 +243,12 @@ def run_chunk(p, items, K, engine='batch', figures=True, mode='constant', ctl=()
     if mode != 'constant':
         return [law_engagement(d, f, q, mode, ctl, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
-    if engine == 'scalar' or figures or p.start_engaged or bevel.chamfered(p):
+    if engine == 'scalar' or figures or p.start_engaged or bevel.chamfered(p) or taper.sides(p):
         # the figures' run is already the member's whole engagement (a batch run beside it
         # only cost time); the batch ends a member at l4, where an engaged start begins (its
         # pull-out is the question), and does not step the bevel contact of chamfered tips
-        # (l5): such a grid runs on the scalar simulator whatever the engine
+        # (l5) nor a tapered flank's side contact (l6): such a grid runs on the scalar
+        # simulator whatever the engine
         return [engagement(d, f, q, figures)
                 for d, f, q in zip(dw.tolist(), F.tolist(), members())]
     r = batch.run(p, xi0, dw * RPM, F)

@@ -13,7 +13,8 @@ from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, _work, cut_on_events, run_ticked, three_ways
+from test_invariants import (_same, cut_on_events, run_ticked, stepped_three_ways,
+                             undamped_energy_errors)
 
 
 def chamfer_draws(seed, n, friction=True):
@@ -88,8 +89,7 @@ def test_invariants_over_random_chamfered_engagements(seed):
 
 @pytest.mark.parametrize('seed', range(400, 404))
 def test_step_size_does_not_change_chamfered_transitions(seed):
-    rng = np.random.default_rng(seed)
-    bad = [m for m in (three_ways(d, rng) for d in chamfer_draws(seed, 250)) if m]
+    bad = stepped_three_ways(chamfer_draws(seed, 250), seed)
     assert not bad, f'{len(bad)} of 250: ' + '\n'.join(bad[:5])
 
 
@@ -217,30 +217,7 @@ def test_undamped_frictionless_bevels_close_the_energy_balance(seed):
     # corner keeps the spring's energy (every pair of face, bevel and flank has its line,
     # the face and the flank theirs past the apex of the bevel's region), so E = E0 + W at
     # every event and tick until the lock (g10, which dissipates by design)
-    bad, met = [], 0
-    for d in chamfer_draws(seed, 300):
-        p = d.p.replace(d=0.0, d_t=0.0, mu=0.0, mu_flank=0.0)
-        u = ha.inputs(p, d.u.F, d.u.T_s, d.u.T_g)
-        sim = Simulator(p)
-        E0, W, prev = ha.energy(sim.state, p), 0.0, sim.state
-        stop = False
-        for _ in range(d.ticks):
-            trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
-            for s in [t.state for t in trs] + [sim.state]:
-                met += s.loc == bevel.L5
-                if s.loc == ha.L4 or (s.ax_on and s.loc in (ha.L1, ha.L3)):
-                    # an end stop: left out (an undamped stop grazed at a tick's end can
-                    # stay pressed past its level on flat teeth too; reported)
-                    stop = True
-                    break
-                W += _work(prev, s, p, u)
-                prev = s
-                err = ha.energy(s, p) - E0 - W
-                if abs(err) > 1e-9 * (E0 + abs(W)) + 1e-12:
-                    bad.append(f'{d.kind} t={s.t:.9f} l{s.loc}: {err:.3g} J')
-                    break
-            if bad or stop:
-                break
+    bad, met = undamped_energy_errors(chamfer_draws(seed, 300), bevel.L5)
     assert not bad, f'{len(bad)}: ' + '\n'.join(bad[:5])
     assert met > 50
 

@@ -28,6 +28,44 @@ def _work(a, b, p, u):
     return u.F * (b.x - a.x) + u.T_s * (th_s1 - th_s0) + u.T_g * (th_g1 - th_g0)
 
 
+def undamped_energy_errors(ds, loc, resets=()):
+    """
+    Step draws in ticks without damping and friction: ``(errors, states in loc)``.
+
+    Every contact lets go at zero compression and every switch keeps the spring's energy, so
+    E = E0 + W (:func:`_work`) at every event and tick, to 1e-9, until the lock (g10, which
+    dissipates by design) or an end stop pressed (left out: an undamped stop grazed at a
+    tick's end can stay pressed past its level on flat teeth too).  A guard of ``resets``
+    ends a contact still pressed, whose spring's energy is dissipated by design: the balance
+    goes on from there.
+    """
+    bad, met = [], 0
+    for d in ds:
+        p = d.p.replace(d=0.0, d_t=0.0, mu=0.0, mu_flank=0.0)
+        u = ha.inputs(p, d.u.F, d.u.T_s, d.u.T_g)
+        sim = Simulator(p)
+        E0, W, prev = ha.energy(sim.state, p), 0.0, sim.state
+        stop = False
+        for _ in range(d.ticks):
+            trs = sim.advance(TICK, u.F, T_s=u.T_s, T_g=u.T_g)
+            for s in [t.state for t in trs] + [sim.state]:
+                met += s.loc == loc
+                if s.loc == ha.L4 or (s.ax_on and s.loc in (ha.L1, ha.L3)):
+                    stop = True
+                    break
+                W += _work(prev, s, p, u)
+                prev = s
+                err = ha.energy(s, p) - E0 - W
+                if err < 0.0 and any(t.state is s and t.guard in resets for t in trs):
+                    E0, err = E0 + err, 0.0
+                if abs(err) > 1e-9 * (E0 + abs(W)) + 1e-12:
+                    bad.append(f'{d.kind} t={s.t:.9f} l{s.loc}: {err:.3g} J')
+                    break
+            if bad or stop:
+                break
+    return bad, met
+
+
 def violations(s, p, E0, W, u):
     """List what is wrong with state s (empty if nothing)."""
     bad = []
@@ -120,8 +158,7 @@ def _same(a, b):
 
 @pytest.mark.parametrize('seed', range(100, 104))
 def test_step_size_does_not_change_the_transitions(seed):
-    rng = np.random.default_rng(seed)
-    bad = [m for m in (three_ways(d, rng) for d in draws(seed, N_STEPPED // 4)) if m]
+    bad = stepped_three_ways(draws(seed, N_STEPPED // 4), seed)
     assert not bad, f'{len(bad)} of {N_STEPPED // 4}: ' + '\n'.join(bad[:5])
 
 
@@ -140,6 +177,12 @@ def three_ways(d, rng):
         return ''
     return (f'{d.kind}: {[t.guard for t in one][:12]} vs {[t.guard for t in ticked][:12]} '
             f'vs {[t.guard for t in rand][:12]}')
+
+
+def stepped_three_ways(ds, seed):
+    """Return how each of the draws ds differs stepped three ways (:func:`three_ways`)."""
+    rng = np.random.default_rng(seed)
+    return [m for m in (three_ways(d, rng) for d in ds) if m]
 
 
 def _stepped(d, dt, t_end):

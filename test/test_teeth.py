@@ -4,12 +4,12 @@ import math
 from conftest import case_params
 from dogclutch_ros import report
 from dogclutch_ros.core import automaton as ha
-from dogclutch_ros.core import batch, L1, L4, ParameterError, Simulator, teeth
+from dogclutch_ros.core import L1, L4, ParameterError, Simulator, teeth
 from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
 import pytest
-from test_invariants import _same, _work, run_ticked, three_ways, violations
+from test_invariants import _same, _work, run_ticked, stepped_three_ways, violations
 
 
 def engaged_start(beta_deg=3.0, mu_flank=0.0, T_s=100.0, T_g=-20.0, **over):
@@ -245,8 +245,7 @@ def test_invariants_over_random_tapered_engagements(seed):
 
 @pytest.mark.parametrize('seed', range(300, 302))
 def test_step_size_does_not_change_tapered_transitions(seed):
-    rng = np.random.default_rng(seed)
-    bad = [m for m in (three_ways(d, rng) for d in _taper_draws(seed, 150)) if m]
+    bad = stepped_three_ways(_taper_draws(seed, 150), seed)
     assert not bad, f'{len(bad)} of 150: ' + '\n'.join(bad[:5])
 
 
@@ -257,15 +256,6 @@ def test_simulate_runs_an_engaged_start_to_its_pull_out():
     assert held.outcome() == 'engaged' and held.state.t == pytest.approx(0.1)
     out, trans, _ = report.simulate(p.replace(F_act=-1.2 * F_out, t_end=0.1), dt_out=TICK)
     assert out.outcome() == 'not_engaged' and [t.guard for t in trans] == [11]
-
-
-def test_batch_engagements_do_not_see_the_taper():
-    # the taper acts once engaged, where a batch member leaves: the batch supports it
-    p = case_params('case2')
-    xi0 = np.linspace(0.0, p.phi, 12, endpoint=False)
-    a = batch.run(p, xi0, p.dw0, p.F_act)
-    b = batch.run(p.replace(back_taper=5.0 * DEG), xi0, p.dw0, p.F_act)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
 def test_shipped_config_holds_600_N_and_lets_700_N_pull_out():

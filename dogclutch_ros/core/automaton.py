@@ -21,12 +21,13 @@ the same source compiled for floats.
 import math
 from typing import NamedTuple
 
-from . import bevel, teeth
+from . import bevel, taper, teeth
 from .xp import rule, SCALAR
 
-L1, L2, L3, L4, L5 = 1, 2, 3, 4, 5
+L1, L2, L3, L4, L5, L6, L7 = 1, 2, 3, 4, 5, 6, 7
 LOCATION_NAMES = {L1: 'free flight', L2: 'face contact', L3: 'side contact', L4: 'engaged',
-                  L5: 'bevel contact'}
+                  L5: 'bevel contact', L6: 'side contact on a tapered flank',
+                  L7: 'held at a tapered flank root'}
 
 
 class State(NamedTuple):
@@ -235,6 +236,8 @@ def settle(s, p, u):
         return s._replace(side=rest_side(s, p, u))
     if s.loc == L5:                               # a stuck bevel (bevel.settle)
         return bevel.settle(s, p, u)
+    if s.loc == L6 or s.loc == L7:                # tapered flanks (taper.settle)
+        return taper.settle(s, p, u)
     if s.v == 0.0 and flank_friction(s, p):
         return s._replace(sx=axial_rest(s, p, u))
     if s.loc == L4 and teeth.tapered(p):          # a torque reversal loads the other flank
@@ -346,6 +349,10 @@ def contact_outputs(s, p, u):
     """
     if s.loc == L5:
         return bevel.contact_outputs(s, p, u)
+    if s.loc == L6:
+        return taper.contact_outputs(s, p, u)
+    if s.loc == L7:                                # held at the root: the flat flank's
+        return contact_outputs(taper.flat(s), p, u)
     F_c = face_force(s.x, s.v, p) if (s.loc == L2 and s.ax_on) else 0.0
     if s.loc == L3 and s.rel_on:
         T_c = side_torque(s.xi, s.dw, s.xi_c0, p)
@@ -420,6 +427,8 @@ def channels(s, p, u, xp=SCALAR):
     """
     if xp is SCALAR and s.loc == L5:                # chamfered tips (bevel.py)
         return bevel.channels(s, p, u)
+    if xp is SCALAR and (s.loc == L6 or s.loc == L7):   # a tapered flank's side contact
+        return taper.channels(s, p, u)
     w, loc, x, v, xi, dw = xp.where, s.loc, s.x, s.v, s.xi, s.dw
     F = u.F
     a_rel = u.a_rel
@@ -568,6 +577,12 @@ def witnesses(s, p, u, xp=SCALAR):
         up, down, upper, second = bevel.slots(s, p, up, down, upper, second)
         if s.loc == L5:
             spring, leave = _NONE, _NONE
+    if taper.sides(p):                              # tapered flanks in l1, l3, l6, l7
+        up, down, upper, second = taper.slots(s, p, u, up, down, upper, second)
+        if s.loc == L7:                             # the hold's are lines (taper.lines)
+            return _NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE
+        if s.loc == L6:
+            return _NONE, up, down, _NONE, _NONE, _NONE, _NONE, _NONE
     if not _slides(p, xp, s):
         return _NONE, up, down, spring, leave, upper, second, _NONE
     fr = flank_friction(s, p, xp)
@@ -636,16 +651,17 @@ class Impacts(NamedTuple):
 
 def impacts(src, dst, guard):
     """
-    Return the :class:`Impacts` a jump starts: into l2 (face), into l3 (side), into l5.
+    Return the :class:`Impacts` a jump starts: into l2 (face), into l3 or l6 (side), into l5.
 
-    A face impact is a jump into l2 (g1, printed g9), a side impact one into l3 from l1 or
-    l2 (g2-g5), a bevel hit one from free flight onto a bevel (g12, l1 -> l5, chamfered
-    tips: the hit that throws the sleeve back).  Passing between a tooth's face, bevel and
-    flank (to or from l5, g14) is not a new impact.
+    A face impact is a jump into l2 (g1, printed g9), a side impact one into l3 or l6 (a
+    tapered flank) from l1 or l2 (g2-g5), a bevel hit one from free flight onto a bevel
+    (g12, l1 -> l5, chamfered tips: the hit that throws the sleeve back).  Passing between
+    a tooth's face, bevel and flank (to or from l5, g14), or along a tapered flank and its
+    root (l3, l6, l7, g15), is not a new impact.
     """
     hit = (guard != 0) & (src != L5)
-    return Impacts(hit & (dst == L2), hit & (dst == L3) & (src != L3),
-                   hit & (dst == L5) & (src == L1))
+    flank = ((dst == L3) | (dst == L6)) & (src != L3) & (src != L6) & (src != L7)
+    return Impacts(hit & (dst == L2), hit & flank, hit & (dst == L5) & (src == L1))
 
 
 def engaged_now(s, p):
@@ -690,6 +706,9 @@ def jump(s, w_hit, p, u, xp=SCALAR):
         meets = bevel.at_x0(s, p) if tag == X0_UP else None
         if tag >= bevel.BEV_IN_A or (meets is not None and meets != 'face'):
             return bevel.jump(s, meets if tag == X0_UP else tag, p, u)
+    if xp is SCALAR and taper.sides(p) and (loc == L6 or loc == L7
+                                            or tag >= taper.TAPER_IN_A):
+        return taper.jump(s, tag, p, u)                # tapered flanks (taper.py)
     xfed = p.x0 + p.x_fed
     uni = p.unilateral
     engaged = engaged_now(s, p)
@@ -792,6 +811,10 @@ def energy(s, p):
         return e
     if s.loc == L5:
         return e + bevel.energy(s, p)
+    if s.loc == L6:
+        return e + taper.energy(s, p)
+    if s.loc == L7:                          # held at the root: the flat flank's spring
+        return energy(taper.flat(s), p)
     if s.ax_on:
         e += 0.5 * p.k * (s.x - stop_level(s, p)) ** 2
     else:
@@ -824,8 +847,10 @@ def penetration(s, p):
     allow_x = allow_a = 0.0
     if s.loc == L2:
         allow_x = (s.x - p.x0) if s.ax_on else s.d_y
-    if s.loc == L3:
+    if s.loc == L3 or s.loc == L7:
         allow_a = abs(s.xi - s.xi_c0) if s.rel_on else s.y_t
+    if s.loc == L6:                          # the tapered flank's, horizontally as depth_a
+        allow_a = taper.depth(s, p)
     if bevel.chamfered(p):                   # the bevels cut the tooth's corners
         return min(depth_x - allow_x, bevel.excess(s, p)), depth_a - allow_a
     return depth_x - allow_x, depth_a - allow_a

@@ -17,11 +17,12 @@ from typing import NamedTuple
 import numpy as np
 
 from . import automaton as ha
-from . import bevel
+from . import bevel, taper
 from .automaton import L2, L4
 from .batch_events import next_events
 from .channel import Channel, Fast
 from .param_file import ParameterError
+from .params import DEG
 from .simulator import OUTCOMES, pressed_through, ZenoError
 from .xp import ARRAY
 
@@ -51,6 +52,10 @@ def run(p, xi0, dw0, F, t_end=None, width=8192, max_events=100000):
     if bevel.chamfered(p):
         raise ParameterError(f"parameter 'chamfer_depth' = {p.chamfer_depth:g} m: the batch "
                              'does not step the bevel contact (l5); use the scalar engine')
+    if taper.sides(p):
+        raise ParameterError(f"parameter 'back_taper_deg' = {p.back_taper / DEG:g} deg: the "
+                             'batch does not step tapered flanks in free flight and side '
+                             'contacts (l6); use the scalar engine')
     xi0, dw0, F = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(xi0, dw0, F))
     n = xi0.size
     t_end = p.t_end if t_end is None else t_end

@@ -62,38 +62,42 @@ def width(p):
     return p.chamfer_depth / (p.r * math.tan(p.chamfer))
 
 
-def _n(p, side):
+def _n(p, side, inc=None):
     """Coefficients ``(cx, cxi)`` of n . q in (x_s [m], xi [rad]) [-, m]."""
-    return math.cos(p.chamfer), side * math.sin(p.chamfer) * p.r
+    c, sn = fr._cs(p, inc)
+    return c, side * sn * p.r
 
 
-def level(p, side, edge):
-    """Return ``n . q`` [m] on the bevel of ``side`` ending at the flank angle ``edge``."""
-    cx, cxi = _n(p, side)
-    return cx * (p.x0 + p.chamfer_depth) + cxi * edge
+def level(p, side, edge, inc=None):
+    """Return ``n . q`` [m] on the bevel (``inc``) of ``side`` ending at the angle ``edge``."""
+    inc = fr.incline(p) if inc is None else inc
+    cx, cxi = _n(p, side, inc)
+    return cx * inc.x_c + cxi * edge
 
 
-def depth(s, p, side, edge):
+def depth(s, p, side, edge, inc=None):
     """Return the bevel's depth d_b [m] at state s (> 0 inside the tooth)."""
-    cx, cxi = _n(p, side)
-    return cx * s.x + cxi * s.xi - level(p, side, edge)
+    cx, cxi = _n(p, side, inc)
+    return cx * s.x + cxi * s.xi - level(p, side, edge, inc)
 
 
-def depth_rate(s, p, side):
+def depth_rate(s, p, side, inc=None):
     """Return d_b' [m/s]."""
-    cx, cxi = _n(p, side)
+    cx, cxi = _n(p, side, inc)
     return cx * s.v + cxi * s.dw
 
 
-def normal_force(s, p):
+def normal_force(s, p, inc=None):
     """Bevel force N = k d_b + d d_b' [N] of the l5 state s (its side and edge)."""
-    return p.k * depth(s, p, s.side, s.xi_c0) + p.d * depth_rate(s, p, s.side)
+    inc = fr.incline(p) if inc is None else inc
+    return inc.k * depth(s, p, s.side, s.xi_c0, inc) + inc.d * depth_rate(s, p, s.side, inc)
 
 
-def force_law(p, side, edge):
+def force_law(p, side, edge, inc=None):
     """``(cx, cxi, (a, b, c))``: N as ``a q + b q' - c`` on q = n . q (for peaks)."""
-    cx, cxi = _n(p, side)
-    return cx, cxi, (p.k, p.d, p.k * level(p, side, edge))
+    inc = fr.incline(p) if inc is None else inc
+    cx, cxi = _n(p, side, inc)
+    return cx, cxi, (inc.k, inc.d, inc.k * level(p, side, edge, inc))
 
 
 def reach(p):
@@ -175,7 +179,7 @@ def lines(s, p, u):
     the bevel is no longer between them; l3 (front stop not pressing): the flank's bevel or
     the face becoming nearer; l5: the release or the re-press of its spring, leaving the
     bevel (its depth back to 0, not pressing) and the face or flank becoming nearer, and
-    with friction its slip reversing or, stuck, breaking loose (:func:`_friction_lines`).
+    with friction its slip reversing or, stuck, breaking loose (:func:`friction_lines`).
     """
     W, loc, out = ha.Witness, s.loc, []
     if loc == ha.L1 and p.x0 <= s.x < p.x0 + p.chamfer_depth:
@@ -208,7 +212,7 @@ def lines(s, p, u):
         if s.ax_on:
             out.append(Line(cx, cxi, W(-p.k, -p.d, -p.k * lv, BEV_RELEASE)))
             if p.mu_flank > 0.0:
-                out += _friction_lines(s, p, u, cx, cxi, lv)
+                out += friction_lines(s, p, u, cx, cxi, lv)
         else:
             out.append(Line(cx, cxi, W(1.0, 0.0, lv + s.d_y, BEV_PRESS)))
             out.append(Line(cx, cxi, W(-1.0, 0.0, -lv, BEV_EXIT)))
@@ -262,21 +266,32 @@ def channels(s, p, u):
     ``q = q0 + n (g - g0)`` with ``n.M n g'' = n.f - N``, so ``g_eq = n.f / k`` and the
     kappas are n's.  Not pressed, both are free parabolas (Eq. 22-24).
     """
-    F, a_rel = u.F, u.a_rel
     if not s.ax_on:
-        return (ha.Axial(s.x, s.v, 0.5 * F / p.m, 0.0, 0.0, 0.0, 0.0),
-                ha.Relative(s.xi, s.dw, 0.5 * a_rel, 0.0, 0.0, 0.0, 0.0))
-    cx, cxi = _n(p, s.side)
-    ed0 = depth_rate(s, p, s.side)
-    if fr.mode(s, p) == 0:
+        return free_channels(s, p, u)
+    return pressed_channels(s, p, u, fr.mode(s, p) == 0)
+
+
+def free_channels(s, p, u):
+    """``(Axial, Relative)`` of free flight from s: parabolas (Eq. 22-24)."""
+    return (ha.Axial(s.x, s.v, 0.5 * u.F / p.m, 0.0, 0.0, 0.0, 0.0),
+            ha.Relative(s.xi, s.dw, 0.5 * u.a_rel, 0.0, 0.0, 0.0, 0.0))
+
+
+def pressed_channels(s, p, u, stuck, inc=None):
+    """``(Axial, Relative)`` of the pressed Incline ``inc`` of s.side, s.xi_c0 (channels)."""
+    inc = fr.incline(p) if inc is None else inc
+    F, a_rel, k = u.F, u.a_rel, inc.k
+    cx, cxi = _n(p, s.side, inc)
+    ed0 = depth_rate(s, p, s.side, inc)
+    if stuck:
         nf = cx * F + cxi * p.J_red * a_rel / (p.r * p.r)        # n . f [N]
-        e0 = depth(s, p, s.side, s.xi_c0) - nf / p.k
+        e0 = depth(s, p, s.side, s.xi_c0, inc) - nf / k
         kx, kxi = cx, cxi / (p.r * p.r)
         return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.0, kx, e0, ed0, 0.0),
                 ha.Relative(s.xi - kxi * e0, s.dw - kxi * ed0, 0.0, kxi, 0.0, 0.0, 0.0))
-    vx, vy, mob = fr.direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0)
+    vx, vy, mob = fr.direction(p, s.side, s.sx if p.mu_flank > 0.0 else 0, inc)
     b = cx * F / p.m + cxi * a_rel            # n.M^-1 f [m/s^2]: r xi'' = r a_rel free
-    e0 = depth(s, p, s.side, s.xi_c0) - b / (mob * p.k)
+    e0 = depth(s, p, s.side, s.xi_c0, inc) - b / (mob * k)
     kx = vx / (p.m * mob)
     kxi = vy * p.r / (p.J_red * mob)
     return (ha.Axial(s.x - kx * e0, s.v - kx * ed0, 0.5 * (F / p.m - kx * b), kx, e0, ed0, 0.0),
@@ -284,22 +299,23 @@ def channels(s, p, u):
                         0.0, 0.0))
 
 
-def _friction_lines(s, p, u, cx, cxi, lv):
+def friction_lines(s, p, u, cx, cxi, lv, inc=None,
+                   tags=(BEV_STICK, BEV_SLIP_UP, BEV_SLIP_DOWN)):
     """
-    Return the pressed bevel's friction witnesses (:class:`Line`).
+    Return the pressed bevel's (``inc``) friction witnesses (:class:`Line`), tagged ``tags``.
 
     Sliding, the slip reversing; stuck, the tangential reaction reaching ``mu_flank N``
     either way (linear in N, so witnesses on ``n . q``).
     """
     W = ha.Witness
     if s.sx:
-        tx, txi = fr.tangent(p, s.side)
-        return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, BEV_STICK))]
-    a0, cn, ct = fr.tangential(s, p, u)
-    k, d = p.k, p.d
+        tx, txi = fr.tangent(p, s.side, inc)
+        return [Line(tx, txi, W(0.0, -s.sx, V_SLIP, tags[0]))]
+    a0, cn, ct = fr.tangential(s, p, u, inc)
+    k, d = (p.k, p.d) if inc is None else (inc.k, inc.d)
     up, down = cn + p.mu_flank * ct, cn - p.mu_flank * ct    # a0 - up N >= 0, down N - a0 >= 0
-    return [Line(cx, cxi, W(-up * k, -up * d, -(up * k * lv + a0), BEV_SLIP_UP)),
-            Line(cx, cxi, W(down * k, down * d, down * k * lv + a0, BEV_SLIP_DOWN))]
+    return [Line(cx, cxi, W(-up * k, -up * d, -(up * k * lv + a0), tags[1])),
+            Line(cx, cxi, W(down * k, down * d, down * k * lv + a0, tags[2]))]
 
 
 def slide_or_stick(s, p, u):
@@ -311,13 +327,18 @@ def slide_or_stick(s, p, u):
     """
     if p.mu_flank == 0.0 or not s.ax_on:
         return s
-    tx, txi = fr.tangent(p, s.side)
+    return slide(s, p, u)
+
+
+def slide(s, p, u, inc=None):
+    """Return the pressed state s sliding ``sign(t . q')`` or stuck (slide_or_stick)."""
+    tx, txi = fr.tangent(p, s.side, inc)
     rate = tx * s.v + txi * s.dw
     if rate == 0.0:
-        sx = fr.rest_slip(s, p, u, normal_force(s, p))
+        sx = fr.rest_slip(s, p, u, normal_force(s, p, inc), inc)
     else:
         sx = 1 if rate > 0.0 else -1
-    return s._replace(sx=sx) if sx else fr.stick(s, p)
+    return s._replace(sx=sx) if sx else fr.stick(s, p, inc)
 
 
 def settle(s, p, u):

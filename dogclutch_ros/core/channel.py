@@ -307,16 +307,24 @@ class Channel:
                         if t0 < math.inf:
                             best_t, best_w = t0, w
                             break
-                    g0 = 0.0
+                    g_raw, g0 = g0, 0.0
                     dip = (up, curv)
             lim = T if best_t is None else best_t
             if monotone:
+                # its end values decide, the start's as computed: one on its boundary a
+                # rounding below it and not taken now still rises through it
+                g_0 = g0 if dip is None else g_raw
                 t = None
-                if g0 < 0.0:
+                if g_0 < 0.0:
                     g = self._g(a, b, c)
                     g1 = g(lim)
                     if g1 >= 0.0:
-                        t = _refine(self._gd(a, b, c), 0.0, g0, lim, g1)
+                        t = _refine(self._gd(a, b, c), 0.0, g_0, lim, g1)
+                elif dip is not None and self.fast is not None:
+                    # monotone but for a dip in the rounding of its rate (a sleeve set at
+                    # rest on a stop's surface, its velocity a rounding below 0): it returns
+                    td = _returns_at(self._g(a, b, c), *dip, G, gf, self.fast, None)
+                    t = td if td <= lim else None
             elif not matters:
                 # reached keeps inf (no root) as it is: it is called on a root only (59 of
                 # case 1's 81 witnesses here have none)

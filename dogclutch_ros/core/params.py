@@ -9,7 +9,7 @@ import difflib
 from functools import cached_property
 import math
 
-from . import bevel, bevel_friction, teeth
+from . import bevel, bevel_friction, taper, teeth
 from .param_file import node_values, out_of_double, ParameterError
 
 DEG = math.pi / 180.0
@@ -91,7 +91,9 @@ SPECS = (
     _s('back_taper_deg', 0.0, 'deg', DEG, 0.0, 30.0, False,
        'flank back-taper angle beta (docs/model.md, decision 10): engaged, the torque T '
        'through the teeth pulls the sleeve in with T / r tan(beta), a pull-out takes '
-       'T / r tan(beta + atan(mu_flank)); 0: flat flanks (the paper); unilateral law only'),
+       'T / r tan(beta + atan(mu_flank)); flat tips: in free flight a flank met is the '
+       'inclined contact l6, and a pull below the pull-in is held at the root (l7); 0: '
+       'flat flanks (the paper); unilateral law only'),
     _s('chamfer_deg', 0.0, 'deg', DEG, 0.0, 80.0, False,
        'tip bevel angle alpha to the face plane (docs/model.md, decision 11): a sleeve tooth '
        'meeting the bevel is an inclined contact (l5) that turns an axial hit partly into '
@@ -362,10 +364,28 @@ def _cross_checks(p):
                              f"'mu_flank' = {p.mu_flank:g} wedge the tapered flank with 'm' = "
                              f'{p.m:g} kg against J_red / r^2 = {p.J_red / p.r ** 2:g} kg: '
                              'friction would lock a slide with an unbounded normal force')
+    _taper_checks(p)
     _chamfer_checks(p)
     if p.x_s_i >= p.x0:
         raise ParameterError(f"parameter 'x_s_i' = {p.x_s_i:g} m is out of range: "
                              f'must be < x0 = {p.x0:g} m')
+
+
+def _taper_checks(p):
+    if not taper.sides(p):
+        return
+    b_deg, o = p.back_taper / DEG, taper.root(p)
+    if 2.0 * o >= p.phi - p.Phi_b:
+        raise ParameterError(f"parameters 'back_taper_deg' = {b_deg:g} deg, 'h_t' = {p.h_t:g} m "
+                             f"and 'r' = {p.r:g} m taper each flank {o / DEG:.4g} deg into a "
+                             f'tooth {(p.phi - p.Phi_b) / DEG:.4g} deg wide (pitch - Phi_b): '
+                             'must leave a tooth at its root (docs/model.md, decision 10)')
+    w = max(o[0] for o in bevel_friction.oscillators(p, taper.incline(p)).values())
+    if w > OMEGA_MAX:
+        raise ParameterError(f"parameters 'k_t' = {p.k_t:g} N m/rad, 'back_taper_deg' = "
+                             f"{b_deg:g} deg, 'm', 'J_s', 'J_g' and 'r' give the tapered "
+                             f'flank contact a natural frequency of {w:.3g} rad/s: must be '
+                             f'<= {OMEGA_MAX:g} rad/s')
 
 
 def _chamfer_checks(p):

@@ -9,7 +9,7 @@ import math
 from typing import NamedTuple
 
 from . import automaton as ha
-from . import bevel, bevel_friction
+from . import bevel, bevel_friction, taper
 from .automaton import L2, L3, L4, SLOT_CHANNEL
 from .channel import Budget, Channel, combine, Fast, ZenoError
 
@@ -107,10 +107,18 @@ class Simulator:
         # chamfered tips: the pressed bevel's oscillators (bevel_friction.py), by how it moves,
         # and its line witnesses (bevel.py)
         self._osc_b = bevel_friction.oscillators(params) if bevel.chamfered(params) else None
+        # tapered flanks in free flight and side contacts: the l6 incline's (taper.py)
+        self._inc_t = taper.incline(params) if taper.sides(params) else None
+        self._osc_t = (None if self._inc_t is None else
+                       bevel_friction.oscillators(params, self._inc_t))
+        self._lines = (bevel.lines if self._osc_b is not None else
+                       taper.lines if self._inc_t is not None else None)
         self.state = state if state is not None else ha.initial_state(params)
         self.tally = Tally()
         if self._osc_b is not None:
             self.tally.time_in[bevel.L5] = 0.0
+        if self._inc_t is not None:
+            self.tally.time_in[taper.L6] = self.tally.time_in[taper.L7] = 0.0
         self._stage = ha.stage(self.state, params)
         # Of the last advance: its Transitions and StageChanges in the order they happened,
         # and the exact peaks of F_c [N] and |T_c| [N m] (contacts last 0.1 ms, so samples
@@ -181,7 +189,7 @@ class Simulator:
                 h_rel = rel.first_event(ws_rel, T if h_ax.t is None else h_ax.t)
             first = h_rel if h_rel.t is not None and (h_ax.t is None or h_rel.t < h_ax.t) \
                 else h_ax
-            if self._osc_b is not None:
+            if self._lines is not None:
                 first = self._line_event(s, u, ax, rel, T, first)
             hit = first.w
             t_ev = T if first.t is None else first.t
@@ -216,8 +224,8 @@ class Simulator:
         raise ZenoError(f'more than {self.MAX_EVENTS} events')
 
     def _line_event(self, s, u, ax, rel, T, first):
-        """Return the earliest of ``first`` and the bevel's line witnesses (bevel.lines), a Hit."""
-        for ln in bevel.lines(s, self.p, u):
+        """Return the earliest of ``first`` and the line witnesses (bevel.lines, taper.lines)."""
+        for ln in self._lines(s, self.p, u):
             lim = T if first.t is None else first.t
             h = combine(ln.cx, ax, ln.cxi, rel).first_event([ln.w], lim)
             if h.t is not None and (first.t is None or h.t < first.t):
@@ -231,7 +239,8 @@ class Simulator:
         And whether the axial one rides on the flank's transient (flank friction).
         """
         ax, rel = ha.channels(s, self.p, u)
-        osc = self._osc_b[bevel_friction.mode(s, self.p)] if s.loc == bevel.L5 else self._osc[0]
+        osc = (self._osc_b[bevel_friction.mode(s, self.p)] if s.loc == bevel.L5 else
+               self._osc_t[taper.mode(s, self.p)] if s.loc == taper.L6 else self._osc[0])
         fast = Fast(ax.e0, ax.ed0, *osc) if ax.kappa else None
         flank = Fast(rel.f0, rel.fd0, *self._osc[1]) if rel.kappa_fl else None
         b = self._budget
@@ -253,7 +262,7 @@ class Simulator:
             pressed_through(s, ax, rel, T, p, f)
             tally.peak_face_force = max(tally.peak_face_force, f)
             self.step_peak_F = max(self.step_peak_F, f)
-        elif s.loc == L3 and s.rel_on:
+        elif (s.loc == L3 or s.loc == taper.L7) and s.rel_on:
             tq = rel.max_of(*ha.flank_law(p, s.xi_c0, s.side), T)
             pressed_through(s, ax, rel, T, p, tq)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
@@ -270,6 +279,17 @@ class Simulator:
             tally.peak_face_force = max(tally.peak_face_force, f)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_F = max(self.step_peak_F, f)
+            self.step_peak_T = max(self.step_peak_T, tq)
+        elif s.loc == taper.L6 and s.rel_on:
+            inc = self._inc_t
+            cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0, inc)
+            nq = combine(cx, ax, cxi, rel)
+            Ns = [nq.max_of(*law, T)]
+            _, _, tq0, tq1 = bevel_friction.load(s, p, self.u, taper.mode(s, p) == 0, inc)
+            if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
+                Ns.append(-nq.max_of(*(-c for c in law), T))
+            tq = max(abs(tq0 + tq1 * N) for N in Ns)
+            tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
 
     def outputs(self, F_act, T_s=0.0, T_g=0.0):

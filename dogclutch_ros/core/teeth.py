@@ -19,6 +19,8 @@ form stays exact.  At rest the torque pulls the sleeve in with ``T / r tan(beta)
 ``T / r tan(beta + atan(mu_flank))`` (:func:`pull_out`).  ``beta = 0`` is flank friction
 alone (automaton.flank_normal); the automaton takes this module's path only for
 ``beta > 0``, so flat teeth step exactly as before.
+
+In free flight and in side impacts the tapered flanks are :mod:`~dogclutch_ros.core.taper`'s.
 """
 import math
 from typing import NamedTuple

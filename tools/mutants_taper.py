@@ -1,0 +1,39 @@
+"""
+Break the tapered flanks in free flight one way at a time; show the first test to catch it.
+
+Run:  .venv/bin/python tools/mutants_taper.py [NAME ...]   (from the repository root)
+Each mutant replaces one line of core/taper.py or core/channel.py, runs
+test/test_taper_sides.py and test/test_teeth.py up to the first failure, prints it and
+restores the file.  A mutant no test catches prints "survived".
+"""
+import sys
+
+import mutants
+
+T = 'dogclutch_ros/core/taper.py'
+C = 'dogclutch_ros/core/channel.py'
+MUTANTS = (
+    ('no hold at the root', T,
+     'if 2.0 * p.m * -s.v < f.down * T_KINK and holds(at, p, u):',
+     'if False:'),
+    ('held without the incline', T,
+     'return f.down > 0.0 and f.up <= 0.0',
+     'return f.up <= 0.0'),
+    ('the incline does not pull in', T,
+     'return fr.Incline(-sb, cb, p.k_t * w, p.d_t * w, p.x0)',
+     'return fr.Incline(0.0 * sb, cb, p.k_t * w, p.d_t * w, p.x0)'),
+    ('flank lines below x0 on a tick', T,
+     'if s.loc == ha.L1 and p.x0 <= s.x < p.x_f and (s.x > p.x0 or s.v > 0.0):',
+     'if s.loc == ha.L1 and p.x0 <= s.x < p.x_f:'),
+    ('the root crossed at rest by rounding', T,
+     'if x == xf and s.v == 0.0 and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0:',
+     'if False:'),
+    ('a boundary witness dropped on the monotone path', C,
+     'g_0 = g0 if dip is None else g_raw',
+     'g_0 = g0'),
+)
+
+
+if __name__ == '__main__':
+    sys.exit(mutants.run(MUTANTS, ['test/test_taper_sides.py', 'test/test_teeth.py'],
+                         sys.argv[1:], first=True))
