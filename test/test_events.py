@@ -197,3 +197,20 @@ def test_refine_closes_a_slow_crossing_along_which_the_witness_rounds_to_zero():
             assert (got.lo, got.hi) == (br.lo[i], br.hi[i])
         his.append(br.hi)
     assert np.all(abs(his[0] - his[1]) <= channel.T_TOL)    # where it lands: not the bracket
+
+
+def _sliding_on_a_stop(p0, p1):
+    """A monotone channel (kappa on a slow flank transient) rising from x_f + p0 [m]."""
+    fast = channel.Fast(0.0, 0.0, 700.0, 0.2)
+    return channel.Channel(0.015 + p0, p1, 0.5, 1e-3, fast)
+
+
+def test_a_witness_a_rounding_below_its_boundary_is_not_dropped_on_the_monotone_path():
+    # the sleeve set at rest on the stop's surface (l7 letting go up into the stop), its
+    # channel a rounding below the surface or its velocity a rounding below 0: the stop's
+    # press witness x - x_f rises through zero and must be found (it was dropped for the
+    # segment: the sleeve went into the stop unpressed)
+    press = SimpleNamespace(a=1.0, b=0.0, c=0.015)
+    for p0, p1 in ((-2e-18, 0.0), (0.0, -1e-16), (-2e-18, -1e-16)):
+        hit = _sliding_on_a_stop(p0, p1).first_event([press], 1e-3, monotone=True)
+        assert hit.t is not None and hit.t < 1e-6, (p0, p1, hit)

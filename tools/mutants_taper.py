@@ -28,9 +28,9 @@ MUTANTS = (
     ('the root crossed at rest by rounding', T,
      'if x == xf and s.v == 0.0 and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0:',
      'if False:'),
-    ('a boundary witness dropped on the monotone path', C,
-     'g_0 = g0 if dip is None else g_raw',
-     'g_0 = g0'),
+    ('a dip in the rounding dropped on the monotone path', C,
+     't = td if td <= lim else None',
+     't = None'),
 )
 
 
