@@ -200,7 +200,7 @@ def test_refine_closes_a_slow_crossing_along_which_the_witness_rounds_to_zero():
 
 
 def _sliding_on_a_stop(p0, p1):
-    """A monotone channel (kappa on a slow flank transient) rising from x_f + p0 [m]."""
+    """Return a monotone channel (on a slow flank transient) rising from x_f + p0 [m]."""
     fast = channel.Fast(0.0, 0.0, 700.0, 0.2)
     return channel.Channel(0.015 + p0, p1, 0.5, 1e-3, fast)
 
