@@ -12,8 +12,9 @@ SI units (keys of :data:`FIELDS` and :data:`LISTS`):
 - ``t_<phase>_s`` [s], time per phase; the phases split the run by location and stage:
   ``travel`` l1 with x_s < x0 (towards the face, or back from it); ``face`` l2 (the face
   impact and the rest on the face until the gap comes); ``overlap`` l1 with x_s >= x0 before
-  any flank is met since the sleeve last passed x0; ``rattle`` l3, and l1 with x_s >= x0
-  once a flank was met (the flights between side impacts); ``engaged`` l4.
+  any flank is met since the sleeve last passed x0; ``rattle`` l3 (on back-tapered flanks
+  also l6 and l7, decision 10), and l1 with x_s >= x0 once a flank was met (the flights
+  between side impacts); ``engaged`` l4.
 - ``face_impacts``, ``side_impacts``, ``bevel_impacts``: jumps into l2 (g1, printed g9),
   into l3 from l1 or l2 (g2-g5) and onto a bevel from free flight (g12, l1 -> l5, chamfered
   tips), as ``automaton.impacts`` counts them.
@@ -23,9 +24,10 @@ SI units (keys of :data:`FIELDS` and :data:`LISTS`):
   this is exactly ``int (F_c - F_act) dt`` over the stay: the contact force's impulse less
   the actuator's (the static F_act of a sleeve resting on the face is no impact).
 - ``side_impulses_Nms`` [N m s], one per side impact: ``J_red |dw_in - dw_out|`` over the
-  stay in l3, exactly ``|int (T_c - J_red a_rel) dt|`` (the flank torque's angular impulse
-  less the shaft torques' share, ``J_red dw' = J_red a_rel - T_c``, Eq. 21, 23-24).  The
-  g10 jump that ends a stay sets dw to 0: the impulse that locks the teeth is counted.
+  stay in l3 (a tapered flank's: l6, and across its root, g15, l3 and l7), exactly
+  ``|int (T_c - J_red a_rel) dt|`` (the flank torque's angular impulse less the shaft
+  torques' share, ``J_red dw' = J_red a_rel - T_c``, Eq. 21, 23-24).  The g10 jump that
+  ends a stay sets dw to 0: the impulse that locks the teeth is counted.
 - ``bevel_impulses_Nms`` [N m s], one per bevel hit: ``J_red |dw_in - dw_out|`` over the
   stay in l5 (to the jump off the bevel, or onto its face or flank, g13, g14): the mismatch
   the bevel's tangential part took out.
@@ -60,11 +62,14 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from .core import automaton as ha
-from .core.automaton import L1, L2, L3, L4
+from .core.automaton import L1, L2, L3, L4, L6, L7
 from .core.params import NODE_SPEC
 from .core.simulator import Simulator
 
 PHASES = ('travel', 'face', 'overlap', 'rattle', 'engaged')
+# side contacts: flat flanks (l3), a tapered flank (l6) and its root (l7, decision 10)
+FLANKS = (L3, L6, L7)
+G15 = 15       # along a tapered flank and its root (core.taper.G15): no new contact
 FIELDS = tuple(f't_{ph}_s' for ph in PHASES) + (
     'face_impacts', 'side_impacts', 'bevel_impacts', 'face_impulse_sum_Ns',
     'side_impulse_sum_Nms', 'bevel_impulse_sum_Nms', 'peak_face_force_later_N',
@@ -192,7 +197,7 @@ class ShiftQuality:
             return 'engaged'
         if self.loc == L2:
             return 'face'
-        if self.loc == L3 or (self.stage_now > 1 and self.flank_met):
+        if self.loc in FLANKS or (self.stage_now > 1 and self.flank_met):
             return 'rattle'
         return 'travel' if self.stage_now == 1 else 'overlap'
 
@@ -233,7 +238,9 @@ class ShiftQuality:
         jump = _Jump(t, dst, guard, v, dw)
         self._jumps.append(jump)
         c = self._open
-        if c is not None:                # every jump ends the stay in l2 or l3
+        # every jump ends the stay in l2 or l3 but g15: along a tapered flank and its root
+        # (l6, l3, l7) the contact goes on
+        if c is not None and guard != G15:
             c.t_out, c.q_out = t, jump.v if c.face else jump.dw
             self._open = None
         hits = ha.impacts(src, dst, guard)
@@ -242,7 +249,7 @@ class ShiftQuality:
             c.q_in = jump.v if c.face else jump.dw
             self.contacts.append(c)
             self._open = c
-        if dst == L3:
+        if dst in FLANKS:
             self.flank_met = True
         self.loc = dst
         self._advance_phase(t)

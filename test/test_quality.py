@@ -7,7 +7,7 @@ import sys
 
 from conftest import case_params, CONFIG
 from dogclutch_ros import quality, report
-from dogclutch_ros.core import automaton as ha
+from dogclutch_ros.core import automaton as ha, taper, teeth
 from dogclutch_ros.core.simulator import Simulator
 import pytest
 import rosutil
@@ -224,3 +224,32 @@ def test_replay_of_a_sim_node_bag_gives_the_figures_of_simulate(tmp_path):
         assert bare['energy_dissipated_J'] is None and set(bare['side_impulses_Nms']) <= {None}
         assert bare['jerk_peak_rad_s3'] == rep['jerk_peak_rad_s3']
         assert bare['t_face_s'] == rep['t_face_s']
+
+
+def test_a_tapered_flank_is_a_side_contact_across_its_root():
+    # back-tapered flanks (decision 10): a flank met short of the root is l6, and its stay
+    # goes on across the root (g15, l6 <-> l3 <-> l7), so the rattle starts at the first
+    # l6 and one side impulse covers the whole stay
+    p = case_params('case2', back_taper_deg=3.0)
+    sim, trans, fig = run(p)
+    t_x0 = math.sqrt(2.0 * (p.x0 - p.x_s_i) * p.m / p.F_act)
+    first_side = next(tr.t for tr in trans if tr.dst == taper.L6)
+    assert fig['t_overlap_s'] == pytest.approx(first_side - t_x0, rel=1e-9)
+    assert fig['t_rattle_s'] == pytest.approx(trans[-1].t - first_side, rel=1e-12)
+    # pulled at the root against the torque: one contact from the flank met to the hold
+    p = case_params('case2', back_taper_deg=5.0, T_s=-500.0, T_g=0.0, v_s0=0.0)
+    x = p.x_f - 1e-3
+    s0 = ha.State(0.0, x, 0.0, p.Phi_b + teeth.flank_offset(p, x) - 1e-4, 0.0, 0.0, 0.0)
+    T = p.J_red * abs(ha.inputs(p, 0.0, p.T_s).a_rel)
+    F = -0.95 * teeth.pull_in(p, T)
+    sim = quality.SegmentSimulator(p, s0)
+    figures = quality.ShiftQuality(p, quality.sample_of(s0, p))
+    trans = []
+    for _ in range(100):
+        trans += quality.advance(sim, figures, quality.TICK, F, p.T_s, p.T_g, True)
+    fig = figures.result()
+    entries = [tr for tr in trans if ha.impacts(tr.src, tr.dst, tr.guard).side]
+    assert any(tr.guard == taper.G15 for tr in trans) and sim.state.loc == taper.L7
+    assert fig['side_impacts'] == len(entries)
+    assert fig['side_impulses_Nms'][-1] == pytest.approx(
+        p.J_red * abs(entries[-1].state.dw - sim.state.dw), rel=1e-12)
