@@ -190,10 +190,11 @@ def test_a_pull_past_the_pull_in_slides_the_sleeve_down_the_incline_and_out(beta
     for _ in range(200):
         out += sim.advance(TICK, -1.5 * teeth.pull_in(p, T), T_s=p.T_s)
         assert min(ha.penetration(sim.state, p)) <= 1e-12
-    # the step's inputs let the hold go (taper.settle: l3 at rest on the root), and the
-    # sleeve takes the root down the incline at once
-    assert (out[0].src, out[0].dst, out[0].guard) == (ha.L3, taper.L6, taper.G15)
-    assert out[0].t - 0.3 < 1e-6
+    # the step's inputs let the hold go (taper.settle: l3 at rest on the root, a
+    # transition at the step's start), and the sleeve takes the root down the incline at once
+    first = [(t.src, t.dst, t.guard) for t in out[:2]]
+    assert first == [(taper.L7, ha.L3, taper.G15), (ha.L3, taper.L6, taper.G15)]
+    assert out[0].t == pytest.approx(0.3, abs=1e-12) and out[1].t - 0.3 < 1e-6
     assert sim.state.x < p.x0 + p.x_fed and sim.state.loc == ha.L1
 
 

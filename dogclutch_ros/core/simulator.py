@@ -159,9 +159,17 @@ class Simulator:
         self._budget = Budget(self.MAX_SAMPLES)
         self.step_events = []
         self.step_peak_F = self.step_peak_T = 0.0
+        start = ha.settle(self.state, self.p, u)
+        ahead = []
+        if start.loc != self.state.loc:
+            # the step's inputs let the hold at a tapered flank's root go (taper.settle, l7
+            # -> l3): a transition like any other, so the location stream and the tallies
+            # by transitions see it
+            ahead = [Transition(start.t, self.state.loc, start.loc, taper.G15, start)]
+            self.step_events.append(ahead[0])
         try:
-            s, out = self._events(ha.settle(self.state, self.p, u), u, self.state.t + dt,
-                                  stop_when_done)
+            s, out = self._events(start, u, self.state.t + dt, stop_when_done)
+            out = ahead + out
         except ZenoError as e:               # the step cannot finish: the state stays
             raise ZenoError(f'{e} within one step of {dt:g} s at t = {self.state.t:.9f} s '
                             f'(location l{self.state.loc})') from None
