@@ -10,9 +10,10 @@ side cos beta)``), its spring on the horizontal depth ``d_h = side r (xi - edge)
 (x_s - x0)`` with the flank's ``k_t / r^2`` and ``d_t / r^2``, i.e. ``k_t / (r cos beta)^2``
 on the normal depth ``cos(beta) d_h``, with flank friction along the surface.  At the root
 the depth is the flat flank's ``side r (xi - edge_root)``: crossing it (g15) keeps the
-spring's energy and rate, and past it, where the front stop can press, l3 is the flat side
-contact, so the stop and the flank never press on one inclined line at once (two springs
-on one line would need two transients on one channel).
+spring's depth and energy (its rate ``side r xi' - tan(beta) x_s'`` loses the taper's part,
+so the damper's force steps by ``d_t tan(beta) x_s' / r^2``), and past it, where the front
+stop can press, l3 is the flat side contact, so the stop and the flank never press on one
+inclined line at once (two springs on one line would need two transients on one channel).
 
 The root is a kink of the flank: pulled out (``F_act < 0``) against a flank that the
 torque presses, the sleeve is pushed back into the root from both sides, by the incline
@@ -22,7 +23,7 @@ held at the root (l7, a sliding mode: ``x_s = x0 + h_t``, ``x_s' = 0``, the rela
 rotation on the flat root flank's spring) for as long as both sides push into it
 (:func:`pushes`); it leaves down the incline (l6), up into the stop (l3) or with the
 flank's release (l3, where g10 is checked as in any side contact).  The velocity it loses
-at the hold, ``v^2 / 2 m`` with ``|v| < T_KINK |F| / 2 m``, is dissipated.
+at the hold, ``m v^2 / 2`` with ``|v| < T_KINK |F| / 2 m``, is dissipated.
 """
 import math
 from typing import NamedTuple
