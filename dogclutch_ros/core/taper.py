@@ -363,7 +363,8 @@ def _hold_jump(s, tag, p, u):
 
     Down the incline (l6) or, up or the flank let go, the flat side contact at the root
     (l3: the stop's press, g10 on the flank's release as in l3, taken by automaton.jump).
-    A reversed rotation keeps the hold where it still holds.
+    A reversed rotation keeps the hold where it still holds, else the sleeve leaves it the
+    way the forces now push it.
     """
     if tag == KINK_DOWN:
         return _down(s, p, u), G15
@@ -374,4 +375,6 @@ def _hold_jump(s, tag, p, u):
         return new, guard or G15
     if holds(s, p, u):                    # KINK_SLIP
         return s, 0
+    if pushes(s, p, u).up > 0.0:          # the reversed slip let the push up win
+        return flat(s)._replace(sx=1), G15
     return _down(s, p, u), G15
