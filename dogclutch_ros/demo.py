@@ -205,12 +205,15 @@ def run_pair(sim_args, ctl_args, timeout):
                                                   *ctl_args])}
     sim, ctl = procs['sim_node'], procs['controller_node']
     end = time.monotonic() + timeout
+    ended = []                                   # the nodes that ended by themselves
     try:
         while sim.poll() is None and ctl.poll() in (None, 0):
             if time.monotonic() > end:
                 _stop(sim)
                 break
             time.sleep(POLL)
+        ended = [n for n, proc in procs.items() if proc.poll() is not None
+                 and not (n == 'sim_node' and time.monotonic() > end)]
     except KeyboardInterrupt:
         # a terminal's Ctrl-C reached the nodes too: a second SIGINT could cut sim_node's
         # bag mid-write, so they get a moment to end on the first
@@ -220,8 +223,13 @@ def run_pair(sim_args, ctl_args, timeout):
     finally:
         for proc in procs.values():
             _stop(proc)
-    for name in ('sim_node', 'controller_node'):      # the first to fail, or sim_node's 0
-        if procs[name].returncode not in (0, -signal.SIGINT):
+    # the first to fail by itself; a node this stopped may end on its own SIGINT handler
+    # (130) or by the signal, whichever its start had reached: neither is its failure
+    for name in ended:
+        if procs[name].returncode != 0:
+            return name, procs[name].returncode
+    for name in ('sim_node', 'controller_node'):
+        if name not in ended and procs[name].returncode not in (0, -signal.SIGINT, 130):
             return name, procs[name].returncode
     return None, 0
 
