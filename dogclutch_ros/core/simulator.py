@@ -276,29 +276,31 @@ class Simulator:
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
         elif s.loc == bevel.L5 and s.ax_on:
-            cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0)
-            nq = combine(cx, ax, cxi, rel)
-            Ns = [nq.max_of(*law, T)]
-            fx0, fx1, tq0, tq1 = bevel_friction.load(s, p, self.u)
-            if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
-                Ns.append(-nq.max_of(*(-c for c in law), T))
-            f = max(fx0 + fx1 * N for N in Ns)
-            tq = max(abs(tq0 + tq1 * N) for N in Ns)
+            f, tq = self._incline_peaks(s, ax, rel, T, None, None)
             tally.peak_face_force = max(tally.peak_face_force, f)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_F = max(self.step_peak_F, f)
             self.step_peak_T = max(self.step_peak_T, tq)
         elif s.loc == taper.L6 and s.rel_on:
-            inc = self._inc_t
-            cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0, inc)
-            nq = combine(cx, ax, cxi, rel)
-            Ns = [nq.max_of(*law, T)]
-            _, _, tq0, tq1 = bevel_friction.load(s, p, self.u, taper.mode(s, p) == 0, inc)
-            if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
-                Ns.append(-nq.max_of(*(-c for c in law), T))
-            tq = max(abs(tq0 + tq1 * N) for N in Ns)
+            _, tq = self._incline_peaks(s, ax, rel, T, self._inc_t, taper.mode(s, p) == 0)
             tally.peak_side_torque = max(tally.peak_side_torque, tq)
             self.step_peak_T = max(self.step_peak_T, tq)
+
+    def _incline_peaks(self, s, ax, rel, T, inc, stuck):
+        """
+        Exact peaks over [0, T] of a pressed incline's axial force [N] and torque [N m].
+
+        A bevel (``inc`` None) or a tapered flank: both are affine in its normal force N
+        (bevel_friction.load), whose largest and, with friction, least value bound them.
+        """
+        p = self.p
+        cx, cxi, law = bevel.force_law(p, s.side, s.xi_c0, inc)
+        nq = combine(cx, ax, cxi, rel)
+        Ns = [nq.max_of(*law, T)]
+        fx0, fx1, tq0, tq1 = bevel_friction.load(s, p, self.u, stuck, inc)
+        if p.mu_flank > 0.0:                # affine in N: its least value may be the peak
+            Ns.append(-nq.max_of(*(-c for c in law), T))
+        return max(fx0 + fx1 * N for N in Ns), max(abs(tq0 + tq1 * N) for N in Ns)
 
     def outputs(self, F_act, T_s=0.0, T_g=0.0):
         """Return ``(F_c, T_c, T_s)`` acting now (see automaton.contact_outputs)."""
