@@ -315,6 +315,11 @@ def pushes(s, p, u):
     """
     inc = incline(p)
     fx0, fx1, s6, _ = _load(s, p, u, inc)
+    return _pushes(s, p, u, inc, fx0, fx1, s6)
+
+
+def _pushes(s, p, u, inc, fx0, fx1, s6):
+    """Return :func:`pushes` from the incline's load ``fx0, fx1`` at the l6 state s6 (_load)."""
     N = bevel.normal_force(s6, p, inc)
     N_h = ha.flank_normal(flat(s), p, u)
     return Pushes(u.F - fx0 - fx1 * N, u.F - p.mu_flank * N_h,
@@ -340,7 +345,7 @@ def _hold_lines(s, p, u):
     fx0, fx1, s6, sx = _load(s, p, u, inc)
     cx, cxi = bevel._n(p, s.side, inc)
     lv = bevel.level(p, s.side, s6.xi_c0, inc) - cx * p.x_f
-    dz = PUSH_MARGIN * pushes(s, p, u).scale
+    dz = PUSH_MARGIN * _pushes(s, p, u, inc, fx0, fx1, s6).scale
     # fx0 + fx1 N - F_act >= dz with N = k (cxi xi - lv) + d cxi xi'
     out.append(bevel.Line(0.0, 1.0, W(fx1 * inc.k * cxi, fx1 * inc.d * cxi,
                                       fx1 * inc.k * lv - fx0 + u.F + dz, KINK_DOWN)))
