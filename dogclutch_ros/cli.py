@@ -183,7 +183,8 @@ def simulate(args):
         if want_rows:
             raise ParameterError('--force-from gives the summary only (no --csv/--plot)')
         from .replay import force_history
-        sim, trans, rows = report.simulate(p, forces=force_history(args.force_from))
+        forces = force_history(args.force_from, p, args.params)
+        sim, trans, rows = report.simulate(p, forces=forces)
     else:
         sim, trans, rows = report.simulate(p, dt_out=args.dt_out if want_rows else None)
     summ = report.summary(sim, trans)

@@ -145,13 +145,14 @@ def load(path, params=None):
             'shift_phases_s': phase_times(announced(marks))}, rows, bag
 
 
-def _check_start(js, t, p, path, T_s, T_g):
+def _check_start(js, t, p, path, T_s, T_g, name=None):
     """
-    Refuse a parameter file whose initial conditions are not the recording's first state.
+    Refuse a parameter file (``name``) whose initial conditions are not the recording's.
 
-    That state is at ``t`` [s]: 0 in lockstep, else after the first tick, which the file's
-    initial state is stepped over with the recorded force and the torques held then.  The
-    figures that need the file (impulses, energy) would be of another run.
+    The recording's first state is at ``t`` [s]: 0 in lockstep, else after the first tick,
+    which the file's initial state is stepped over with the recorded force and the torques
+    held then.  The figures that need the file (impulses, energy) would be of another run,
+    and a force history replayed from it another engagement.
     """
     from . import quality
     from .core import Simulator
@@ -168,7 +169,8 @@ def _check_start(js, t, p, path, T_s, T_g):
         def start(x, w_s, w_g):
             return (f'x_s = {x * 1e3:.4g} mm, sleeve {w_s / RPM:.4g} rpm, gear '
                     f'{w_g / RPM:.4g} rpm')
-        raise ParameterError(f'--params does not match {path}: at {t:g} s it is at '
+        given = '--params' if name is None else f'--params {name}'
+        raise ParameterError(f'{given} does not match {path}: at {t:g} s it is at '
                              f'{start(x, w_s, w_g)}; the file gives '
                              f'{start(s0.x, s0.omega_s, s0.omega_g)}')
 
@@ -192,19 +194,23 @@ def warn(bag):
           + '; the summary covers what could be read', file=sys.stderr)
 
 
-def force_history(path):
+def force_history(path, p=None, name=None):
     """
     Return the inputs applied in each recorded tick: ``[(t_start, t_stop, F, T_s, T_g)]``.
 
     [s, s, N, N m, N m]: F as joint_states gives it, the torques as :class:`RecordedInputs`
     gives them (the ones replay's figures take; None: the parameters').  A recording from
     before applied_inputs whose commands name a shaft torque (0 included) is refused: what
-    its plant held is not in it.
+    its plant held is not in it.  With the Params ``p`` (of the file ``name``) the history
+    will be replayed from, a file of other initial conditions is refused as replay refuses
+    it: the same forces from another start are another engagement.
     """
-    out, t_prev, inputs = [], 0.0, RecordedInputs()
+    out, t_prev, inputs, first = [], 0.0, RecordedInputs(), None
     bag = BagReader(path)
     for topic, _, t_ns, msg in bag.messages():
         t, which = t_ns * 1e-9, ifc.recorded(topic)
+        if which == ifc.JOINT_STATES and first is None:
+            first = (msg, t)
         # a lockstep recording starts with the state at t = 0, the end of no tick
         if which == ifc.JOINT_STATES and msg.effort and t > t_prev:
             out.append((t_prev, t, msg.effort[ifc.I_AXIAL]))
@@ -220,6 +226,10 @@ def force_history(path):
                        'in joint_commands) but has no applied_inputs (recorded before sim_node '
                        'published them): what its plant held after max_torque and '
                        'command_timeout is not in it, so its torques cannot be replayed')
+    if p is not None:
+        T_s, T_g = inputs.over(0.0)
+        _check_start(*first, p, path, p.T_s if T_s is None else T_s,
+                     p.T_g if T_g is None else T_g, name)
     return [(t0, t1, F, *inputs.over(t0)) for t0, t1, F in out]
 
 

@@ -9,8 +9,9 @@ import subprocess
 import sys
 
 from conftest import CONFIG
-from dogclutch_ros import quality, replay
+from dogclutch_ros import quality, replay, rig
 from dogclutch_ros.bag import BagWriter
+from dogclutch_ros.core import from_values, load_file, Simulator
 from dogclutch_ros.interface import QoS
 import pytest
 from rclpy.serialization import serialize_message
@@ -25,8 +26,9 @@ def _bag(path, applied=(), commands=()):
     """
     Write a sim_node-like recording of three 1 ms ticks with a force of 150 N.
 
-    ``applied``: (stamp [ns], T_s, T_g) on applied_inputs; ``commands``: (t [ns], names,
-    efforts) on joint_commands.
+    Its states are config/back_taper.yaml's under that force and the file's torques, so the
+    file replays it.  ``applied``: (stamp [ns], T_s, T_g) on applied_inputs; ``commands``:
+    (t [ns], names, efforts) on joint_commands.
     """
     w = BagWriter(str(path))
     cid = {t: w.add_topic(t, ty, QoS().rosbag2()) for t, ty in (
@@ -41,9 +43,13 @@ def _bag(path, applied=(), commands=()):
         msgs.append((t, '/applied_inputs', m))
     for t, names, efforts in commands:
         msgs.append((t, '/joint_commands', JointState(name=names, effort=efforts)))
+    p = from_values(load_file(os.path.join(CONFIG, 'back_taper.yaml')))
+    sim = Simulator(p)
     for i in (1, 2, 3):
-        msgs.append((i * MS, '/joint_states', JointState(
-            position=[1e-4 * i, 0.01 * i, 0.0], velocity=[0.1, 10.0, 0.0], effort=[150.0])))
+        sim.advance(i * MS * 1e-9 - sim.state.t, 150.0, T_s=p.T_s, T_g=p.T_g)
+        pos, vel, _ = rig.joint_values(sim, 150.0, p.T_s, p.T_g)
+        msgs.append((i * MS, '/joint_states', JointState(position=pos, velocity=vel,
+                                                         effort=[150.0])))
     for t, topic, m in sorted(msgs, key=lambda m: m[0]):      # in log-time order
         w.write(cid[topic], serialize_message(m), t)
     w.close()
@@ -101,3 +107,16 @@ def test_an_old_recording_of_force_commands_only_replays_on_the_files_torques(tm
     bag = _bag(tmp_path / 'b', commands=[(0, ['sleeve_axial'], [150.0])])
     assert [h[3:] for h in replay.force_history(bag)] == [(None, None)] * 3
     assert _force_from(bag).returncode == 0
+
+
+def test_force_from_refuses_a_parameter_file_of_other_initial_conditions(tmp_path):
+    # the same forces from another start are another engagement: refused as replay refuses
+    # it, for the default file too (simulate's --params when none is given)
+    bag = _bag(tmp_path / 'b', commands=[(0, ['sleeve_axial'], [150.0])])
+    for given in (['--params', os.path.join(CONFIG, 'case2.yaml')], []):
+        r = subprocess.run([EXE, 'simulate', *given, '--force-from', bag], capture_output=True,
+                           text=True, timeout=120)
+        err = r.stderr.strip()
+        assert r.returncode == 2 and r.stdout == '' and '\n' not in err, r.stdout + err
+        assert 'does not match' in err and bag in err and 'Traceback' not in err, err
+        assert ('case2.yaml' if given else 'default.yaml') in err, err
