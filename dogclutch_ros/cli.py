@@ -93,6 +93,11 @@ def _parser():
     f.add_argument('--out', default='out/fit', help='folder for fit.json, fitted.yaml, plot')
     f.add_argument('--xi0-grid', type=int, default=48,
                    help="initial angles tried per bag before the fit (0: the file's xi0_deg)")
+    f.add_argument('--torques', default='auto', metavar='SOURCE',
+                   help='where the shaft torques T_s, T_g come from: applied (applied_inputs, '
+                   'what sim_node held), commands (joint_commands as sent, each held from its '
+                   'arrival), efforts (sleeve, gear efforts of joint_states), params (the '
+                   'file); auto (default): applied, else commands, else params')
     f.add_argument('--quiet', action='store_true', help='no progress bar')
     f.add_argument('--json', action='store_true', help='print the result as one JSON object')
     return ap

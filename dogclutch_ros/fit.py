@@ -1,9 +1,10 @@
 """
 ``dogclutch fit``: identify model parameters from rig bags (joint_states + commands only).
 
-Each bag's recorded inputs (the force, and the shaft torques where ``joint_commands`` holds
-them) are replayed through the exact model (:class:`Simulator`, tick by tick at the bag's
-sample times); the model is sampled at those times and both are reduced to the same
+Each bag's recorded inputs (the force, and the shaft torques: on a sim_node bag what its
+plant held, ``applied_inputs``; on a rig's the ``joint_commands``; ``--torques``, see
+:mod:`.rig`) are replayed through the exact model (:class:`Simulator`, tick by tick at the
+bag's sample times); the model is sampled at those times and both are reduced to the same
 contact features (:mod:`dogclutch_ros.features`).  ``least_squares`` fits the free
 parameters with two nuisances per bag: the initial relative angle ``xi0``, unknown on a
 rig, and the mismatch ``dw0``, measured from the speeds before the first contact but not
@@ -510,7 +511,7 @@ def main(args):
     if args.xi0_grid < 0:
         raise ParameterError(f'--xi0-grid {args.xi0_grid} must be >= 0')
     result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet,
-                 torque_source=getattr(args, 'torques', 'auto'))
+                 torque_source=args.torques)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'fit.json'), 'w', encoding='utf-8') as f:
         json.dump(result, f, indent=1)

@@ -223,20 +223,32 @@ def force_history(path):
     return [(t0, t1, F, *inputs.over(t0)) for t0, t1, F in out]
 
 
+STAMP_TOL = 1e-9     # [s] a stamp's and a log time's rounding to whole nanoseconds
+
+
+def held_index(times, t_start):
+    """
+    Index into ``times`` [s] (in order) of the input held over the tick from ``t_start`` [s].
+
+    An input recorded at t holds over the ticks that begin at t or later (within
+    :data:`STAMP_TOL`): the last one at or before the tick's start; -1 before the first.
+    """
+    return bisect.bisect_right(times, t_start + STAMP_TOL) - 1
+
+
 class RecordedInputs:
     """
     The shaft torques T_s, T_g [N m] a recording's plant held, tick by tick.
 
-    The one reader of them for replay (its figures) and ``simulate --force-from``, so the
-    two never take different torques from one bag.  From applied_inputs: what the plant held
-    over the tick that begins at the stamp.  A recording from before that topic has only
-    the commands, taken by the rule its plant applied them (recorded at the plant's time when
-    taken, so held from the tick beginning then; names it did not know ignored, a non-finite
-    torque refused); its max_torque refusals and command_timeout are not in the bag:
-    ``commanded`` says whether such a recording commands a shaft torque at all.
+    The one reader of them for replay (its figures), ``simulate --force-from`` and
+    ``dogclutch fit`` (:func:`.rig.load`), so they never take different torques from one
+    bag.  From applied_inputs: what the plant held over the tick that begins at the stamp.
+    A recording from before that topic (or a rig's) has only the commands, taken by the rule
+    its plant applied them (recorded at the plant's time when taken, so held from the tick
+    beginning then; names it did not know ignored, a non-finite torque refused); its
+    max_torque refusals and command_timeout are not in the bag: ``commanded`` says whether
+    such a recording commands a shaft torque at all.
     """
-
-    STAMP_TOL = 1e-9     # [s] a stamp's and a log time's rounding to whole nanoseconds
 
     def __init__(self):
         self._t = []             # [s] where the held torques change, in order
@@ -267,7 +279,7 @@ class RecordedInputs:
 
     def over(self, t_start):
         """Return (T_s, T_g) [N m] held over the tick from ``t_start`` [s] on; None: unsaid."""
-        i = bisect.bisect_right(self._t, t_start + self.STAMP_TOL) - 1
+        i = held_index(self._t, t_start)
         return self._T[i] if i >= 0 else (None, None)
 
 

@@ -8,10 +8,15 @@ shaft torques are commanded, ``joint_commands`` (efforts by name: F_act, T_s, T_
 Location, guard and contact peaks are simulation outputs; a rig has none of them.
 
 The shaft torques T_s, T_g are inputs like the force.  Where they come from
-(:data:`TORQUE_SOURCES`): ``joint_commands`` (each held from its arrival, as sim_node holds
-it), the ``sleeve``/``gear`` efforts of ``joint_states`` (a rig that reports its motor and
-load torques there; sim_node reports the contact torques there, so not by default), or the
-parameter file.
+(:data:`TORQUE_SOURCES`), read by :class:`.replay.RecordedInputs` (the reader replay and
+``simulate --force-from`` take them with): ``applied`` is sim_node's ``applied_inputs``,
+what its plant held over each tick after its ``max_torque`` refusals, ``command_timeout``
+and idle inputs; ``commands`` is ``joint_commands`` as sent, each held from its arrival (on
+a rig, what its drives were told; on a sim_node bag, what the controller commanded, refused
+ones included); ``efforts`` the ``sleeve``/``gear`` efforts of ``joint_states`` (a rig
+that reports its motor and load torques there; sim_node reports the contact torques there,
+so never by default); ``params`` the parameter file's.  ``auto``: applied, else commands
+where they name a torque, else params.
 
 :func:`joint_values` is the ``joint_states`` layout written once (ROS-free).
 :func:`load` reads a bag into :class:`Record` arrays; :func:`write_synthetic` writes a bag
@@ -19,6 +24,7 @@ of the exact model sampled at 1 kHz with encoder noise and quantisation (no DDS)
 """
 from dataclasses import asdict, dataclass
 import json
+import math
 import os
 
 import numpy as np
@@ -28,14 +34,17 @@ from .bag import BagError, BagWriter
 from .bag_read import BagReader
 from .core import automaton as ha
 from .core.simulator import Simulator
-from .interface import JOINTS
+from .interface import I_GEAR, I_SLEEVE, JOINTS
+from .replay import held_index, RecordedInputs
 
 # (recorded name, type) of sim_node's topics a rig has
 JOINT_STATES = ('/' + ifc.JOINT_STATES.name, ifc.JOINT_STATES.type_name)
 ACTUATOR_FORCE = ('/' + ifc.ACTUATOR_FORCE.name, ifc.ACTUATOR_FORCE.type_name)
 JOINT_COMMANDS = ('/' + ifc.JOINT_COMMANDS.name, ifc.JOINT_COMMANDS.type_name)
-# auto: joint_commands where the bag has torques in it, else the parameter file
-TORQUE_SOURCES = ('auto', 'commands', 'efforts', 'params')
+APPLIED_INPUTS = ('/' + ifc.APPLIED_INPUTS.name, ifc.APPLIED_INPUTS.type_name)
+# auto: applied_inputs (a sim_node bag), else joint_commands where they name a torque, else
+# the parameter file
+TORQUE_SOURCES = ('auto', 'applied', 'commands', 'efforts', 'params')
 
 
 def joint_values(sim, F, T_s=0.0, T_g=0.0):
@@ -54,7 +63,9 @@ class Record:
     ``F[i]`` is the force [N] applied over ``(t[i-1], t[i]]`` (``t[-1] = 0``): the effort
     of the sleeve_axial joint where recorded, else the last ``actuator_force`` or
     ``joint_commands`` force.  ``T_s[i]``, ``T_g[i]`` [N m] are the shaft torques over the
-    same tick, or None where they come from the parameter file (``torques`` says which).
+    same tick (NaN in a tick before the first that names it: the parameters' then, as
+    sim_node's idle inputs), or None where they come from the parameter file; ``torques``
+    says which source of :data:`TORQUE_SOURCES` they come from.
     """
 
     name: str
@@ -74,7 +85,7 @@ class Record:
 
 def load(path, torques='auto'):
     """Read a bag into a :class:`Record`; BagError (one line) when it cannot be fitted."""
-    rows, cmds, jcmds, extra = [], [], [], {}
+    rows, cmds, jcmds, applied, extra = [], [], [], [], {}
     bag = BagReader(path)
     for topic, typ, t_ns, msg in bag.messages():
         entry = ifc.recorded(topic)                     # also recorded in a namespace
@@ -83,7 +94,9 @@ def load(path, torques='auto'):
         elif entry is ifc.ACTUATOR_FORCE and typ == entry.type_name:
             cmds.append((t_ns * 1e-9, msg.data))
         elif entry is ifc.JOINT_COMMANDS and typ == entry.type_name:
-            jcmds.append((t_ns * 1e-9, dict(zip(msg.name, msg.effort))))
+            jcmds.append((t_ns * 1e-9, msg))
+        elif entry is ifc.APPLIED_INPUTS and typ == entry.type_name:
+            applied.append((t_ns * 1e-9, msg))
         else:
             key = '/' + topic.rsplit('/', 1)[-1]
             extra[key] = extra.get(key, 0) + 1
@@ -110,7 +123,8 @@ def load(path, torques='auto'):
         raise BagError(f'{path}: {JOINT_STATES[0]} holds non-finite positions or velocities')
     t_start = np.concatenate(([0.0], t[:-1]))
     eff = [list(r[1].effort) for r in rows]
-    jforce = [(tc, e[JOINTS[0]]) for tc, e in jcmds if JOINTS[0] in e]
+    jforce = [(tc, e[JOINTS[0]]) for tc, e in
+              ((tc, dict(zip(m.name, m.effort))) for tc, m in jcmds) if JOINTS[0] in e]
     if all(len(e) > idx[0] for e in eff):
         F = np.array([e[idx[0]] for e in eff], dtype=float)
     elif cmds or jforce:
@@ -121,18 +135,18 @@ def load(path, torques='auto'):
                        f'{JOINT_STATES[0]}')
     if not np.all(np.isfinite(F)):
         raise BagError(f'{path}: the recorded force is not finite')
-    T_s, T_g, source = _torques(path, torques, jcmds, eff, idx, t_start)
+    T_s, T_g, source = _torques(path, torques, jcmds, applied, eff, idx, t_start)
     return Record(name, t, pos[:, 0], vel[:, 0], pos[:, 1], vel[:, 1], pos[:, 2], vel[:, 2],
                   F, extra, T_s, T_g, source)
 
 
-def _torques(path, source, jcmds, eff, idx, t_start):
+def _torques(path, source, jcmds, applied, eff, idx, t_start):
     """Return ``(T_s, T_g, source)`` per tick (None, None where the parameters hold them)."""
     if source not in TORQUE_SOURCES:
         raise BagError(f"torques from '{source}': one of {', '.join(TORQUE_SOURCES)}")
-    named = [(tc, e) for tc, e in jcmds if JOINTS[1] in e or JOINTS[2] in e]
+    named = [(tc, m) for tc, m in jcmds if JOINTS[1] in m.name or JOINTS[2] in m.name]
     if source == 'auto':
-        source = 'commands' if named else 'params'
+        source = 'applied' if applied else 'commands' if named else 'params'
     if source == 'params':
         return None, None, source
     if source == 'efforts':
@@ -140,26 +154,40 @@ def _torques(path, source, jcmds, eff, idx, t_start):
             raise BagError(f'{path}: {JOINT_STATES[0]} lacks efforts of {JOINTS[1]} and '
                            f'{JOINTS[2]} (--torques efforts)')
         T = np.array([[e[idx[1]], e[idx[2]]] for e in eff], dtype=float)
+        if not np.all(np.isfinite(T)):
+            raise BagError(f'{path}: the recorded shaft torques are not finite')
+        return T[:, 0], T[:, 1], source
+    if source == 'applied':
+        if not applied:
+            raise BagError(f'{path} has no {APPLIED_INPUTS[0]} (what sim_node held; a rig '
+                           'records none) (--torques applied)')
+        which, got = ifc.APPLIED_INPUTS, applied
+        values = [[m.effort[I_SLEEVE], m.effort[I_GEAR]]
+                  if len(m.effort) > max(I_SLEEVE, I_GEAR) else [math.nan] for _, m in applied]
+        what = f'{APPLIED_INPUTS[0]} holds shaft torques that are missing or not finite'
     else:
         if not named:
             raise BagError(f'{path} has no {JOINT_COMMANDS[0]} with {JOINTS[1]} or '
                            f'{JOINTS[2]} efforts (--torques commands)')
-        T = np.full((len(t_start), 2), np.nan)
-        for k, joint in enumerate(JOINTS[1:]):
-            got = [(tc, e[joint]) for tc, e in named if joint in e]
-            if got:
-                T[:, k] = _held(got, t_start, before=np.nan)
-    if not np.all(np.isfinite(T[~np.isnan(T)])):
-        raise BagError(f'{path}: the recorded shaft torques are not finite')
+        which, got = ifc.JOINT_COMMANDS, named
+        values = [[e for n, e in zip(m.name, m.effort) if n in JOINTS[1:]] for _, m in named]
+        # sim_node refuses a non-finite torque; what a rig did with one its bag does not say
+        what = 'the commanded shaft torques are not finite'
+    if not all(math.isfinite(v) for vs in values for v in vs):
+        raise BagError(f'{path}: {what}')
+    inputs = RecordedInputs()
+    for tc, m in sorted(got, key=lambda c: c[0]):
+        inputs.take(which, tc, m)
+    T = np.array([inputs.over(t0) for t0 in t_start], dtype=float)   # None: NaN
     return T[:, 0], T[:, 1], source
 
 
 def _held(cmds, t_start, before=0.0):
     """Return the last command received at or before each tick start (``before`` if none)."""
     cmds = sorted(cmds, key=lambda c: c[0])
-    ct = np.array([c[0] for c in cmds])
-    cv = np.array([before] + [c[1] for c in cmds], dtype=float)
-    return cv[np.searchsorted(ct, t_start + 1e-12, side='right')]
+    ct = [c[0] for c in cmds]
+    cv = [before] + [c[1] for c in cmds]
+    return np.array([cv[held_index(ct, t0) + 1] for t0 in t_start], dtype=float)
 
 
 @dataclass(frozen=True)

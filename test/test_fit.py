@@ -13,7 +13,7 @@ import subprocess
 import sys
 
 from conftest import ROOT
-from dogclutch_ros.bag import BagWriter
+from dogclutch_ros.bag import BagError, BagWriter
 from dogclutch_ros.core.params import load_file, SPEC
 from dogclutch_ros.interface import QoS
 from dogclutch_ros.rig import Noise, write_synthetic
@@ -171,3 +171,62 @@ def test_flank_friction_is_fitted_from_the_same_features(tmp_path):
         v = r['free']['mu_flank']
         assert v['identifiable'] and covered(p, r, 'mu_flank'), (seed, v)
         assert v['ci95'][1] - v['ci95'][0] < 0.3 * p.mu_flank
+
+
+MS = 1_000_000                   # ns
+
+
+def _sim_node_bag(path, commands, applied, ticks=12):
+    """
+    Write a recording in sim_node's layout: 1 ms ticks, ``joint_states`` at each tick's end.
+
+    ``commands``: (t [ns], F, T_s, T_g) on joint_commands, recorded when taken;
+    ``applied``: (stamp [ns], F, T_s, T_g) on applied_inputs, what the plant held from the
+    tick beginning at the stamp (sim_node publishes a change only).
+    """
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    w = BagWriter(path)
+    cid = {t: w.add_topic(t, 'sensor_msgs/msg/JointState', QoS().rosbag2())
+           for t in ('/joint_states', '/joint_commands', '/applied_inputs')}
+    joints = ['sleeve_axial', 'sleeve', 'gear']
+    msgs = []
+    for topic, rows in (('/joint_commands', commands), ('/applied_inputs', applied)):
+        for t, *effort in rows:
+            m = JointState(name=joints, effort=[float(e) for e in effort])
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
+            msgs.append((t, topic, m))
+    for i in range(1, ticks + 1):
+        msgs.append((i * MS, '/joint_states', JointState(
+            name=joints, position=[1e-5 * i, 0.01 * i, 0.0], velocity=[0.01, 10.0, 0.0],
+            effort=[150.0, 0.0, 0.0])))
+    for t, topic, m in sorted(msgs, key=lambda m: m[0]):      # in log-time order
+        w.write(cid[topic], serialize_message(m), t)
+    w.close()
+    return path
+
+
+def test_a_sim_node_bag_is_fitted_on_the_torques_its_plant_held_not_the_commands(tmp_path):
+    """A refused and a timed-out command: the fit takes applied_inputs, as replay does."""
+    from dogclutch_ros import replay, rig
+    # 10 N m taken at 0; 20000 N m at 4 ms refused (over max_torque 1e4: 10 held); the last
+    # command times out (command_timeout 7.5 ms), the idle inputs (0 N m) hold from 8 ms
+    bag = _sim_node_bag(str(tmp_path / 'sim'),
+                        commands=[(0, 150, 10, -1), (4 * MS, 150, 2e4, -1)],
+                        applied=[(0, 150, 10, -1), (8 * MS, 0, 0, 0)])
+    rec = rig.load(bag)
+    held = [10.0] * 8 + [0.0] * 4                      # over the ticks from 0, 1, ... 11 ms
+    assert rec.torques == 'applied'
+    assert list(rec.T_s) == held and list(rec.T_g) == [-1.0] * 8 + [0.0] * 4
+    # the one reader of recorded torques (replay, simulate --force-from) takes the same
+    assert [h[3] for h in replay.force_history(bag)] == held
+    # what the controller commanded, when asked for
+    rec = rig.load(bag, 'commands')
+    assert rec.torques == 'commands' and list(rec.T_s) == [10.0] * 4 + [2e4] * 8
+    # a rig's bag has no applied_inputs: asked for them, one line says so
+    rig_bag = _sim_node_bag(str(tmp_path / 'rig'), commands=[(0, 150, 10, -1)], applied=[])
+    assert rig.load(rig_bag).torques == 'commands'
+    with pytest.raises(BagError, match='no /applied_inputs'):
+        rig.load(rig_bag, 'applied')
+    r = _dogclutch('fit', rig_bag, '--free', 'k', '--torques', 'applied', '--quiet')
+    assert r.returncode == 2 and r.stderr.count('\n') == 1 and 'no /applied_inputs' in r.stderr
