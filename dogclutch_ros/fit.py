@@ -450,7 +450,7 @@ def write_params(path, p0, result):
              '# Free: ' + ', '.join(f'{n} = {v["value"]:.6g} [{v["ci95"][0]:.4g}, '
                                     f'{v["ci95"][1]:.4g}]'
                                     for n, v in result['free'].items()),
-             'sim_node:', '  ros__parameters:']
+             '/**:', '  ros__parameters:']      # config/'s key: any node, any namespace
     for name, v in vals.items():
         v = float(v) if isinstance(v, (np.floating,)) else v
         lines.append(f'    {name}: {json.dumps(v) if not isinstance(v, str) else v}')

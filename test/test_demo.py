@@ -167,7 +167,7 @@ def test_ctrl_c_ends_the_demo_quietly_and_keeps_the_recording(tmp_path, ros):
 
 @pytest.mark.parametrize('mode', ['constant', 'speed_sync'])
 def test_a_file_without_a_controller_section_runs_its_defaults(tmp_path, mode):
-    """What ``dogclutch fit`` writes (a sim_node: section only) pairs as it is."""
+    """What ``dogclutch fit`` writes pairs as it is, in the demo's own namespace."""
     from dogclutch_ros.core import from_values, load_file
     from dogclutch_ros.fit import write_params
     path = str(tmp_path / 'fitted.yaml')
@@ -176,7 +176,7 @@ def test_a_file_without_a_controller_section_runs_its_defaults(tmp_path, mode):
     r = demo('--lockstep', '--real-time-factor', '0', '--mode', mode, '--params', path,
              out=tmp_path / 'out')
     assert r.returncode == 0 and not errors(r), r.stdout + r.stderr
-    assert 'engaged at' in r.stdout
+    assert 'engaged at' in r.stdout and 'global namespace' not in r.stdout, r.stdout
 
 
 @pytest.mark.parametrize('late', [0.0, 0.013, -0.004])
