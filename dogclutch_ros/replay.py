@@ -187,9 +187,11 @@ def integrity(bag):
 
 def warn(bag):
     """Print the one warning line of a damaged bag to stderr."""
-    def s(t_ns, end):
-        return end if t_ns is None else f'{t_ns * 1e-9:.4f} s'
-    lost = ', '.join(f'{s(x.t_start_ns, "start")} to {s(x.t_end_ns, "end")}' for x in bag.lost)
+    def span(x):                          # an open end: unknown, not a length
+        t0, t1 = (None if t is None else f'{t * 1e-9:.4f} s' for t in (x.t_start_ns, x.t_end_ns))
+        return (f'{t0} to {t1}' if t0 and t1 else f'after {t0}' if t0 else
+                f'before {t1}' if t1 else 'all')
+    lost = ', '.join(span(x) for x in bag.lost)
     print(f'dogclutch: warning: {bag.describe()}' + (f'; messages lost: {lost}' if lost else '')
           + '; the summary covers what could be read', file=sys.stderr)
 

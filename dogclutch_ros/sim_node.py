@@ -423,8 +423,9 @@ class SimNode(Node):
         flush = ifc.LAST if self.context.ok() and not self._stop_requested else ()
         self._closing = True
         if self.out.bag is not None:
-            self.get_logger().info(f'finishing the recording {self.out.bag.path} (a second '
-                                   'signal now leaves it incomplete)')
+            which = 'a second signal' if self._stop_requested else 'a signal'
+            self.get_logger().info(f'finishing the recording {self.out.bag.path} ({which} now '
+                                   'leaves it incomplete)')
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):

@@ -243,9 +243,13 @@ def test_cut_mid_file_gives_the_complete_chunks_and_says_what_is_missing(bags, t
     # cut between records, as a crash leaves it: what follows is unknown
     with open(path, 'wb') as f:
         f.write(data[:pos])
-    got = json.loads(replay(path)[1])
+    code, out, err = replay(path)
+    got = json.loads(out)
     assert got['integrity'] == 'truncated' and got['lost'][0]['t_end'] is None
-    assert got['lost'][0]['t_start'] == cs[2][2].message_end_time * 1e-9
+    t_last = cs[2][2].message_end_time * 1e-9
+    assert got['lost'][0]['t_start'] == t_last
+    # the warning says from when, not a length: '0.5000 s to end' read as 0.5 s lost
+    assert f'messages lost: after {t_last:.4f} s;' in err, err
 
 
 def test_force_from_a_damaged_bag_is_an_error_naming_the_damage(bags, tmp_path):
