@@ -1,6 +1,7 @@
 """``dogclutch``: the command line of the package (offline simulation)."""
 import argparse
 import json
+import math
 import os
 import select
 import signal
@@ -174,6 +175,8 @@ def _offline(p, args):
     accepted, and only its use here needs ``--t-end``.
     """
     if args.t_end is not None:
+        if math.isfinite(args.t_end):             # the offline range, not sim_node's
+            offline_t_end(args.t_end, '--t-end')
         p = p.replace(t_end=offline_t_end(check_value('t_end', args.t_end), '--t-end'))
     return p.replace(t_end=offline_t_end(p.t_end, f'in {args.params}'))
 

@@ -127,9 +127,9 @@ def axis(name, text, option=None):
     values = grid(text, option)
     for v in values:
         try:
-            check_value(name, v)
-            if name == 't_end':                   # each engagement runs to it
+            if name == 't_end' and math.isfinite(v):      # each engagement runs to it
                 offline_t_end(v, 't_end')
+            check_value(name, v)
         except ParameterError as e:
             raise ParameterError(f'{option}: {e}') from None
     if name == 'z':

@@ -159,7 +159,9 @@ def test_cli_writes_csv_plot_and_heatmaps(tmp_path):
                         (('--dw-rpm', 'nan'), ('dw0_rpm', 'nan', 'not finite')),
                         (('--dw-rpm', '100', '--force', 'inf'), ('F_act', 'inf', 'not finite')),
                         (('--dw-rpm', '100', '--t-end', '0'),
-                         ('--t-end 0 s', 'until stopped', '0 < t_end <= 10 s'))):
+                         ('--t-end 0 s', 'until stopped', '0 < t_end <= 10 s')),
+                        (('--dw-rpm', '100', '--t-end', '-1'),      # not sim_node's range
+                         ('--t-end -1 s', 'not a time to stop at', '0 < t_end <= 10 s'))):
         bad = subprocess.run([EXE, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
                               '--out', str(tmp_path), *args], capture_output=True, text=True)
         assert bad.returncode == 2 and 'Traceback' not in bad.stderr, bad.stderr

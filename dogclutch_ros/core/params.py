@@ -157,7 +157,8 @@ def offline_t_end(t_end, source):
     why = (f'means run until stopped (sim_node); an offline run needs a time to stop at, {limit}'
            if t_end == 0.0 else
            f'is longer than an offline run goes: it needs {limit} (its work grows with t_end; '
-           'docs/model.md, "Numerics")')
+           'docs/model.md, "Numerics")' if t_end > 0.0 else
+           f'is not a time to stop at: an offline run needs {limit}')
     fix = ': pass --t-end S (e.g. --t-end 0.5)' if in_file else ''
     raise ParameterError(f'{what} {why}{fix}')
 
