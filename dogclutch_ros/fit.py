@@ -231,13 +231,19 @@ class Problem:
 
 
 def _progress_bar(total, t0, stream=sys.stderr):
-    """One bar for the fit's model evaluations (like sweep's: a line per tenth off a tty)."""
+    """
+    One bar for the fit's model evaluations (like sweep's: a line per tenth off a tty).
+
+    ``total`` is the budget; a fit that converges sooner ends the bar at its own count
+    (``tick(n, done=True)``), not by jumping to the budget it did not run.
+    """
     from .sweep import _progress
     state = {'prev': 0}
 
-    def tick(n):
+    def tick(n, done=False):
         n = min(n, total)
-        _progress(n, state['prev'], total, t0, stream, label='fit', unit='model runs')
+        _progress(n, state['prev'], n if done else total, t0, stream, label='fit',
+                  unit='model runs')
         state['prev'] = n
     return tick
 
@@ -337,7 +343,7 @@ def fit(p0, free_names, paths, xi0_grid=48, max_nfev=20, progress=True, torque_s
     res.fun = prob(res.x)
     res.jac = jacobian(prob, res.x, xs * JAC_STEP)
     if progress:
-        prob.progress(budget)
+        prob.progress(prob.nfev, done=True)
     return report(prob, res, time.monotonic() - t_start)
 
 

@@ -6,11 +6,13 @@ quantisation (rig.Noise defaults), written offline with the bag writer.  Each fi
 k, d, mu, d_t and J_s together, starts 10 % off the truth, and has one short bag
 (fitcases.T_END) with its own xi0 and dw0 as nuisances.
 """
+import io
 import json
 import math
 import os
 import subprocess
 import sys
+import time
 
 from conftest import ROOT
 from dogclutch_ros.bag import BagError, BagWriter
@@ -230,3 +232,16 @@ def test_a_sim_node_bag_is_fitted_on_the_torques_its_plant_held_not_the_commands
         rig.load(rig_bag, 'applied')
     r = _dogclutch('fit', rig_bag, '--free', 'k', '--torques', 'applied', '--quiet')
     assert r.returncode == 2 and r.stderr.count('\n') == 1 and 'no /applied_inputs' in r.stderr
+
+
+def test_the_progress_bar_ends_at_the_runs_made_not_the_budget():
+    from dogclutch_ros import fit
+    # a fit that converges before its budget said '2121/2121 model runs' having run 415
+    stream = io.StringIO()
+    tick = fit._progress_bar(2121, time.monotonic(), stream)
+    for n in (1, 213, 415):
+        tick(n)
+    tick(415, done=True)
+    last = stream.getvalue().splitlines()[-1]
+    assert '415/415 model runs' in last and '#' * 30 in last, stream.getvalue()
+    assert '2121/2121' not in stream.getvalue()
