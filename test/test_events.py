@@ -4,11 +4,13 @@ import re
 from types import SimpleNamespace
 
 from dogclutch_ros.core import batch_events, channel
+from dogclutch_ros.core.automaton import Axial, Relative, SLOT_CHANNEL, Witness, XF_PRESS
 from dogclutch_ros.core.channel import EV_ARRAY
 import numpy as np
 
 RULES = ('witness_parts', 'on_boundary', 'moving_in', 'now_at', 'dipping', 'returns_at',
-         'horizon', 'upcross', 'turn_after', 'reached', 'root_bracket', 'refine', 'nudge')
+         'monotone_event', 'horizon', 'upcross', 'turn_after', 'reached', 'root_bracket',
+         'refine', 'nudge')
 
 
 def test_the_batch_defines_no_rule_or_tolerance_of_its_own():
@@ -214,3 +216,29 @@ def test_a_witness_a_rounding_below_its_boundary_is_not_dropped_on_the_monotone_
     for p0, p1 in ((-2e-18, 0.0), (0.0, -1e-16), (-2e-18, -1e-16)):
         hit = _sliding_on_a_stop(p0, p1).first_event([press], 1e-3, monotone=True)
         assert hit.t is not None and hit.t < 1e-6, (p0, p1, hit)
+
+
+def test_the_batch_finds_the_monotone_path_s_boundary_events_the_scalar_finds():
+    # the channels above, stepped as a batch: the stop's press witness on the axial channel
+    # riding on the flank's transient (flank friction, the batch's monotone path) must have
+    # the Simulator's event, bit for bit, at and a rounding either side of its boundary
+    # (the batch took a start a rounding below it as on it and dropped a dip's return)
+    p0s, p1s = zip(*((p0, p1) for p0 in (-1e-7, -2e-18, 0.0, 2e-18)
+                     for p1 in (0.0, -1e-16, 1e-16, 1e-3)))
+    p0, p1 = np.array(p0s), np.array(p1s)
+    n, T = p0.size, 1e-3
+    ax = Axial(0.015 + p0, p1, 0.5, 0.0, 0.0, 0.0, 1e-3)
+    rel = Relative(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)    # its transient: the flank's, at rest
+    none = Witness(0.0, 0.0, 0.0, 0)
+    ws = [none] * len(SLOT_CHANNEL)
+    ws[SLOT_CHANNEL.index(0, 3)] = Witness(1.0, 0.0, 0.015, XF_PRESS)   # the stop's press
+    t_ev, hit = batch_events.next_events(ax, rel, ws, np.full(n, T),
+                                         ((1e4, 0.5), (700.0, 0.2)))
+    press = SimpleNamespace(a=1.0, b=0.0, c=0.015)
+    found = 0
+    for i in range(n):
+        one = _sliding_on_a_stop(p0s[i], p1s[i]).first_event([press], T, monotone=True)
+        want = (np.inf, 0) if one.t is None else (one.t, XF_PRESS)
+        assert (t_ev[i], hit.tag[i]) == want, (p0s[i], p1s[i], t_ev[i], one)
+        found += one.t is not None and one.t < 1e-6
+    assert found >= 10         # the boundary's cases are events, not dropped by both

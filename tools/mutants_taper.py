@@ -29,8 +29,8 @@ MUTANTS = (
      'if x == xf and s.v == 0.0 and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0:',
      'if False:'),
     ('a dip in the rounding dropped on the monotone path', C,
-     't = td if td <= lim else None',
-     't = None'),
+     'xp.where(xp.not_(rises) & (back <= lim), back, math.inf))',
+     'math.inf)'),
 )
 
 

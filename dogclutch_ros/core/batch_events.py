@@ -9,14 +9,15 @@ witness has crossed.  Only the control flow is the batch's own: the work is done
 (member, armed witness) pairs, grouped by the transient their channel carries (none, the
 axial spring's or the flank spring's), so each group has one oscillator.
 """
+import functools
 from typing import NamedTuple
 
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, horizon, moving_in,
-                      now_at, nudge, on_boundary, reached, refine, returns_at, root_bracket, T_TOL,
-                      turn_after, upcross, witness_parts)
+from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, horizon,
+                      monotone_event, moving_in, now_at, nudge, on_boundary, reached, refine,
+                      returns_at, root_bracket, T_TOL, turn_after, upcross, witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (2, 8, 32, 64)          # transient samples per pass (most crossings are in the first 2)
@@ -117,6 +118,7 @@ class _Pairs:
         at_zero = on_boundary(g0, A, B, self.c, q0, qd0, up)
         curv = A * qdd + B * qddd
         self.now = at_zero & moving_in(up, curv)
+        self.g_raw = g0                          # as computed (the monotone path's start)
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         self.t_now = np.where(self.now, 0.0, np.inf)
@@ -177,13 +179,10 @@ class _Pairs:
     def monotone_events(self, part, lim):
         """Crossings in [0, lim] of pairs ``part``, each monotone there (inf where none)."""
         out = np.full(part.size, np.inf)
-        k = np.nonzero(part & ~self.now & (self.g0 < 0.0))[0]
-        if k.size:
-            g1 = self._g(k)(lim[k])
-            b = g1 >= 0.0
-            if b.any():
-                kb = k[b]
-                out[kb] = self._refine(kb, np.zeros(kb.size), self.g0[kb], lim[kb], g1[b])
+        k = np.nonzero(part & ~self.now)[0]
+        if k.size:                               # the Simulator's rule (Channel.first_event)
+            out[k] = monotone_event(self._g(k), functools.partial(self._refine, k),
+                                    self.g_raw[k], self.dip[k], lim[k], EV_ARRAY)
         now = part & self.now
         out[now] = self.t_now[now]
         return out[part]

@@ -22,6 +22,7 @@ the refinement of a bracket, the nudge past a root) are the module's functions, 
 ``xp`` (:func:`~dogclutch_ros.core.xp.rule`): :mod:`~dogclutch_ros.core.batch_events` runs
 them on numpy rows, :class:`Channel` on floats.
 """
+import functools
 import math
 from types import SimpleNamespace
 from typing import NamedTuple
@@ -311,20 +312,14 @@ class Channel:
                     dip = (up, curv)
             lim = T if best_t is None else best_t
             if monotone:
-                # its end values decide, the start's as computed: one on its boundary a
-                # rounding below it and not taken now still rises through it
-                g_0 = g0 if dip is None else g_raw
-                t = None
-                if g_0 < 0.0:
-                    g = self._g(a, b, c)
-                    g1 = g(lim)
-                    if g1 >= 0.0:
-                        t = _refine(self._gd(a, b, c), 0.0, g_0, lim, g1)
-                elif dip is not None and self.fast is not None:
-                    # monotone but for a dip in the rounding of its rate (a sleeve set at
-                    # rest on a stop's surface, its velocity a rounding below 0): it returns
-                    td = _returns_at(self._g(a, b, c), *dip, G, gf, self.fast, None)
-                    t = td if td <= lim else None
+                # the batch's rule too (batch_events): the start as computed, a dip's return
+                g = self._g(a, b, c)
+                back = math.inf if dip is None or self.fast is None else \
+                    _returns_at(g, *dip, G, gf, self.fast, None)
+                t = _monotone_event(g, functools.partial(_refine, self._gd(a, b, c)),
+                                    g0 if dip is None else g_raw, back, lim, None)
+                if t == math.inf:
+                    t = None
             elif not matters:
                 # reached keeps inf (no root) as it is: it is called on a root only (59 of
                 # case 1's 81 witnesses here have none)
@@ -502,6 +497,28 @@ def returns_at(g, up, curv, G, gf, fast, xp):
     # a dip, not a witness that only starts like one (its transient turning it over)
     shallow = (t_r <= fast.h) & (abs(g(t_b)) <= band) & (g(t_r) >= -band)
     return xp.where(dips, xp.where(shallow, t_r, math.inf), math.inf)
+
+
+@rule
+def monotone_event(g, refined, g0, back, lim, xp):
+    """
+    Time [s] a witness monotone over [0, lim] crosses zero upward: inf where it does not.
+
+    The monotone path of the search (the sleeve sliding under flank friction): its end
+    values decide, the start's as computed, ``g0 = g(0)``, also on its boundary (a start a
+    rounding below zero not taken now by the start rule still rises through it).  A crossing
+    is the bracket [0, lim] refined: ``refined(lo, glo, hi, ghi)`` returns its hi side, by
+    :func:`refine` (lo = hi where there is none: nothing to refine).  One not below zero at
+    the start crosses only where it is on its boundary and dips in the rounding of its rate
+    (a sleeve set at rest on a stop's surface, its velocity a rounding below 0): at ``back``
+    [s], :func:`returns_at` (inf where it is not on its boundary), if that is within lim.
+    """
+    rises = g0 < 0.0
+    g1 = xp.where(rises, g(lim), g0)
+    crossed = rises & (g1 >= 0.0)
+    lo = 0.0 * lim
+    return xp.where(crossed, refined(lo, g0, xp.where(crossed, lim, lo), g1),
+                    xp.where(xp.not_(rises) & (back <= lim), back, math.inf))
 
 
 @rule
@@ -766,6 +783,7 @@ def _piece(parts, gd, lo, hi, armed, depth=0):
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
 _refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
 _returns_at, _now_at = returns_at.scalar, now_at.scalar
+_monotone_event = monotone_event.scalar
 
 
 def _refine(gd, lo, glo, hi, ghi):
