@@ -32,7 +32,8 @@ def next_events(ax, rel, ws, T, osc):
     Pairs (member, armed slot) fall into three groups by the transient their channel carries:
     none, the axial spring's, or the flank spring's (each group one oscillator), and a
     fourth: the axial channel riding on the flank's (flank friction), whose witnesses are
-    monotone up to the member's relative events and are bracketed by their end values.
+    monotone up to the member's relative events and are bracketed by their end values
+    (``monotone_event``).
     """
     n = T.size
     a, b, c, tag = (np.stack([np.broadcast_to(f, (n,)) for f in field], axis=1)

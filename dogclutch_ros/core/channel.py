@@ -18,9 +18,9 @@ at the transient's extrema into pieces where it is monotone, so every crossing i
 bracketed, and refined to :data:`T_TOL`.
 
 The rules of that search (the start rule, the polynomial's up-crossing, the horizon,
-the refinement of a bracket, the nudge past a root) are the module's functions, written once with
-``xp`` (:func:`~dogclutch_ros.core.xp.rule`): :mod:`~dogclutch_ros.core.batch_events` runs
-them on numpy rows, :class:`Channel` on floats.
+the refinement of a bracket, the nudge past a root, the monotone path) are the module's
+functions, written once with ``xp`` (:func:`~dogclutch_ros.core.xp.rule`):
+:mod:`~dogclutch_ros.core.batch_events` runs them on numpy rows, :class:`Channel` on floats.
 """
 import functools
 import math
@@ -282,8 +282,9 @@ class Channel:
         (:meth:`Fast.extrema_iter`), so those pieces bracket every crossing, grazing ones
         too.  With ``monotone`` every witness is known to be monotone on [0, T] (the sleeve
         sliding under flank friction between the events that change its direction or its
-        net force, automaton.witnesses), so its end values bracket its crossing: its parts
-        may be large and opposite there, where piece bounds could not decide.  Returns a
+        net force, automaton.witnesses), so its end values bracket its crossing
+        (:func:`monotone_event`): its parts may be large and opposite there, where piece
+        bounds could not decide.  Returns a
         :class:`Hit` (:data:`NO_HIT`: none).  The rules are the module's functions, which
         the batch (:mod:`~dogclutch_ros.core.batch_events`) applies to its rows.
         """
