@@ -192,7 +192,7 @@ def simulate(args):
             raise ParameterError('--force-from gives the summary only (no --csv/--plot)')
         from .replay import force_history
         forces = force_history(args.force_from, p, args.params)
-        sim, trans, rows = report.simulate(p, forces=forces)
+        sim, trans, rows = report.simulate(forces.p, forces=forces.ticks)
     else:
         sim, trans, rows = report.simulate(p, dt_out=args.dt_out if want_rows else None)
     summ = report.summary(sim, trans)

@@ -6,6 +6,7 @@ import math
 import os
 import sys
 import time
+from typing import NamedTuple
 
 from . import interface as ifc, report
 from .bag import BagError
@@ -86,7 +87,7 @@ def load(path, params=None):
             if params is None:
                 figures = quality.ShiftQuality(None, engaged=True)
             else:
-                params = dataclasses.replace(params, start_engaged=True)
+                params = start_of(params, msg.data)
                 figures = figures_from_start(params)
         seen[key] = True
         t = t_ns * 1e-9
@@ -161,6 +162,10 @@ def _check_start(js, t, p, path, T_s, T_g, name=None):
     if t > 0.0:
         sim.advance(t, js.effort[I_AXIAL] if js.effort else p.F_act, T_s=T_s, T_g=T_g)
     s0 = quality.sample_of(sim.state, p)
+    if min(len(js.position), len(js.velocity)) <= max(I_AXIAL, I_SLEEVE, I_GEAR):
+        raise BagError(f'{path}: {ifc.JOINT_STATES.name} at {t:g} s lacks the positions or '
+                       'velocities of the sleeve and gear: its start cannot be checked '
+                       'against the parameter file')
     x, v = js.position[I_AXIAL], js.velocity[I_AXIAL]
     w_s, w_g = js.velocity[I_SLEEVE], js.velocity[I_GEAR]
     # loose enough for a command's timing in the first tick, far below a wrong file's
@@ -196,23 +201,47 @@ def warn(bag):
           + '; the summary covers what could be read', file=sys.stderr)
 
 
+class Forces(NamedTuple):
+    """A recorded input history (:func:`force_history`) and the Params it replays from."""
+
+    ticks: list          # [(t_start [s], t_stop [s], F [N], T_s [N m], T_g [N m])]
+    p: object            # Params as the recording started (None: none given)
+
+
+def start_of(p, location):
+    """
+    Return Params ``p`` as a recording whose first location is ``location`` started.
+
+    Engaged (``start_engaged``) where its plant announced l4: dogclutch demo's full_shift
+    starts a file that does not set it engaged.
+    """
+    from .core import automaton as ha
+    if location == ha.L4 and not p.start_engaged:
+        return dataclasses.replace(p, start_engaged=True)
+    return p
+
+
 def force_history(path, p=None, name=None):
     """
-    Return the inputs applied in each recorded tick: ``[(t_start, t_stop, F, T_s, T_g)]``.
+    Return the :class:`Forces`: the inputs applied in each recorded tick.
 
-    [s, s, N, N m, N m]: F as joint_states gives it, the torques as :class:`RecordedInputs`
-    gives them (the ones replay's figures take; None: the parameters').  A recording from
-    before applied_inputs whose commands name a shaft torque (0 included) is refused: what
-    its plant held is not in it.  With the Params ``p`` (of the file ``name``) the history
-    will be replayed from, a file of other initial conditions is refused as replay refuses
-    it: the same forces from another start are another engagement.
+    F as joint_states gives it, the torques as :class:`RecordedInputs` gives them (the ones
+    replay's figures take; None: the parameters').  A recording from before applied_inputs
+    whose commands name a shaft torque (0 included) is refused: what its plant held is not
+    in it.  With the Params ``p`` (of the file ``name``) the history will be replayed from,
+    taken as the recording started (:func:`start_of`), a sim_node recording of other
+    initial conditions is refused as replay refuses it: the same forces from another start
+    are another engagement.  A rig's bag (no location) is measured, not a plant's exact
+    state, and replays on the file as given.
     """
-    out, t_prev, inputs, first = [], 0.0, RecordedInputs(), None
+    out, t_prev, inputs, first, loc = [], 0.0, RecordedInputs(), None, None
     bag = BagReader(path)
     for topic, _, t_ns, msg in bag.messages():
         t, which = t_ns * 1e-9, ifc.recorded(topic)
         if which == ifc.JOINT_STATES and first is None:
             first = (msg, t)
+        elif which == ifc.LOCATION and loc is None and first is None:
+            loc = msg.data
         # a lockstep recording starts with the state at t = 0, the end of no tick
         if which == ifc.JOINT_STATES and msg.effort and t > t_prev:
             out.append((t_prev, t, msg.effort[ifc.I_AXIAL]))
@@ -228,11 +257,12 @@ def force_history(path, p=None, name=None):
                        'in joint_commands) but has no applied_inputs (recorded before sim_node '
                        'published them): what its plant held after max_torque and '
                        'command_timeout is not in it, so its torques cannot be replayed')
-    if p is not None:
+    if p is not None and loc is not None:
+        p = start_of(p, loc)
         T_s, T_g = inputs.over(0.0)
         _check_start(*first, p, path, p.T_s if T_s is None else T_s,
                      p.T_g if T_g is None else T_g, name)
-    return [(t0, t1, F, *inputs.over(t0)) for t0, t1, F in out]
+    return Forces([(t0, t1, F, *inputs.over(t0)) for t0, t1, F in out], p)
 
 
 STAMP_TOL = 1e-9     # [s] a stamp's and a log time's rounding to whole nanoseconds

@@ -144,7 +144,8 @@ def _torques(path, source, jcmds, applied, eff, idx, t_start):
     """Return ``(T_s, T_g, source)`` per tick (None, None where the parameters hold them)."""
     if source not in TORQUE_SOURCES:
         raise BagError(f"torques from '{source}': one of {', '.join(TORQUE_SOURCES)}")
-    named = [(tc, m) for tc, m in jcmds if JOINTS[1] in m.name or JOINTS[2] in m.name]
+    named = [(tc, m) for tc, m in jcmds          # a torque effort, not a name alone
+             if any(n in JOINTS[1:] for n, _ in zip(m.name, m.effort))]
     if source == 'auto':
         source = 'applied' if applied else 'commands' if named else 'params'
     if source == 'params':

@@ -423,9 +423,10 @@ class SimNode(Node):
         flush = ifc.LAST if self.context.ok() and not self._stop_requested else ()
         self._closing = True
         if self.out.bag is not None:
-            which = 'a second signal' if self._stop_requested else 'a signal'
-            self.get_logger().info(f'finishing the recording {self.out.bag.path} ({which} now '
-                                   'leaves it incomplete)')
+            # a first signal, during the finishing too, only asks for the stop under way
+            # (request_stop): the second interrupts it, after a normal stop as well
+            self.get_logger().info(f'finishing the recording {self.out.bag.path} (a second '
+                                   'signal now leaves it incomplete)')
         self.out.close(self.summary.result(), flush, self._replayed)
 
     def _replayed(self, path):

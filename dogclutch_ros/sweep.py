@@ -373,7 +373,8 @@ def _progress(done, prev, total, t0, stream=None, label='sweep', unit='engagemen
         return                              # 0: the bar starts at once
     rate = done / max(1e-9, time.monotonic() - t0)
     bar = '#' * int(30 * done / total)
-    start, end = ('\r', '\n' if done == total else ' ') if tty else ('', '\n')
+    # on a terminal the line is redrawn: clear what a longer one before left past its end
+    start, end = ('\r', '\x1b[K' + ('\n' if done == total else ' ')) if tty else ('', '\n')
     stream.write(f'{start}{label} [{bar:<30}] {done}/{total} {unit}, {rate:,.0f}/s{end}')
     stream.flush()
 

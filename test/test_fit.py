@@ -221,7 +221,7 @@ def test_a_sim_node_bag_is_fitted_on_the_torques_its_plant_held_not_the_commands
     assert rec.torques == 'applied'
     assert list(rec.T_s) == held and list(rec.T_g) == [-1.0] * 8 + [0.0] * 4
     # the one reader of recorded torques (replay, simulate --force-from) takes the same
-    assert [h[3] for h in replay.force_history(bag)] == held
+    assert [h[3] for h in replay.force_history(bag).ticks] == held
     # what the controller commanded, when asked for
     rec = rig.load(bag, 'commands')
     assert rec.torques == 'commands' and list(rec.T_s) == [10.0] * 4 + [2e4] * 8
@@ -245,3 +245,24 @@ def test_the_progress_bar_ends_at_the_runs_made_not_the_budget():
     last = stream.getvalue().splitlines()[-1]
     assert '415/415 model runs' in last and '#' * 30 in last, stream.getvalue()
     assert '2121/2121' not in stream.getvalue()
+
+
+def test_commands_naming_the_shafts_without_their_efforts_leave_the_files_torques(tmp_path):
+    # a rig commanding the force alone, its message naming all three joints
+    bag = _sim_node_bag(str(tmp_path / 'rig'), commands=[(0, 150)], applied=[])
+    from dogclutch_ros import rig
+    assert rig.load(bag).torques == 'params'
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_the_progress_bar_on_a_terminal_clears_what_a_longer_line_left():
+    from dogclutch_ros import fit
+    stream = _Terminal()
+    tick = fit._progress_bar(2121, time.monotonic(), stream)
+    tick(213)
+    tick(415, done=True)
+    assert stream.getvalue().endswith('/s\x1b[K\n'), repr(stream.getvalue())
