@@ -1,11 +1,18 @@
 """Shared helpers: paths and parameter sets of the shipped configuration."""
 import os
+import signal
 
 from dogclutch_ros.core import from_values, load_file
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, 'config')
+
+# A suite started in the background of a script (`cmd &`, nohup) inherits SIGINT ignored,
+# and so would every node it starts: a Ctrl-C before rclpy takes the signals over would be
+# lost (test_entry: killed after 20 s).  The nodes are tested as a terminal starts them.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:      # an int, not the enum
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def case_params(name, **over):
