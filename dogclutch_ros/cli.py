@@ -1,7 +1,6 @@
 """``dogclutch``: the command line of the package (offline simulation)."""
 import argparse
 import json
-import math
 import os
 import select
 import signal
@@ -10,8 +9,7 @@ import sys
 from . import report
 from .bag import BagError
 from .core.control import MODES
-from .core.params import (check_value, file_values, from_values, load_file, offline_t_end,
-                          ParameterError)
+from .core.params import file_values, from_values, load_file, offline_t_end, ParameterError
 from .core.simulator import ZenoError
 
 
@@ -175,9 +173,7 @@ def _offline(p, args):
     accepted, and only its use here needs ``--t-end``.
     """
     if args.t_end is not None:
-        if math.isfinite(args.t_end):             # the offline range, not sim_node's
-            offline_t_end(args.t_end, '--t-end')
-        p = p.replace(t_end=offline_t_end(check_value('t_end', args.t_end), '--t-end'))
+        p = p.replace(t_end=offline_t_end(args.t_end, '--t-end'))   # not sim_node's range
     return p.replace(t_end=offline_t_end(p.t_end, f'in {args.params}'))
 
 

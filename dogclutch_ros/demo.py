@@ -205,15 +205,16 @@ def run_pair(sim_args, ctl_args, timeout):
                                                   *ctl_args])}
     sim, ctl = procs['sim_node'], procs['controller_node']
     end = time.monotonic() + timeout
-    ended = []                                   # the nodes that ended by themselves
+    ended, timed_out = [], False                 # the nodes that ended by themselves
     try:
         while sim.poll() is None and ctl.poll() in (None, 0):
             if time.monotonic() > end:
+                timed_out = True
                 _stop(sim)
                 break
             time.sleep(POLL)
         ended = [n for n, proc in procs.items() if proc.poll() is not None
-                 and not (n == 'sim_node' and time.monotonic() > end)]
+                 and not (n == 'sim_node' and timed_out)]
     except KeyboardInterrupt:
         # a terminal's Ctrl-C reached the nodes too: a second SIGINT could cut sim_node's
         # bag mid-write, so they get a moment to end on the first

@@ -158,14 +158,14 @@ def _check_start(js, t, p, path, T_s, T_g, name=None):
     from . import quality
     from .core import Simulator
     from .core.params import ParameterError, RPM
-    sim = Simulator(p)
-    if t > 0.0:
-        sim.advance(t, js.effort[I_AXIAL] if js.effort else p.F_act, T_s=T_s, T_g=T_g)
-    s0 = quality.sample_of(sim.state, p)
     if min(len(js.position), len(js.velocity)) <= max(I_AXIAL, I_SLEEVE, I_GEAR):
         raise BagError(f'{path}: {ifc.JOINT_STATES.name} at {t:g} s lacks the positions or '
                        'velocities of the sleeve and gear: its start cannot be checked '
                        'against the parameter file')
+    sim = Simulator(p)
+    if t > 0.0:
+        sim.advance(t, js.effort[I_AXIAL] if js.effort else p.F_act, T_s=T_s, T_g=T_g)
+    s0 = quality.sample_of(sim.state, p)
     x, v = js.position[I_AXIAL], js.velocity[I_AXIAL]
     w_s, w_g = js.velocity[I_SLEEVE], js.velocity[I_GEAR]
     # loose enough for a command's timing in the first tick, far below a wrong file's

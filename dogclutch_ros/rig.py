@@ -183,11 +183,11 @@ def _torques(path, source, jcmds, applied, eff, idx, t_start):
     return T[:, 0], T[:, 1], source
 
 
-def _held(cmds, t_start, before=0.0):
-    """Return the last command received at or before each tick start (``before`` if none)."""
+def _held(cmds, t_start):
+    """Return the last command received at or before each tick start (0 before the first)."""
     cmds = sorted(cmds, key=lambda c: c[0])
     ct = [c[0] for c in cmds]
-    cv = [before] + [c[1] for c in cmds]
+    cv = [0.0] + [c[1] for c in cmds]
     return np.array([cv[held_index(ct, t0) + 1] for t0 in t_start], dtype=float)
 
 

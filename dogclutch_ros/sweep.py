@@ -127,7 +127,7 @@ def axis(name, text, option=None):
     values = grid(text, option)
     for v in values:
         try:
-            if name == 't_end' and math.isfinite(v):      # each engagement runs to it
+            if name == 't_end':                   # each engagement runs to it
                 offline_t_end(v, 't_end')
             check_value(name, v)
         except ParameterError as e:

@@ -151,6 +151,8 @@ def offline_t_end(t_end, source):
     """
     if 0.0 < t_end <= OFFLINE_T_END:
         return t_end
+    if not math.isfinite(t_end):
+        check_value('t_end', t_end)              # its one line for a value not finite
     in_file = source.startswith('in ')
     what = f'parameter t_end = {t_end:g} s {source}' if in_file else f'{source} {t_end:g} s'
     limit = f'0 < t_end <= {OFFLINE_T_END:g} s'
