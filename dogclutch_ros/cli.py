@@ -1,6 +1,7 @@
 """``dogclutch``: the command line of the package (offline simulation)."""
 import argparse
 import json
+import math
 import os
 import select
 import signal
@@ -25,25 +26,29 @@ def _parser():
     s = sub.add_parser('simulate', help='simulate one engagement with constant force')
     s.add_argument('--params', default=DEFAULT_PARAMS, help=PARAMS_HELP)
     s.add_argument('--t-end', type=float, help='simulated time [s] (default: t_end of file)')
-    s.add_argument('--csv', help='write the trajectory to this CSV file')
+    s.add_argument('--csv', help='write the trajectory to this CSV file (-: standard output, '
+                   'the summary then on stderr)')
     s.add_argument('--plot', help="write a plot in the layout of the paper's Fig. 13-15 to "
                    'exactly this path: PNG, or the format its extension names (.pdf, .svg)')
     s.add_argument('--dt-out', type=float, default=2e-5,
                    help='output sample period for --csv/--plot [s] (default 2e-5)')
     s.add_argument('--json', action='store_true', help='print the summary as one JSON object')
     s.add_argument('--figures-csv', metavar='CSV',
-                   help='write the shift-quality figures to this CSV file (one row)')
+                   help='write the shift-quality figures to this CSV file (one row; -: '
+                   'standard output)')
     s.add_argument('--force-from', metavar='BAG',
                    help='apply the force history recorded in a sim_node bag, tick by tick')
     r = sub.add_parser('replay', help='summarise, plot or play back a sim_node recording')
     r.add_argument('bag', help='bag directory (or its .mcap file) written by sim_node')
-    r.add_argument('--csv', help='write the recorded trajectory to this CSV file')
+    r.add_argument('--csv', help='write the recorded trajectory to this CSV file (-: standard '
+                   'output, the summary then on stderr)')
     r.add_argument('--plot', help='write a plot like `simulate --plot`')
     r.add_argument('--json', action='store_true', help='print the summary as one JSON object')
     r.add_argument('--params', help='the parameter file the bag was recorded with: the '
                    'figures that need masses and inertias (impulses, energy) use it')
     r.add_argument('--figures-csv', metavar='CSV',
-                   help='write the shift-quality figures to this CSV file (one row)')
+                   help='write the shift-quality figures to this CSV file (one row; -: '
+                   'standard output)')
     r.add_argument('--publish', action='store_true',
                    help='play the recorded topics back on ROS with their timing, and /clock')
     r.add_argument('--rate', type=float, default=1.0, help='playback speed factor (--publish)')
@@ -107,9 +112,13 @@ MAX_ROWS = 1_000_000       # --csv/--plot rows of one run: bounds the memory of 
 
 def _check_outputs(args):
     """Refuse, before any work, output paths that cannot be written as given."""
+    if getattr(args, 'plot', None) == report.STDOUT:
+        raise ParameterError('--plot -: a plot is written to a file; give its path')
+    if getattr(args, 'csv', None) == getattr(args, 'figures_csv', None) == report.STDOUT:
+        raise ParameterError('--csv - and --figures-csv -: one CSV can go to standard output')
     for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
-        if not path:
+        if not path or path == report.STDOUT:
             continue
         name = f'--{opt.replace("_", "-")} {path}'
         if os.path.isdir(path):
@@ -187,7 +196,10 @@ def simulate(args):
         if want_rows:
             raise ParameterError('--force-from gives the summary only (no --csv/--plot)')
         from .replay import force_history
-        forces = force_history(args.force_from, p, args.params)
+        try:
+            forces = force_history(args.force_from, p, args.params)
+        except BagError as e:
+            raise BagError(f'--force-from: {e}') from None
         sim, trans, rows = report.simulate(forces.p, forces=forces.ticks)
     else:
         sim, trans, rows = report.simulate(p, dt_out=args.dt_out if want_rows else None)
@@ -199,14 +211,12 @@ def simulate(args):
     if args.plot:
         report.write_plot(args.plot, rows, p, title=os.path.basename(args.params),
                           spans=sim.spans)
+    out = report.summary_stream(args)
     if args.json:
-        print(json.dumps(summ))
+        print(json.dumps(summ), file=out)
     else:
-        print(report.human(summ, os.path.basename(args.params)))
-        for what, path in (('trajectory', args.csv), ('plot', args.plot),
-                           ('figures', args.figures_csv)):
-            if path:
-                print(f'  {what} written to {path}')
+        print(report.human(summ, os.path.basename(args.params)), file=out)
+        report.print_written(args, out)
     return 0
 
 
@@ -242,8 +252,10 @@ def sweep(args):
 
 def replay(args):
     from . import replay as rp
-    if not args.rate > 0.0:
-        raise ParameterError(f'--rate {args.rate:g} must be > 0')
+    if not 0.0 < args.rate < math.inf:                            # nan too
+        raise ParameterError(f'--rate {args.rate:g} is not a positive, finite speed factor')
+    if not 0.0 <= args.delay < math.inf:
+        raise ParameterError(f'--delay {args.delay:g} is not a finite number of seconds >= 0')
     return rp.main(args)
 
 

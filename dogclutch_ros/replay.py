@@ -249,11 +249,11 @@ def force_history(path, p=None, name=None):
         else:
             inputs.take(which, t, msg)
     if bag.damage:
-        raise BagError(f'--force-from: {bag.describe()}; a force history must be complete')
+        raise BagError(f'{bag.describe()}; a force history must be complete')
     if not out:
         raise BagError(f'{path} has no /joint_states messages with an applied force')
     if inputs.commanded and not inputs.applied:
-        raise BagError(f'--force-from: {path} commands shaft torques ({SLEEVE}/{GEAR} efforts '
+        raise BagError(f'{path} commands shaft torques ({SLEEVE}/{GEAR} efforts '
                        'in joint_commands) but has no applied_inputs (recorded before sim_node '
                        'published them): what its plant held after max_torque and '
                        'command_timeout is not in it, so its torques cannot be replayed')
@@ -381,12 +381,15 @@ def _no_steps(args, summ, bag):
                                         ('playback', args.publish)) if asked]
     if args.csv:
         report.write_csv(args.csv, rows=[])
+    out = report.summary_stream(args)
     if args.json:
-        print(json.dumps({**summ, **integrity(bag)}))
+        print(json.dumps({**summ, **integrity(bag)}), file=out)
     else:
         print(f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
               'steps (stopped before its first tick: while paused, or in start-up)' +
-              (f'; no {", ".join(skipped)}' if skipped else ''))
+              (f'; no {", ".join(skipped)}' if skipped else ''), file=out)
+        if args.csv and args.csv != report.STDOUT:
+            print(f'  trajectory (header only) written to {args.csv}', file=out)
     return 0
 
 
@@ -397,20 +400,24 @@ def main(args):
     summ, rows, bag = load(args.bag, p)
     if not rows:
         return _no_steps(args, summ, bag)
-    if args.csv:
-        report.write_csv(args.csv, rows)
-    if args.figures_csv:
-        report.write_figures_csv(args.figures_csv, summ['figures'])
-    if args.plot:
-        report.write_plot(args.plot, rows, p or from_values({}), title=os.path.basename(args.bag),
-                          spans=bag.spans)
-    if args.json:
-        print(json.dumps({**summ, **integrity(bag)}))
-    else:
-        print(report.human(summ, os.path.basename(os.path.normpath(args.bag))))
-    if bag.damage:
+    try:            # the warning comes too when a reader (| head) closes stdout early
+        if args.csv:
+            report.write_csv(args.csv, rows)
+        if args.figures_csv:
+            report.write_figures_csv(args.figures_csv, summ['figures'])
+        if args.plot:
+            report.write_plot(args.plot, rows, p or from_values({}),
+                              title=os.path.basename(args.bag), spans=bag.spans)
+        out = report.summary_stream(args)
+        if args.json:
+            print(json.dumps({**summ, **integrity(bag)}), file=out)
+        else:
+            print(report.human(summ, os.path.basename(os.path.normpath(args.bag))), file=out)
+            report.print_written(args, out)
         sys.stdout.flush()
-        warn(bag)
+    finally:
+        if bag.damage:
+            warn(bag)
     if args.publish:
         publish(args.bag, args.rate, args.delay)
     return 1 if bag.damage else 0

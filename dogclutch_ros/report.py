@@ -3,9 +3,11 @@ Offline runs and what they produce: summary dict, trajectory rows, CSV and plot 
 
 The summary keys are shared by ``dogclutch simulate`` and (later) ``dogclutch replay``.
 """
+import contextlib
 import csv
 import math
 import os
+import sys
 
 from . import quality
 from .core import automaton as ha
@@ -204,9 +206,35 @@ def made_folder(path):
     return path
 
 
-def write_figures_csv(path, fig):
-    """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces)."""
+STDOUT = '-'       # --csv -, --figures-csv -: the CSV on standard output, the rest on stderr
+
+
+def summary_stream(args):
+    """Return where a command's summary goes: stderr when a CSV takes standard output."""
+    return sys.stderr if STDOUT in (args.csv, args.figures_csv) else sys.stdout
+
+
+def print_written(args, out):
+    """Print a line for each output file the command wrote (``--csv``, ``--plot``, ...)."""
+    for what, path in (('trajectory', args.csv), ('plot', args.plot),
+                       ('figures', args.figures_csv)):
+        if path and path != STDOUT:
+            print(f'  {what} written to {path}', file=out)
+
+
+@contextlib.contextmanager
+def _opened(path):
+    if path == STDOUT:
+        yield sys.stdout
+        sys.stdout.flush()          # before a summary on stderr, and a pipe's error here
+        return
     with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
+        yield f
+
+
+def write_figures_csv(path, fig):
+    """Write the figures as one CSV row (FIELDS, then LISTS joined by spaces); - is stdout."""
+    with _opened(path) as f:
         w = csv.writer(f)
         w.writerow(quality.FIELDS + quality.LISTS)
         w.writerow([fig[k] for k in quality.FIELDS]
@@ -215,8 +243,8 @@ def write_figures_csv(path, fig):
 
 
 def write_csv(path, rows):
-    """Write trajectory rows with the COLUMNS header."""
-    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
+    """Write trajectory rows with the COLUMNS header; ``path`` - is standard output."""
+    with _opened(path) as f:
         w = csv.writer(f)
         w.writerow(COLUMNS + (PEAK_COLUMNS if rows and len(rows[0]) > len(COLUMNS) else ()))
         w.writerows(rows)

@@ -299,3 +299,20 @@ def test_unreadable_file_is_one_line(bags, tmp_path):
     p.chmod(0)
     code, out, err = replay(str(p))
     assert code == 2 and 'Permission denied' in err
+
+
+def test_a_damaged_bag_warns_when_the_reader_of_stdout_has_gone(bags, tmp_path):
+    # `dogclutch replay BAG | head -1`: the summary meets a closed pipe, the warning still comes
+    data = read(bags['multi'])
+    path = tmp_path / 'cut.mcap'
+    path.write_bytes(data[:len(data) * 2 // 3])
+    for extra in ([], ['--csv', '-'], ['--json']):
+        r_out, w_out = os.pipe()
+        os.close(r_out)
+        p = subprocess.Popen([EXE, 'replay', str(path), *extra], stdout=w_out,
+                             stderr=subprocess.PIPE)
+        os.close(w_out)
+        err = p.communicate(timeout=120)[1].decode()
+        lines = err.strip().splitlines()
+        assert p.returncode == 141 and len(lines) == 1, (extra, p.returncode, err)
+        assert lines[0].startswith('dogclutch: warning: ') and 'truncated' in lines[0], err

@@ -229,3 +229,60 @@ def test_a_closed_output_pipe_ends_quietly(tmp_path):
     p = subprocess.Popen([EXE, *sweep], stdout=w_out, stderr=w_out)
     os.close(w_out)
     assert p.wait(timeout=120) == 141
+
+
+def test_a_csv_to_standard_output_leaves_the_summary_to_stderr(tmp_path):
+    # `--csv -`: the rows a file would hold on stdout, nothing else there; one dash at a time
+    bag = _recording(tmp_path / 'bag')
+    case2 = ('--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.01')
+    for cmd in (('simulate', *case2, '--dt-out', '1e-3'), ('replay', bag)):
+        f = tmp_path / f'{cmd[0]}.csv'
+        r = run(*cmd, '--csv', str(f))
+        assert r.returncode == 0 and f'trajectory written to {f}' in r.stdout, r.stderr
+        r = run(*cmd, '--csv', '-')
+        assert r.returncode == 0 and r.stdout == f.read_text(), r.stderr
+        assert 'side impacts' in r.stderr and 'written' not in r.stderr, r.stderr
+        fig = tmp_path / f'{cmd[0]}.fig.csv'
+        run(*cmd, '--figures-csv', str(fig))
+        r = run(*cmd, '--figures-csv', '-', '--json')
+        assert r.stdout == fig.read_text() and json.loads(r.stderr), r.stderr
+        for bad, words in ((('--plot', '-'), 'a plot is written to a file'),
+                           (('--csv', '-', '--figures-csv', '-'), 'one CSV')):
+            r = run(*cmd, *bad)
+            assert r.returncode == 2 and not r.stdout and words in r.stderr, r.stderr
+            assert len(r.stderr.splitlines()) == 1 and not os.path.exists('-'), r.stderr
+
+
+def test_replay_says_what_it_wrote(tmp_path, capsys):
+    bag = _recording(tmp_path / 'bag')
+    c, png, fig = tmp_path / 'r.csv', tmp_path / 'r.png', tmp_path / 'f.csv'
+    code, out, err = _in_process(capsys, 'replay', bag, '--csv', str(c), '--plot', str(png),
+                                 '--figures-csv', str(fig))
+    assert code == 0, err
+    for what, path in (('trajectory', c), ('plot', png), ('figures', fig)):
+        assert f'  {what} written to {path}' in out.splitlines() and path.exists(), out
+
+
+@pytest.mark.parametrize('option,value,words', [
+    ('--rate', 'nan', 'not a positive, finite speed factor'),
+    ('--rate', 'inf', 'not a positive, finite speed factor'),
+    ('--rate', '0', 'not a positive, finite speed factor'),
+    ('--delay', '-1', 'not a finite number of seconds >= 0'),
+    ('--delay', 'nan', 'not a finite number of seconds >= 0')])
+def test_replay_playback_options_are_checked_in_one_line(tmp_path, capsys, option, value,
+                                                         words):
+    code, out, err = _in_process(capsys, 'replay', _recording(tmp_path / 'bag'), '--publish',
+                                 option, value)
+    assert code == 2 and not out, err
+    assert err.strip() == f'dogclutch: error: {option} {value} is {words}'
+
+
+def test_force_from_names_itself_in_every_refusal(tmp_path, capsys):
+    empty = tmp_path / 'empty.mcap'
+    empty.write_bytes(b'')
+    (tmp_path / 'folder').mkdir()
+    for bag in (tmp_path / 'missing', empty, tmp_path / 'folder'):
+        code, out, err = _in_process(capsys, 'simulate', '--force-from', str(bag), '--params',
+                                     os.path.join(CONFIG, 'case2.yaml'))
+        assert code == 2 and not out and len(err.splitlines()) == 1, err
+        assert err.startswith(f'dogclutch: error: --force-from: {bag}'), err
