@@ -400,7 +400,7 @@ def main(args):
     summ, rows, bag = load(args.bag, p)
     if not rows:
         return _no_steps(args, summ, bag)
-    try:            # the warning comes too when a reader (| head) closes stdout early
+    try:
         if args.csv:
             report.write_csv(args.csv, rows)
         if args.figures_csv:
@@ -415,9 +415,12 @@ def main(args):
             print(report.human(summ, os.path.basename(os.path.normpath(args.bag))), file=out)
             report.print_written(args, out)
         sys.stdout.flush()
-    finally:
-        if bag.damage:
+    except BrokenPipeError:      # a reader (| head) closed stdout early: the warning comes too
+        if bag.damage:           # (not on another error: that is the one line)
             warn(bag)
+        raise
+    if bag.damage:
+        warn(bag)
     if args.publish:
         publish(args.bag, args.rate, args.delay)
     return 1 if bag.damage else 0

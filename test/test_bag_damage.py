@@ -316,3 +316,14 @@ def test_a_damaged_bag_warns_when_the_reader_of_stdout_has_gone(bags, tmp_path):
         lines = err.strip().splitlines()
         assert p.returncode == 141 and len(lines) == 1, (extra, p.returncode, err)
         assert lines[0].startswith('dogclutch: warning: ') and 'truncated' in lines[0], err
+
+
+def test_a_damaged_bag_and_an_output_that_cannot_be_written_is_one_line(bags, tmp_path):
+    # the write's error is the one line (exit 2); the warning comes with a summary only
+    data = read(bags['multi'])
+    path = tmp_path / 'cut.mcap'
+    path.write_bytes(data[:len(data) * 2 // 3])
+    r = subprocess.run([EXE, 'replay', str(path), '--csv', '/dev/full'], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and not r.stdout, r.stderr
+    assert r.stderr.splitlines() == ['dogclutch: error: [Errno 28] No space left on device']
