@@ -116,6 +116,9 @@ def _check_outputs(args):
         raise ParameterError('--plot -: a plot is written to a file; give its path')
     if getattr(args, 'csv', None) == getattr(args, 'figures_csv', None) == report.STDOUT:
         raise ParameterError('--csv - and --figures-csv -: one CSV can go to standard output')
+    for opt in ('csv', 'figures_csv'):
+        if getattr(args, opt, None) == report.STDOUT and sys.stdout is None:     # >&-
+            raise ParameterError(f'--{opt.replace("_", "-")} -: standard output is closed')
     for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
         if not path or path == report.STDOUT:

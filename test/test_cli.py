@@ -286,3 +286,15 @@ def test_force_from_names_itself_in_every_refusal(tmp_path, capsys):
                                      os.path.join(CONFIG, 'case2.yaml'))
         assert code == 2 and not out and len(err.splitlines()) == 1, err
         assert err.startswith(f'dogclutch: error: --force-from: {bag}'), err
+
+
+def test_a_csv_to_a_closed_standard_output_is_one_line(tmp_path):
+    # `dogclutch simulate --csv - >&-`: no stdout at all (sys.stdout is None), refused up front
+    case2 = ('--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.01')
+    for cmd in (('simulate', *case2), ('replay', _recording(tmp_path / 'bag'))):
+        for opt in ('--csv', '--figures-csv'):
+            r = subprocess.run([EXE, *cmd, opt, '-'], stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: os.close(1), timeout=120)
+            assert r.returncode == 2, r.stderr
+            assert r.stderr.splitlines() == [f'dogclutch: error: {opt} -: standard output is '
+                                             'closed'], r.stderr
