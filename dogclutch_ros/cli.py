@@ -269,6 +269,8 @@ def bag_repair(args):
 
 
 def main(argv=None):
+    if sys.stderr is None:      # 2>&-: its lines are lost, not printed on stdout (file=None)
+        sys.stderr = open(os.devnull, 'w', encoding='utf-8')
     args = _parser().parse_args(argv)
     try:
         _check_outputs(args)

@@ -298,3 +298,15 @@ def test_a_csv_to_a_closed_standard_output_is_one_line(tmp_path):
             assert r.returncode == 2, r.stderr
             assert r.stderr.splitlines() == [f'dogclutch: error: {opt} -: standard output is '
                                              'closed'], r.stderr
+
+
+def test_a_closed_stderr_leaves_the_csv_alone_on_standard_output(tmp_path):
+    # `--csv - 2>&-`: the summary (and a damaged bag's warning) is lost, not printed on stdout
+    bag = _recording(tmp_path / 'bag')
+    case2 = ('--params', os.path.join(CONFIG, 'case2.yaml'), '--t-end', '0.01')
+    for cmd in (('simulate', *case2, '--dt-out', '1e-3'), ('replay', bag)):
+        f = tmp_path / f'{cmd[0]}.csv'
+        assert run(*cmd, '--csv', str(f)).returncode == 0
+        r = subprocess.run([EXE, *cmd, '--csv', '-'], stdout=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: os.close(2), timeout=120)
+        assert r.returncode == 0 and r.stdout == f.read_text(), r.stdout
