@@ -116,14 +116,13 @@ def _check_outputs(args):
         raise ParameterError('--plot -: a plot is written to a file; give its path')
     if getattr(args, 'csv', None) == getattr(args, 'figures_csv', None) == report.STDOUT:
         raise ParameterError('--csv - and --figures-csv -: one CSV can go to standard output')
-    for opt in ('csv', 'figures_csv'):
-        if getattr(args, opt, None) == report.STDOUT and sys.stdout is None:     # >&-
-            raise ParameterError(f'--{opt.replace("_", "-")} -: standard output is closed')
     for opt in ('csv', 'plot', 'figures_csv'):
         path = getattr(args, opt, None)
+        name = f'--{opt.replace("_", "-")} {path}'
+        if path == report.STDOUT and sys.stdout is None:                            # >&-
+            raise ParameterError(f'{name}: standard output is closed')
         if not path or path == report.STDOUT:
             continue
-        name = f'--{opt.replace("_", "-")} {path}'
         if os.path.isdir(path):
             raise ParameterError(f'{name}: a folder, not a file')
         # a missing folder is made when the file is written (report.made_folder); the

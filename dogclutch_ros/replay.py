@@ -400,6 +400,7 @@ def main(args):
     summ, rows, bag = load(args.bag, p)
     if not rows:
         return _no_steps(args, summ, bag)
+    closed = None        # a reader (| head) gone from stdout: the warning comes first
     try:
         if args.csv:
             report.write_csv(args.csv, rows)
@@ -415,12 +416,12 @@ def main(args):
             print(report.human(summ, os.path.basename(os.path.normpath(args.bag))), file=out)
             report.print_written(args, out)
         sys.stdout.flush()
-    except BrokenPipeError:      # a reader (| head) closed stdout early: the warning comes too
-        if bag.damage:           # (not on another error: that is the one line)
-            warn(bag)
-        raise
+    except BrokenPipeError as e:     # not another error: that is the one line
+        closed = e
     if bag.damage:
         warn(bag)
+    if closed is not None:
+        raise closed
     if args.publish:
         publish(args.bag, args.rate, args.delay)
     return 1 if bag.damage else 0
