@@ -32,6 +32,7 @@ from . import rig
 from .core import automaton as ha
 from .core.params import DEG, ParameterError, RPM, SPEC, to_values
 from .core.simulator import Simulator, ZenoError
+from .report import naming
 
 PENALTY = 10.0          # residual of a feature the model does not produce (in sigmas)
 Z95 = 1.959964          # two-sided 95 % normal quantile
@@ -460,7 +461,7 @@ def write_params(path, p0, result):
     for name, v in vals.items():
         v = float(v) if isinstance(v, (np.floating,)) else v
         lines.append(f'    {name}: {json.dumps(v) if not isinstance(v, str) else v}')
-    with open(path, 'w', encoding='utf-8') as f:
+    with naming(path), open(path, 'w', encoding='utf-8') as f:
         f.write('\n'.join(lines) + '\n')
 
 
@@ -487,7 +488,8 @@ def write_plot(path, prob_result):
         ax.legend(fontsize=7, loc='upper right')
     axes[-1, 0].set_xlabel('feature (episodes in time order)')
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    with naming(path):
+        fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
@@ -519,7 +521,8 @@ def main(args):
     result = fit(p0, names, args.bags, xi0_grid=args.xi0_grid, progress=not args.quiet,
                  torque_source=args.torques)
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, 'fit.json'), 'w', encoding='utf-8') as f:
+    path = os.path.join(args.out, 'fit.json')
+    with naming(path), open(path, 'w', encoding='utf-8') as f:
         json.dump(result, f, indent=1)
     write_params(os.path.join(args.out, 'fitted.yaml'), p0, result)
     write_plot(os.path.join(args.out, 'residuals.png'), result)

@@ -223,12 +223,30 @@ def print_written(args, out):
 
 
 @contextlib.contextmanager
+def naming(path):
+    """
+    Name ``path`` in an error of writing it: a full disk's write says no file otherwise.
+
+    Every output file of the command line is written inside one (``[Errno 28] No space left
+    on device: 'o.csv'``); a closed pipe's error stays as it is (cli ends quietly on it).
+    """
+    try:
+        yield
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        if e.filename is not None:
+            raise
+        raise OSError(e.errno, e.strerror, path) from None
+
+
+@contextlib.contextmanager
 def _opened(path):
     if path == STDOUT:
         yield sys.stdout
         sys.stdout.flush()          # before a summary on stderr, and a pipe's error here
         return
-    with open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
+    with naming(path), open(made_folder(path), 'w', newline='', encoding='utf-8') as f:
         yield f
 
 
@@ -313,7 +331,8 @@ def write_plot(path, rows, p, title='', spans=()):
     if title:
         ax[0].set_title(title)
     fig.tight_layout()
-    fig.savefig(made_folder(path), dpi=110, format=fmt)
+    with naming(path):
+        fig.savefig(made_folder(path), dpi=110, format=fmt)
     plt.close(fig)
 
 

@@ -482,7 +482,7 @@ def _execute(K, tasks, workers, scheduler, engine, figures, mode='constant'):
 
 def write_csv(path, results, axes=()):
     """Write one row per grid point (:func:`fields`)."""
-    with open(path, 'w', newline='', encoding='utf-8') as f:
+    with report.naming(path), open(path, 'w', newline='', encoding='utf-8') as f:
         w = csv.DictWriter(f, fieldnames=fields(axes))
         w.writeheader()
         w.writerows(results)
@@ -538,7 +538,8 @@ def write_plots(out, results, axes, p):
         ax.legend(fontsize=6)
         fig.tight_layout()
         paths.append(os.path.join(out, 'probability.png'))
-        fig.savefig(paths[-1], dpi=110)
+        with report.naming(paths[-1]):
+            fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     if len(moving) == 2:
         a, b = moving
@@ -555,6 +556,7 @@ def write_plots(out, results, axes, p):
             ax.set_ylabel(_label(b.name))
             fig.tight_layout()
             paths.append(os.path.join(out, f'heatmap_{key}.png'))
-            fig.savefig(paths[-1], dpi=110)
+            with report.naming(paths[-1]):
+                fig.savefig(paths[-1], dpi=110)
             plt.close(fig)
     return paths

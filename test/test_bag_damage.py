@@ -326,4 +326,5 @@ def test_a_damaged_bag_and_an_output_that_cannot_be_written_is_one_line(bags, tm
     r = subprocess.run([EXE, 'replay', str(path), '--csv', '/dev/full'], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 2 and not r.stdout, r.stderr
-    assert r.stderr.splitlines() == ['dogclutch: error: [Errno 28] No space left on device']
+    assert r.stderr.splitlines() == [
+        "dogclutch: error: [Errno 28] No space left on device: '/dev/full'"]

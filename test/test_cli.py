@@ -310,3 +310,28 @@ def test_a_closed_stderr_leaves_the_csv_alone_on_standard_output(tmp_path):
         r = subprocess.run([EXE, *cmd, '--csv', '-'], stdout=subprocess.PIPE, text=True,
                            preexec_fn=lambda: os.close(2), timeout=120)
         assert r.returncode == 0 and r.stdout == f.read_text(), r.stdout
+
+
+@pytest.mark.parametrize('opt', ['--csv', '--figures-csv', '--plot'])
+def test_an_output_on_a_full_disk_is_named_in_one_line(opt):
+    # /dev/full takes the open and fails the write (ENOSPC), as a full disk does
+    r = run('simulate', '--t-end', '0.01', opt, '/dev/full')
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert r.stderr.splitlines() == [
+        "dogclutch: error: [Errno 28] No space left on device: '/dev/full'"]
+
+
+def test_a_sweep_or_fit_output_on_a_full_disk_is_named(tmp_path, capsys):
+    out = tmp_path / 'sw'
+    out.mkdir()
+    (out / 'sweep.csv').symlink_to('/dev/full')
+    code, _, err = _in_process(capsys, 'sweep', '--params', os.path.join(CONFIG, 'case2.yaml'),
+                               '--samples', '1', '--workers', '1', '--no-figures',
+                               '--t-end', '0.01', '--out', str(out))
+    assert code == 2 and err.splitlines()[-1] == (
+        f"dogclutch: error: [Errno 28] No space left on device: '{out / 'sweep.csv'}'"), err
+    from dogclutch_ros import fit
+    from dogclutch_ros.core.params import defaults, from_values
+    with pytest.raises(OSError, match="No space left on device: '/dev/full'"):
+        fit.write_params('/dev/full', from_values(defaults()),
+                         {'free': {}, 'params_si': {}, 'bags': []})
