@@ -375,22 +375,38 @@ def publish(path, rate, delay=2.0):
         rclpy.try_shutdown()
 
 
-def _no_steps(args, summ, bag):
-    """Say in one line that the recording holds no steps; the JSON and a CSV's header."""
+def _no_steps_line(args):
+    """Return the line for a recording with no steps, naming the outputs it cannot make."""
     skipped = [what for what, asked in (('plot', args.plot), ('figures CSV', args.figures_csv),
                                         ('playback', args.publish)) if asked]
+    return (f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
+            'steps (stopped before its first tick: while paused, or in start-up)' +
+            (f'; no {", ".join(skipped)}' if skipped else ''))
+
+
+def _outputs(args, summ, rows, bag, p):
+    """
+    Write the files asked for and print the summary.
+
+    A recording with no steps writes the CSV's header only, and its summary is the JSON or
+    :func:`_no_steps_line`.
+    """
+    from .core.params import from_values
     if args.csv:
-        report.write_csv(args.csv, rows=[])
+        report.write_csv(args.csv, rows)
+    if rows and args.figures_csv:
+        report.write_figures_csv(args.figures_csv, summ['figures'])
+    if rows and args.plot:
+        report.write_plot(args.plot, rows, p or from_values({}),
+                          title=os.path.basename(args.bag), spans=bag.spans)
     out = report.summary_stream(args)
     if args.json:
         print(json.dumps({**summ, **integrity(bag)}), file=out)
     else:
-        print(f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
-              'steps (stopped before its first tick: while paused, or in start-up)' +
-              (f'; no {", ".join(skipped)}' if skipped else ''), file=out)
-        if args.csv and args.csv != report.STDOUT:
-            print(f'  trajectory (header only) written to {args.csv}', file=out)
-    return 0
+        print(report.human(summ, os.path.basename(os.path.normpath(args.bag))) if rows
+              else _no_steps_line(args), file=out)
+        report.print_written(args, out, header_only=not rows)
+    sys.stdout.flush()
 
 
 def main(args):
@@ -398,30 +414,15 @@ def main(args):
     from .core.params import from_values, load_file
     p = from_values(load_file(args.params)) if args.params else None
     summ, rows, bag = load(args.bag, p)
-    if not rows:
-        return _no_steps(args, summ, bag)
     closed = None        # a reader (| head) gone from stdout: the warning comes first
     try:
-        if args.csv:
-            report.write_csv(args.csv, rows)
-        if args.figures_csv:
-            report.write_figures_csv(args.figures_csv, summ['figures'])
-        if args.plot:
-            report.write_plot(args.plot, rows, p or from_values({}),
-                              title=os.path.basename(args.bag), spans=bag.spans)
-        out = report.summary_stream(args)
-        if args.json:
-            print(json.dumps({**summ, **integrity(bag)}), file=out)
-        else:
-            print(report.human(summ, os.path.basename(os.path.normpath(args.bag))), file=out)
-            report.print_written(args, out)
-        sys.stdout.flush()
+        _outputs(args, summ, rows, bag, p)
     except BrokenPipeError as e:     # not another error: that is the one line
         closed = e
     if bag.damage:
         warn(bag)
     if closed is not None:
         raise closed
-    if args.publish:
+    if args.publish and rows:
         publish(args.bag, args.rate, args.delay)
     return 1 if bag.damage else 0

@@ -214,10 +214,15 @@ def summary_stream(args):
     return sys.stderr if STDOUT in (args.csv, args.figures_csv) else sys.stdout
 
 
-def print_written(args, out):
-    """Print a line for each output file the command wrote (``--csv``, ``--plot``, ...)."""
-    for what, path in (('trajectory', args.csv), ('plot', args.plot),
-                       ('figures', args.figures_csv)):
+def print_written(args, out, header_only=False):
+    """
+    Print a line for each output file the command wrote (``--csv``, ``--plot``, ...).
+
+    ``header_only``: a recording with no steps, of which only the CSV's header is written.
+    """
+    for what, path in (('trajectory (header only)' if header_only else 'trajectory', args.csv),
+                       ('plot', None if header_only else args.plot),
+                       ('figures', None if header_only else args.figures_csv)):
         if path and path != STDOUT:
             print(f'  {what} written to {path}', file=out)
 

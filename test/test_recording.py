@@ -146,6 +146,14 @@ def test_a_recording_that_never_left_pause_replays_as_no_steps(procs, tmp_path):
     assert r.stdout.splitlines() == [
         'paused: a sim_node recording with no steps (stopped before its first tick: while '
         'paused, or in start-up)']
+    csv, png = tmp_path / 'c.csv', tmp_path / 'p.png'
+    r = subprocess.run([EXE, 'replay', str(bag), '--csv', str(csv), '--plot', str(png)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.splitlines() == [
+        'paused: a sim_node recording with no steps (stopped before its first tick: while '
+        'paused, or in start-up); no plot', f'  trajectory (header only) written to {csv}']
+    assert csv.read_text().startswith('t,x_s,') and len(csv.read_text().splitlines()) == 1
+    assert not png.exists()
     r = subprocess.run([EXE, 'replay', str(bag), '--json'], capture_output=True, text=True)
     got = json.loads(r.stdout)
     assert r.returncode == 0 and got.pop('integrity') == 'ok'
