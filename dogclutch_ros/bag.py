@@ -475,8 +475,8 @@ def _complete(path, verify):
     finished one with chunks set aside gets its summary again; corrupt chunks inside are
     set aside (:func:`_scan`).
     """
-    bag = os.path.dirname(path) if os.path.isfile(path) else path
-    f_path = mcap_file(bag)
+    f_path = mcap_file(path)             # a file named is that file, not its folder's first
+    bag = os.path.dirname(f_path) or os.curdir
     try:
         with open(f_path, 'r+b') as f:
             s = _scan(f, verify)

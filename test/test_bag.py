@@ -179,6 +179,23 @@ def test_repair_makes_a_crashed_bag_readable_by_mcap_and_rosbags(tmp_path, cut):
                                      f'{(100 * keep[1] - 1) * 1e-3:.3f} s kept')
 
 
+def test_repair_of_a_file_path_repairs_that_file_not_another_in_its_folder(tmp_path):
+    """``bag-repair DIR/b.mcap`` beside a crashed ``DIR/a.mcap`` completes b, leaves a."""
+    from dogclutch_ros.bag import repair
+    bag, ends, _ = _crashed(tmp_path, chunks=2)
+    f = bag / 'b_0.mcap'
+    f.write_bytes(f.read_bytes()[:ends[-1] - 20])           # crashed, a torn index
+    other = bag / 'a.mcap'                                  # sorts first in the folder
+    other.write_bytes(f.read_bytes()[:ends[0] + 100])
+    before = other.read_bytes()
+    line = repair(str(f))
+    assert other.read_bytes() == before, 'repaired the other file of the folder'
+    assert '2 chunks, 400 messages' in line, line
+    assert 'path: b_0.mcap' in (bag / 'metadata.yaml').read_text()
+    other.unlink()
+    assert _read_everywhere(bag) == [float(i) for i in range(200)]
+
+
 @pytest.mark.parametrize('cut', [50, 500, -300, -30, -5])
 def test_repair_redoes_a_close_cut_short(tmp_path, cut):
     """The disk filled up while close wrote the summary: bag-repair writes it again."""
