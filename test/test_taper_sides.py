@@ -1,9 +1,11 @@
 """Back-tapered flanks in free flight and side impacts (issue 14, docs/model.md decision 10)."""
+import copy
 import math
 
 from conftest import case_params
 from dogclutch_ros.core import automaton as ha
 from dogclutch_ros.core import batch, ParameterError, Simulator, taper, teeth
+from dogclutch_ros.core.channel import ZenoError
 from dogclutch_ros.core.params import DEG
 from engagements import draws, TICK
 import numpy as np
@@ -204,3 +206,67 @@ def test_the_root_holds_a_held_sleeve_as_long_as_the_pull_is_below_the_pull_in()
     assert root_hold(0.95)[2].state.loc == taper.L7
     p, F, sim, trs = root_hold(1.05)
     assert not any(t.dst == taper.L7 for t in trs) and sim.state.loc != taper.L7
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_a_pull_at_the_pull_in_holds_or_lets_go_without_chatter(seed):
+    # the knife-edge of the hold: a held sleeve pulled by the pull-in itself, to a few
+    # roundings (review 2026-12-25: the hold let go by the rounding of its rotation and was
+    # held again at once, a ZenoError, in 2 of 18 such runs); held or slid out, it never
+    # chatters at the root
+    rng = np.random.default_rng(seed + 31_000)
+    bad, held = [], 0
+    for _ in range(30):
+        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
+        mu = float(rng.choice([0.0, 0.05]))
+        p, _, sim, _ = root_hold(0.95, beta, mu_flank=mu)
+        if sim.state.loc != taper.L7:
+            continue
+        held += 1
+        T = p.J_red * abs(ha.inputs(p, 0.0, p.T_s).a_rel)
+        F = -teeth.pull_in(p, T) * (1.0 + float(rng.choice([0.0, 1e-9, -1e-9, 1e-12])))
+        trs = []
+        try:
+            for _ in range(100):
+                trs += sim.advance(TICK, F, T_s=p.T_s)
+                assert min(ha.penetration(sim.state, p)) <= 1e-12
+        except ZenoError as e:
+            bad.append(f'beta {beta:g} deg, mu_flank {mu:g}, F {F!r}: {e}')
+            continue
+        if len(trs) > 4:
+            bad.append(f'beta {beta:g} deg, mu_flank {mu:g}, F {F!r}: {len(trs)} transitions')
+    assert not bad, f'{len(bad)} of {held}: ' + '\n'.join(bad[:5])
+    assert held >= 12                           # the knife-edge is reached, not skipped
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_a_held_sleeve_pushed_in_by_a_crawl_rests_on_the_stop(seed):
+    # held at the root, then pushed in by anything from 1e-12 N up (a controller's force
+    # decaying to 0 passes them all): it goes up onto the stop and rests there.  Before
+    # (review 2026-12-25): 1e-12 N moved it less than x's rounding, the stop's press and
+    # release took turns at the step's end (ZenoError); 1e-9 to 1e-6 N bounced it between
+    # the stop and the incline at 5 kHz, some 500 transitions in 50 ms
+    rng = np.random.default_rng(seed + 32_000)
+    bad, held = [], 0
+    for _ in range(20):
+        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
+        p, _, sim0, _ = root_hold(0.95, beta, t_end=0.2)
+        if sim0.state.loc != taper.L7:
+            continue
+        held += 1
+        for F in [1e-12, 1e-9, 1e-6, float(10.0 ** rng.uniform(-13.0, 1.0))]:
+            sim, trs = copy.deepcopy(sim0), []
+            try:
+                for _ in range(50):
+                    trs += sim.advance(TICK, F, T_s=p.T_s)
+                    assert min(ha.penetration(sim.state, p)) <= 1e-12
+            except ZenoError as e:
+                bad.append(f'beta {beta:g} deg, F {F!r} N: {e}')
+                continue
+            s = sim.state
+            if [(t.src, t.dst) for t in trs] != [(taper.L7, ha.L3)] or not s.ax_on \
+                    or s.x < p.x_f:
+                bad.append(f'beta {beta:g} deg, F {F!r} N: {len(trs)} transitions, '
+                           f'l{s.loc}, x_s - x_f = {s.x - p.x_f:.3g} m, pressed {s.ax_on}')
+    assert not bad, f'{len(bad)} of {4 * held}: ' + '\n'.join(bad[:5])
+    assert held >= 10

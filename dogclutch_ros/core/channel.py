@@ -460,7 +460,17 @@ def on_boundary(g0, a, b, c, q0, qd0, up):
     ``|g(0)|`` is within the rounding of its terms or within what its rate ``up = g'(0)``
     covers in ``_T_ZERO`` s, so an event exactly on a step boundary is seen.
     """
-    return abs(g0) <= _REL_ZERO * (abs(a * q0) + abs(b * qd0) + abs(c)) + abs(up) * _T_ZERO
+    return abs(g0) <= zero_band(a, b, c, q0, qd0) + abs(up) * _T_ZERO
+
+
+def zero_band(a, b, c, q, qd):
+    """
+    Return how far from zero ``g = a q + b q' - c`` at ``(q, q')`` is within its rounding.
+
+    ``_REL_ZERO`` of the sizes of its terms: the start rule (:func:`on_boundary`) takes such a
+    g as 0.  A margin a witness keeps from its boundary must be wider (taper's hold).
+    """
+    return _REL_ZERO * (abs(a * q) + abs(b * qd) + abs(c))
 
 
 def moving_in(up, curv):

@@ -31,6 +31,7 @@ from typing import NamedTuple
 from . import automaton as ha
 from . import bevel
 from . import bevel_friction as fr
+from .channel import zero_band
 from .teeth import tapered
 
 L6, L7 = 6, 7
@@ -39,7 +40,7 @@ L6, L7 = 6, 7
 (TAPER_IN_A, TAPER_IN_B, T_RELEASE, T_PRESS, T_EXIT, T_STICK, T_SLIP_UP, T_SLIP_DOWN,
  TO_ROOT, FROM_ROOT, BELOW_ROOT, KINK_DOWN, KINK_UP, KINK_RELEASE, KINK_SLIP) = range(50, 65)
 G15 = 15      # l6 <-> l3 <-> l7: the sleeve passes, or is held at, the tapered flank's root
-T_KINK = 1e-5         # s: a bounce at the root shorter than this is held there (l7)
+T_KINK = 1e-5         # s: a bounce at the root shorter than this ends there (l7, or on the stop)
 PUSH_MARGIN = 1e-9    # the hold lets go once a side pushes out by this much of the forces
 
 
@@ -120,9 +121,10 @@ def slots(s, p, u, up, down, upper, second):
     (the automaton's FLANK_IN, moved by :func:`root`) and the root below, where the
     front stop's zone is left with it (the stop's exit, AX_EXIT, at the same x).  In
     l6 the overlap's end (g9 below it) and the root (g15); in l3 (past the root) the root
-    below (g15).  At rest exactly on the root (where l7 lets go) the root only where the
-    forces move the sleeve across it: a channel's velocity there is 0 only to its rounding,
-    and that must not take the sleeve back over the root it is pushed away from.
+    below (g15), once the stop has let go.  At rest exactly on the root (where l7 lets go)
+    the root only where the forces move the sleeve across it: a channel's velocity there
+    is 0 only to its rounding, and that must not take the sleeve back over the root it is
+    pushed away from.
     """
     W, x, xfed, xf = ha.Witness, s.x, p.x0 + p.x_fed, p.x_f
     if s.loc == ha.L1 and x >= p.x0:
@@ -143,6 +145,10 @@ def slots(s, p, u, up, down, upper, second):
     elif s.loc == ha.L3:
         down = W(-1.0, 0.0, -xf, FROM_ROOT)
         if x == xf and s.v == 0.0 and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0:
+            down = down._replace(tag=0)
+        elif s.ax_on:
+            # the stop lets go before the sleeve can leave its surface: armed, the root came
+            # back from a stop pressed a rounding deep, at every step's start
             down = down._replace(tag=0)
     return up, down, upper, second
 
@@ -225,10 +231,13 @@ def jump(s, tag, p, u):
         return new, G15
     if tag == FROM_ROOT:
         if s.rel_on and not s.ax_on:
+            # a bounce below the root shorter than T_KINK ends at once: held at the kink
+            # where the pull above pushes back, else back up on the stop (out of it at a
+            # crawl, the incline and a push as small as 1e-6 N bounced it at 5 kHz)
             at = s._replace(x=p.x_f, d_y=0.0)
             f = pushes(at, p, u)
-            if 2.0 * p.m * -s.v < f.down * T_KINK and holds(at, p, u):
-                return at._replace(loc=L7, v=0.0), G15
+            if 2.0 * p.m * -s.v < f.down * T_KINK and f.down > 0.0:
+                return (at._replace(loc=L7, v=0.0), G15) if f.up <= 0.0 else (_up(at), 0)
         return _down(s._replace(x=p.x_f), p, u), G15
     if s.loc == L7:
         return _hold_jump(s, tag, p, u)
@@ -244,11 +253,13 @@ def settle(s, p, u):
     Return the l6 or l7 state as a new step's inputs find it.
 
     A stuck flank may slip by them; the hold at the root lets go where they push the sleeve
-    out of it, as l3 at rest there (its next events take it down the incline or into the
-    stop at once).
+    out of it, as l3 at rest there: pushed in, on the stop (:func:`_up`), else its next
+    events take it down the incline.
     """
     if s.loc == L7:
-        return s if holds(s, p, u) else ha.settle(flat(s), p, u)
+        if holds(s, p, u):
+            return s
+        return ha.settle(_up(s) if pushes(s, p, u).up > 0.0 else flat(s), p, u)
     if p.mu_flank > 0.0 and s.rel_on and s.sx == 0:
         inc = incline(p)
         return s._replace(sx=fr.rest_slip(s, p, u, bevel.normal_force(s, p, inc), inc))
@@ -280,6 +291,17 @@ def contact_outputs(s, p, u):
 def flat(s):
     """Return the l7 state s as the flat side contact at the root it holds (l3)."""
     return s._replace(loc=ha.L3)
+
+
+def _up(s):
+    """
+    Return the root state s (l3 or l7) at rest on the front stop, pressing it from zero.
+
+    Pressed at once, not by the press's event: a push into it as small as 1e-12 N moves the
+    sleeve less than x's rounding in a step, and the stop's press and release, each within
+    the rounding of its witness, took turns without end at the step's end (a ZenoError).
+    """
+    return flat(s)._replace(v=0.0, ax_on=True, d_y=0.0)
 
 
 def _down(s, p, u):
@@ -347,19 +369,31 @@ def _hold_lines(s, p, u):
     lv = bevel.level(p, s.side, s6.xi_c0, inc) - cx * p.x_f
     dz = PUSH_MARGIN * _pushes(s, p, u, inc, fx0, fx1, s6).scale
     # fx0 + fx1 N - F_act >= dz with N = k (cxi xi - lv) + d cxi xi'
-    out.append(bevel.Line(0.0, 1.0, W(fx1 * inc.k * cxi, fx1 * inc.d * cxi,
-                                      fx1 * inc.k * lv - fx0 + u.F + dz, KINK_DOWN)))
+    a, b, c = fx1 * inc.k * cxi, fx1 * inc.d * cxi, fx1 * inc.k * lv - fx0 + u.F
+    out.append(bevel.Line(0.0, 1.0, W(a, b, c + _margin(dz, a, b, c, s), KINK_DOWN)))
     fa, fb, fc = ha.flank_law(p, s.xi_c0, s.side)
     out.append(bevel.Line(0.0, 1.0, W(-fa, -fb, -fc, KINK_RELEASE)))
     if p.mu_flank > 0.0:
         m_r = p.mu_flank / p.r                   # F_act - mu_flank N >= dz
-        out.append(bevel.Line(0.0, 1.0, W(-m_r * fa, -m_r * fb, -m_r * fc - u.F + dz,
-                                          KINK_UP)))
+        a, b, c = -m_r * fa, -m_r * fb, -m_r * fc - u.F
+        out.append(bevel.Line(0.0, 1.0, W(a, b, c + _margin(dz, a, b, c, s), KINK_UP)))
         txi = fr.tangent(p, s.side, inc)[1]      # t . q' = txi xi' at rest axially
         for way in ((sx,) if sx else (1, -1)):   # the rotation reversing
             out.append(bevel.Line(0.0, 1.0, W(0.0, -way * math.copysign(1.0, txi),
                                               bevel.V_SLIP / abs(txi), KINK_SLIP)))
     return out
+
+
+def _margin(dz, a, b, c, s):
+    """
+    Return the margin [N] a hold's line keeps: ``dz``, or past its rounding where wider.
+
+    The line's terms are the stiff flank spring's (``k xi``, some 1e4 times the forces its
+    difference leaves): within their rounding the start rule takes the line as at zero,
+    and a held sleeve would let go by the rounding of its rotation's rate, then be held
+    again at once, without end (a pull of exactly the pull-in, review 2026-12-25).
+    """
+    return max(dz, 4.0 * zero_band(a, b, c, s.xi, s.dw))
 
 
 def _hold_jump(s, tag, p, u):
