@@ -208,6 +208,25 @@ def test_the_root_holds_a_held_sleeve_as_long_as_the_pull_is_below_the_pull_in()
     assert not any(t.dst == taper.L7 for t in trs) and sim.state.loc != taper.L7
 
 
+def held_at_root(rng, n, mus=(0.0,), **over):
+    """Yield ``(beta, mu_flank, p, sim)`` of those of n random root_hold(0.95) held (l7)."""
+    for _ in range(n):
+        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
+        mu = float(rng.choice(mus))
+        p, _, sim, _ = root_hold(0.95, beta, mu_flank=mu, **over)
+        if sim.state.loc == taper.L7:
+            yield beta, mu, p, sim
+
+
+def pushed(sim, p, F, ticks):
+    """Step sim by ``ticks`` 1 ms ticks at F [N]: the transitions, the sleeve never inside."""
+    trs = []
+    for _ in range(ticks):
+        trs += sim.advance(TICK, F, T_s=p.T_s)
+        assert min(ha.penetration(sim.state, p)) <= 1e-12
+    return trs
+
+
 @pytest.mark.parametrize('seed', range(2))
 def test_a_pull_at_the_pull_in_holds_or_lets_go_without_chatter(seed):
     # the knife-edge of the hold: a held sleeve pulled by the pull-in itself, to a few
@@ -216,20 +235,12 @@ def test_a_pull_at_the_pull_in_holds_or_lets_go_without_chatter(seed):
     # chatters at the root
     rng = np.random.default_rng(seed + 31_000)
     bad, held = [], 0
-    for _ in range(30):
-        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
-        mu = float(rng.choice([0.0, 0.05]))
-        p, _, sim, _ = root_hold(0.95, beta, mu_flank=mu)
-        if sim.state.loc != taper.L7:
-            continue
+    for beta, mu, p, sim in held_at_root(rng, 30, (0.0, 0.05)):
         held += 1
         T = p.J_red * abs(ha.inputs(p, 0.0, p.T_s).a_rel)
         F = -teeth.pull_in(p, T) * (1.0 + float(rng.choice([0.0, 1e-9, -1e-9, 1e-12])))
-        trs = []
         try:
-            for _ in range(100):
-                trs += sim.advance(TICK, F, T_s=p.T_s)
-                assert min(ha.penetration(sim.state, p)) <= 1e-12
+            trs = pushed(sim, p, F, 100)
         except ZenoError as e:
             bad.append(f'beta {beta:g} deg, mu_flank {mu:g}, F {F!r}: {e}')
             continue
@@ -248,18 +259,12 @@ def test_a_held_sleeve_pushed_in_by_a_crawl_rests_on_the_stop(seed):
     # the stop and the incline at 5 kHz, some 500 transitions in 50 ms
     rng = np.random.default_rng(seed + 32_000)
     bad, held = [], 0
-    for _ in range(20):
-        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
-        p, _, sim0, _ = root_hold(0.95, beta, t_end=0.2)
-        if sim0.state.loc != taper.L7:
-            continue
+    for beta, _, p, sim0 in held_at_root(rng, 20, t_end=0.2):
         held += 1
         for F in [1e-12, 1e-9, 1e-6, float(10.0 ** rng.uniform(-13.0, 1.0))]:
-            sim, trs = copy.deepcopy(sim0), []
+            sim = copy.deepcopy(sim0)
             try:
-                for _ in range(50):
-                    trs += sim.advance(TICK, F, T_s=p.T_s)
-                    assert min(ha.penetration(sim.state, p)) <= 1e-12
+                trs = pushed(sim, p, F, 50)
             except ZenoError as e:
                 bad.append(f'beta {beta:g} deg, F {F!r} N: {e}')
                 continue
