@@ -275,3 +275,28 @@ def test_a_held_sleeve_pushed_in_by_a_crawl_rests_on_the_stop(seed):
                            f'l{s.loc}, x_s - x_f = {s.x - p.x_f:.3g} m, pressed {s.ax_on}')
     assert not bad, f'{len(bad)} of {4 * held}: ' + '\n'.join(bad[:5])
     assert held >= 10
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_a_sleeve_pushed_up_the_incline_by_a_crawl_comes_to_rest_on_the_stop(seed):
+    # pushed in by 1e-13 to 1 N from 1 mm short of the root, the torque's incline takes the
+    # sleeve up onto the stop: its bounces end and it rests there (or engages), quietly.
+    # Before (review 2026-12-25): a push below ~1e-4 N, within the rounding of the stop's
+    # witness (k x_s against k (x0 + h_t)), let the resting stop go at a step's end and
+    # press it again at once, without end (a ZenoError, 3 of 30); before the bounce rule
+    # too, the sleeve chattered between the stop and the incline (154 transitions)
+    rng = np.random.default_rng(seed + 33_000)
+    bad = []
+    for _ in range(30):
+        beta = float(rng.choice([1.0, 5.0, 20.0, rng.uniform(0.5, 30.0)]))
+        pull = -float(10.0 ** rng.uniform(-13.0, 0.0)) / 8.0      # of the pull-in, ~8 N
+        try:
+            p, F, sim, trs = root_hold(pull, beta, t_end=0.1)
+        except ZenoError as e:
+            bad.append(f'beta {beta:g} deg, F {-pull:g} of the pull-in: {e}')
+            continue
+        s, late = sim.state, [t for t in trs if t.t > 0.06]
+        if late or not (s.loc == ha.L4 or (s.loc == ha.L3 and s.ax_on and s.x >= p.x_f)):
+            bad.append(f'beta {beta:g} deg, F {F!r} N: {len(late)} transitions after 60 ms, '
+                       f'l{s.loc}, pressed {s.ax_on}')
+    assert not bad, f'{len(bad)} of 30: ' + '\n'.join(bad[:5])

@@ -2,7 +2,7 @@
 Break the tapered flanks in free flight one way at a time; show the first test to catch it.
 
 Run:  .venv/bin/python tools/mutants_taper.py [NAME ...]   (from the repository root)
-Each mutant replaces one line of core/taper.py or core/channel.py, runs
+Each mutant replaces one line of core/taper.py, core/automaton.py or core/channel.py, runs
 test/test_taper_sides.py and test/test_teeth.py up to the first failure, prints it and
 restores the file.  A mutant no test catches prints "survived".
 """
@@ -12,6 +12,7 @@ import mutants
 
 T = 'dogclutch_ros/core/taper.py'
 C = 'dogclutch_ros/core/channel.py'
+A = 'dogclutch_ros/core/automaton.py'
 MUTANTS = (
     ('no hold at the root', T,
      'if 2.0 * p.m * -s.v < f.down * T_KINK and holds(at, p, u):',
@@ -38,6 +39,9 @@ MUTANTS = (
     ('the root armed under a pressed stop', T,
      'elif s.ax_on:',
      'elif False:'),
+    ('a stop pressed for good let go by rounding', A,
+     'w(on, w(held, 0, AX_RELEASE) if uni else 0,',
+     'w(on, AX_RELEASE if uni else 0,'),
     ('a dip in the rounding dropped on the monotone path', C,
      'xp.where(xp.not_(rises) & (back <= lim), back, math.inf))',
      'math.inf)'),

@@ -536,9 +536,12 @@ def witnesses(s, p, u, xp=SCALAR):
     press = xp.not_(on) & (l2 | stops)
     # not pressing: press where x meets the surface, kept d_y deep after a release
     printed_face = l2 & (not uni)
+    # pressed for good (under F_act alone), a spring's release is no event: on a stop at
+    # x0 + h_t a push below ~1e-4 N is within the rounding of its witness's k x_s
+    held = on & (l1 | l2 | (l3 & (p.mu_flank == 0.0))) & pressed_for_good(s, p, u, L, sg, xp)
     spring = Witness(w(on, -ka, w(printed_face, ka, sg)), w(on, -kb, w(printed_face, kb, 0.0)),
                      w(on, -kc, w(printed_face, kc, sg * L + s.d_y)),
-                     w(on, AX_RELEASE if uni else 0,
+                     w(on, w(held, 0, AX_RELEASE) if uni else 0,
                        w(press, w(l2, AX_CONTACT, w(sg > 0.0, XF_PRESS, XI_PRESS)), 0)))
     exits = stops & zone & xp.not_(on)
     # l2 while stuck: slip when the friction limit mu r N falls below the relative torque
@@ -629,16 +632,28 @@ def at_rest(s, p, u, xp=SCALAR):
     """
     Tell whether the face holds the sleeve for good: its force can no longer come to 0.
 
-    Under the inputs ``u`` the face force is ``F_act + k e + d e'`` [N], ``e`` [m] the axial
-    transient about ``x0 + F_act / k`` (Eq. 14, 19).  Its energy ``(e'^2 + w^2 e^2) / 2``
-    does not grow, so ``|k e + d e'| <= (k / w + d) sqrt(e'^2 + w^2 e^2)``: below F_act the
-    face neither lets go nor is left (g8).  While an impact still bounces or compresses it
-    is not at rest (docs/model.md, decision 3).
+    Below F_act the face neither lets go nor is left (g8, :func:`pressed_for_good`).  While
+    an impact still bounces or compresses it is not at rest (docs/model.md, decision 3).
+    """
+    return (s.loc == L2) & pressed_for_good(s, p, u, p.x0, 1.0, xp)
+
+
+@rule
+def pressed_for_good(s, p, u, L, sg, xp=SCALAR):
+    """
+    Tell whether the pressed axial spring at ``L`` [m] (sign ``sg``) can no longer let go.
+
+    Pushed by F_act alone (the face, an end stop; not under flank friction), its force
+    ``sg (F_act + k e + d e')`` [N] has ``e`` [m] the axial transient about ``L + F_act /
+    k`` (Eq. 14, 19, spring_law).  Its energy ``(e'^2 + w^2 e^2) / 2`` does not grow, so
+    ``|k e + d e'| <= (k / w + d) sqrt(e'^2 + w^2 e^2)``: below ``sg F_act`` the force
+    never comes to 0, and its release is no event, even where the witness's terms (``k
+    x_s`` against ``k L``) round by more than the push.
     """
     w = math.sqrt(p.k / p.m)
-    e = s.x - p.x0 - u.F / p.k
+    e = s.x - L - u.F / p.k
     bound = (p.k / w + p.d) * (s.v * s.v + w * w * e * e) ** 0.5
-    return (s.loc == L2) & s.ax_on & (bound < u.F)
+    return s.ax_on & (bound < sg * u.F)
 
 
 class Impacts(NamedTuple):
