@@ -166,7 +166,10 @@ def test_a_second_signal_while_finishing_says_what_it_leaves(probe, procs, tmp_p
     proc = procs(record=str(bag), real_time_factor=0.0, idle_force=150.0)
     # a few thousand ticks: finishing (the file's summary, the figures read back) takes
     # long enough that the second signal lands in it
-    spin_until(probe.node, lambda: float(probe.diag('sim_time_s') or 0) > 3.0, proc=proc)
+    # its own diagnostics (its bag's): an earlier test's node's last ones can still arrive,
+    # and a signal sent at once stopped this node before it could handle one (CI, -2)
+    spin_until(probe.node, lambda: probe.diag('recording') == str(bag)
+               and float(probe.diag('sim_time_s')) > 3.0, proc=proc)
     proc.p.send_signal(signal.SIGINT)
     wait_output(proc, f'finishing the recording {bag}')
     rc = proc.stop(signal.SIGINT)
