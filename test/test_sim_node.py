@@ -362,7 +362,9 @@ def test_a_tick_over_its_work_budget_pauses_and_the_node_stays_responsive(probe,
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     from std_srvs.srv import Trigger
-    proc = procs(tick_work_budget=10, idle_force=150.0)     # no contact tick fits in 10
+    # the least budget (10 witness samples): realistic.yaml's side impact at 0.155 s takes 15
+    # (case2's ticks all fit in 10 since a stop pressed for good has no release to watch)
+    proc = procs(params='config/realistic.yaml', tick_work_budget=10, idle_force=150.0)
 
     def level():
         d = probe.msgs['diagnostics']
