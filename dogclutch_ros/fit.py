@@ -32,7 +32,7 @@ from . import rig
 from .core import automaton as ha
 from .core.params import DEG, ParameterError, RPM, SPEC, to_values
 from .core.simulator import Simulator, ZenoError
-from .report import naming
+from .report import naming, save_figure
 
 PENALTY = 10.0          # residual of a feature the model does not produce (in sigmas)
 Z95 = 1.959964          # two-sided 95 % normal quantile
@@ -488,8 +488,7 @@ def write_plot(path, prob_result):
         ax.legend(fontsize=7, loc='upper right')
     axes[-1, 0].set_xlabel('feature (episodes in time order)')
     fig.tight_layout()
-    with naming(path):
-        fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 

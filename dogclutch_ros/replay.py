@@ -375,11 +375,11 @@ def publish(path, rate, delay=2.0):
         rclpy.try_shutdown()
 
 
-def _no_steps_line(args):
+def _no_steps_line(args, name):
     """Return the line for a recording with no steps, naming the outputs it cannot make."""
     skipped = [what for what, asked in (('plot', args.plot), ('figures CSV', args.figures_csv),
                                         ('playback', args.publish)) if asked]
-    return (f'{os.path.basename(os.path.normpath(args.bag))}: a sim_node recording with no '
+    return (f'{name}: a sim_node recording with no '
             'steps (stopped before its first tick: while paused, or in start-up)' +
             (f'; no {", ".join(skipped)}' if skipped else ''))
 
@@ -403,8 +403,8 @@ def _outputs(args, summ, rows, bag, p):
     if args.json:
         print(json.dumps({**summ, **integrity(bag)}), file=out)
     else:
-        print(report.human(summ, os.path.basename(os.path.normpath(args.bag))) if rows
-              else _no_steps_line(args), file=out)
+        name = os.path.basename(os.path.normpath(args.bag))
+        print(report.human(summ, name) if rows else _no_steps_line(args, name), file=out)
         report.print_written(args, out, header_only=not rows)
     sys.stdout.flush()
 

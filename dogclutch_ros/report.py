@@ -245,6 +245,12 @@ def naming(path):
         raise OSError(e.errno, e.strerror, path) from None
 
 
+def save_figure(fig, path, **kw):
+    """Write the matplotlib figure to ``path`` (its folder made), naming it in an error."""
+    with naming(path):
+        fig.savefig(made_folder(path), **kw)
+
+
 @contextlib.contextmanager
 def _opened(path):
     if path == STDOUT:
@@ -336,8 +342,7 @@ def write_plot(path, rows, p, title='', spans=()):
     if title:
         ax[0].set_title(title)
     fig.tight_layout()
-    with naming(path):
-        fig.savefig(made_folder(path), dpi=110, format=fmt)
+    save_figure(fig, path, dpi=110, format=fmt)
     plt.close(fig)
 
 

@@ -538,8 +538,7 @@ def write_plots(out, results, axes, p):
         ax.legend(fontsize=6)
         fig.tight_layout()
         paths.append(os.path.join(out, 'probability.png'))
-        with report.naming(paths[-1]):
-            fig.savefig(paths[-1], dpi=110)
+        report.save_figure(fig, paths[-1], dpi=110)
         plt.close(fig)
     if len(moving) == 2:
         a, b = moving
@@ -556,7 +555,6 @@ def write_plots(out, results, axes, p):
             ax.set_ylabel(_label(b.name))
             fig.tight_layout()
             paths.append(os.path.join(out, f'heatmap_{key}.png'))
-            with report.naming(paths[-1]):
-                fig.savefig(paths[-1], dpi=110)
+            report.save_figure(fig, paths[-1], dpi=110)
             plt.close(fig)
     return paths

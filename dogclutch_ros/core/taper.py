@@ -57,6 +57,11 @@ class Pushes(NamedTuple):
     up: float
     scale: float
 
+    @property
+    def hold(self):
+        """Whether they hold the sleeve at the root: both sides push it in."""
+        return self.down > 0.0 and self.up <= 0.0
+
 
 def sides(p):
     """
@@ -144,11 +149,10 @@ def slots(s, p, u, up, down, upper, second):
             up = up._replace(tag=0)
     elif s.loc == ha.L3:
         down = W(-1.0, 0.0, -xf, FROM_ROOT)
-        if x == xf and s.v == 0.0 and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0:
-            down = down._replace(tag=0)
-        elif s.ax_on:
-            # the stop lets go before the sleeve can leave its surface: armed, the root came
-            # back from a stop pressed a rounding deep, at every step's start
+        # and pressing the stop: it lets go before the sleeve can leave its surface (armed,
+        # the root came back from a stop pressed a rounding deep, at every step's start)
+        if s.ax_on or (x == xf and s.v == 0.0
+                       and not u.F + p.mu_flank * ha.flank_normal(s, p, u) < 0.0):
             down = down._replace(tag=0)
     return up, down, upper, second
 
@@ -237,7 +241,7 @@ def jump(s, tag, p, u):
             at = s._replace(x=p.x_f, d_y=0.0)
             f = pushes(at, p, u)
             if 2.0 * p.m * -s.v < f.down * T_KINK and f.down > 0.0:
-                return (at._replace(loc=L7, v=0.0), G15) if f.up <= 0.0 else (_up(at), 0)
+                return (at._replace(loc=L7, v=0.0), G15) if f.hold else (_up(at), 0)
         return _down(s._replace(x=p.x_f), p, u), G15
     if s.loc == L7:
         return _hold_jump(s, tag, p, u)
@@ -257,9 +261,10 @@ def settle(s, p, u):
     events take it down the incline.
     """
     if s.loc == L7:
-        if holds(s, p, u):
+        f = pushes(s, p, u)
+        if f.hold:
             return s
-        return ha.settle(_up(s) if pushes(s, p, u).up > 0.0 else flat(s), p, u)
+        return ha.settle(_up(s) if f.up > 0.0 else flat(s), p, u)
     if p.mu_flank > 0.0 and s.rel_on and s.sx == 0:
         inc = incline(p)
         return s._replace(sx=fr.rest_slip(s, p, u, bevel.normal_force(s, p, inc), inc))
@@ -350,8 +355,7 @@ def _pushes(s, p, u, inc, fx0, fx1, s6):
 
 def holds(s, p, u):
     """Return whether the root holds the pressed sleeve s at rest: both sides push it in."""
-    f = pushes(s, p, u)
-    return f.down > 0.0 and f.up <= 0.0
+    return pushes(s, p, u).hold
 
 
 def _hold_lines(s, p, u):
