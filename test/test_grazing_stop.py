@@ -36,7 +36,7 @@ def ticked(p, s, F, ticks):
         sim.advance(TICK, F)
         W += _work(prev, sim.state, p, u)
         s = sim.state
-        if s.ax_on and s.x > p.x_s_i and s.loc == ha.L1:
+        if s.ax_on and p.x_s_i < s.x < p.x0 and s.loc == ha.L1:
             bad.append(f't={s.t:.6f}: the back stop pressed {s.x - p.x_s_i:.3g} m clear of it')
         bad += [f't={s.t:.6f}: {v}' for v in violations(s, p, E0, W, u)]
     return bad
@@ -150,3 +150,59 @@ def test_the_batch_takes_the_case_found_as_the_simulator_does():
     r = batch.run(p, np.array([p.xi0]), np.array([p.dw0]), np.array([p.F_act]))
     assert (r.face_impacts[0], r.side_impacts[0]) == (sim.tally.face_impacts,
                                                       sim.tally.side_impacts)
+
+
+def crawl(rng):
+    """
+    Draw a sleeve crawling onto the front stop in a gap (l1) under a push of 1e-9 to 1e-3 N.
+
+    It starts within a few times the start rule's band (1e-12 of ``k x_s``, some 1e-4 N at
+    15 mm) of the stop, at up to 1e-9 m/s: the stop's press and its release both within the
+    band of its witnesses, at ticks' ends too.  Its mismatch, above omega_tol (a press there
+    is no lock, g10), takes it to neither flank of the gap within 30 ms.
+    """
+    p = case_params('case1').replace(d=rng.choice((0.0, 10 ** rng.uniform(2, 6))),
+                                     mu_flank=rng.choice((0.0, 0.1)))
+    F = 10 ** rng.uniform(-9, -3)
+    band = 1e-12 * 2.0 * p.x_f
+    s = ha.initial_state(p)._replace(x=p.x_f - rng.uniform(0.0, 4.0) * band,
+                                     v=rng.choice((0.0, rng.uniform(0.0, 1e-9))),
+                                     xi=0.5 * p.Phi_b, t=rng.uniform(0.0, 1e-3),
+                                     dw=rng.choice((-1.0, 1.0)) * rng.uniform(1.05, 2.4)
+                                     * p.omega_tol)
+    return p, s, F
+
+
+def test_a_crawl_onto_the_front_stop_under_a_push_below_the_rounding_comes_to_rest():
+    # the case found (ticks ending as the press's nudge did): the stop pressed at a tick's
+    # end, its release taken there on its boundary and the press again, without end
+    p = case_params('case1').replace(T_s=-500.0, mu_flank=0.1)
+    s = ha.initial_state(p)._replace(x=0.014999999997206257, v=0.0, xi=0.020781258489771217,
+                                     dw=0.0)
+    sim = Simulator(p, state=s)
+    for _ in range(100):
+        sim.advance(TICK, 2.928878441434306e-07, T_s=p.T_s)
+    assert abs(sim.state.x - p.x_f) < 1e-13
+    # and the class: 2,000 crawls stepped 30 ms in 1 ms ticks
+    rng, bad = random.Random(11), []
+    for _ in range(2000):
+        p, s, F = crawl(rng)
+        bad += [f'{p.d} {s} {F}: {b}' for b in ticked(p, s, F, 30)]
+    assert bad == []
+
+
+def test_the_batch_steps_crawls_onto_the_front_stop_as_the_simulator():
+    # the batch's event search has the step's end rule too (channel.unrisen): without it
+    # this class ran past 100 events at a tick's end as the simulator did.  Each tick starts
+    # both from the simulator's state (bouncing undamped, the last bits of their event
+    # times, which differ, grow)
+    rng = random.Random(12)
+    for _ in range(200):
+        p, s, F = crawl(rng)
+        sim = Simulator(p, state=s)
+        for _ in range(30):
+            rows = batch_stepped(p, sim.state, F, TICK)
+            sim.advance(TICK, F)
+            one = sim.state
+            assert (one.loc, one.ax_on) == (rows.loc[0], rows.ax_on[0]), (p, s, F)
+            assert abs(one.x - rows.x[0]) < 1e-15, (p, s, F)

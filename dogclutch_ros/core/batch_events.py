@@ -17,7 +17,8 @@ import numpy as np
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
 from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, horizon,
                       monotone_event, moving_in, now_at, nudge, on_boundary, reached, refine,
-                      returns_at, root_bracket, T_TOL, turn_after, upcross, witness_parts)
+                      returns_at, root_bracket, T_TOL, turn_after, unrisen, upcross,
+                      witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (2, 8, 32, 64)          # transient samples per pass (most crossings are in the first 2)
@@ -86,7 +87,9 @@ def next_events(ax, rel, ws, T, osc):
         if chans[g] is not None:
             w = win[rows_by[g]]
             if w.any():
-                t_ev[mi[rows_by[g][w]]] = chans[g].past_root(w, t_ev[mi[rows_by[g][w]]])
+                m = mi[rows_by[g][w]]
+                t_ev[m], g_ev = chans[g].past_root(w, t_ev[m])
+                hit[m] = ~unrisen(t_ev[m], T[m], g_ev)
     rows = np.arange(n)
     return t_ev, Witness(a[rows, slot], b[rows, slot], c[rows, slot],
                          np.where(hit, tag[rows, slot], 0))
@@ -278,9 +281,11 @@ class _Pairs:
         return t
 
     def past_root(self, k, t):
-        """Nudge each root of pairs k up until its witness is > 0 there (channel.nudge)."""
+        """Nudge roots of pairs k until their witness is > 0 (channel.nudge): ``(t, g(t))``."""
         k = np.nonzero(k)[0]
-        return nudge(self._g(k), t, self.T[k], EV_ARRAY)
+        g = self._g(k)
+        t = nudge(g, t, self.T[k], EV_ARRAY)
+        return t, g(t)
 
     def _refine(self, k, lo, glo, hi, ghi):
         """Refine brackets g(lo) < 0 <= g(hi) of pairs k to T_TOL (channel.refine)."""

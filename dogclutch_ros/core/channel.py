@@ -56,10 +56,16 @@ class ZenoError(RuntimeError):
 
 
 class Hit(NamedTuple):
-    """An event found in a segment: time t [s] from its start and its Witness (None: none)."""
+    """
+    An event found in a segment: time t [s] from its start and its Witness (None: none).
+
+    ``g`` is the witness there as the state will be computed: >= 0 past its root, < 0 where
+    the start rule took it on its boundary and the step ended before it rose (within T).
+    """
 
     t: object
     w: object
+    g: object = None
 
 
 NO_HIT = Hit(None, None)
@@ -341,7 +347,9 @@ class Channel:
         if best_t is None:
             return NO_HIT
         # only the winner needs to be past its root
-        return Hit(self._hi_side(best_t, best_w.a, best_w.b, best_w.c, T), best_w)
+        g = self._g(best_w.a, best_w.b, best_w.c)
+        t = _nudge(g, best_t, T, None)
+        return Hit(t, best_w, g(t))
 
     def _transient_event(self, a, b, c, G, gf, g0, T, lim):
         """
@@ -405,10 +413,6 @@ class Channel:
             return a * q + b * qd - c, a * qd + b * qdd
         return gd
 
-    def _hi_side(self, t, a, b, c, T):
-        """Nudge a root up until the witness is > 0 there, so the jump sees it crossed."""
-        return _nudge(self._g(a, b, c), t, T, None)
-
     def max_of(self, a, b, c, T):
         """Largest value of ``a q + b q' - c`` on [0, T] (peak contact force or torque)."""
         ts = [0.0, T]
@@ -471,6 +475,20 @@ def zero_band(a, b, c, q, qd):
     g as 0.  A margin a witness keeps from its boundary must be wider (taper's hold).
     """
     return _REL_ZERO * (abs(a * q) + abs(b * qd) + abs(c))
+
+
+def unrisen(t, T, g):
+    """
+    Tell whether an event at ``t`` [s] is left to the next step: at its end ``T``, ``g < 0``.
+
+    The start rule takes a witness on its boundary now and the nudge moves it past its root;
+    at the step's end it cannot, and a witness still below zero there, as the state is
+    computed (``g``), has not crossed: the next step takes it at its start, with room to
+    nudge it.  Jumped at the end, its undoing could be on its boundary and fire at once too,
+    without end (an end stop pressed and let go under a push within the rounding of its
+    witnesses' ``k x_s``, docs/model.md, event rules).
+    """
+    return (t == T) & (g < 0.0)
 
 
 def moving_in(up, curv):

@@ -11,7 +11,7 @@ from typing import NamedTuple
 from . import automaton as ha
 from . import bevel, bevel_friction, taper
 from .automaton import L2, L3, L4, SLOT_CHANNEL
-from .channel import Budget, Channel, combine, Fast, ZenoError
+from .channel import Budget, Channel, combine, Fast, unrisen, ZenoError
 
 
 @dataclass(frozen=True)
@@ -201,6 +201,8 @@ class Simulator:
                 first = self._line_event(s, u, ax, rel, T, first)
             hit = first.w
             t_ev = T if first.t is None else first.t
+            if hit is not None and unrisen(t_ev, T, first.g):
+                hit = None
             self._account(s, ax, rel, t_ev)
             x, v = ax.at(t_ev)
             xi, dw = rel.at(t_ev)
