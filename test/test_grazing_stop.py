@@ -152,30 +152,35 @@ def test_the_batch_takes_the_case_found_as_the_simulator_does():
                                                       sim.tally.side_impacts)
 
 
-def crawl(rng):
+def crawl(rng, onto='front stop'):
     """
-    Draw a sleeve crawling onto the front stop in a gap (l1) under a push of 1e-9 to 1e-3 N.
+    Draw a sleeve crawling onto the front stop in a gap (l1), or the face, under 1e-9 to 1e-3 N.
 
     It starts within a few times the start rule's band (1e-12 of ``k x_s``, some 1e-4 N at
-    15 mm) of the stop, at up to 1e-9 m/s: the stop's press and its release both within the
-    band of its witnesses, at ticks' ends too.  Its mismatch, above omega_tol (a press there
-    is no lock, g10), takes it to neither flank of the gap within 30 ms.
+    15 mm) of its surface, at up to 1e-9 m/s: the contact's press and its release both
+    within the band of their witnesses, at ticks' ends too.  At the front stop its
+    mismatch, above omega_tol (a press there is no lock, g10), takes it to neither flank of
+    the gap within 30 ms; at x0 it is over the middle of a tooth (case 1, default.yaml,
+    realistic.yaml), stuck or slipping.
     """
-    p = case_params('case1').replace(d=rng.choice((0.0, 10 ** rng.uniform(2, 6))),
-                                     mu_flank=rng.choice((0.0, 0.1)))
+    p = case_params('case1' if onto == 'front stop' else
+                    rng.choice(('case1', 'default', 'realistic')))
+    p = p.replace(d=rng.choice((0.0, 10 ** rng.uniform(2, 6))), mu_flank=rng.choice((0.0, 0.1)))
     F = 10 ** rng.uniform(-9, -3)
-    band = 1e-12 * 2.0 * p.x_f
-    s = ha.initial_state(p)._replace(x=p.x_f - rng.uniform(0.0, 4.0) * band,
+    L = p.x_f if onto == 'front stop' else p.x0
+    if onto == 'front stop':
+        xi, dw = 0.5 * p.Phi_b, rng.choice((-1.0, 1.0)) * rng.uniform(1.05, 2.4) * p.omega_tol
+    else:
+        xi, dw = 0.5 * (p.Phi_b + p.phi), rng.choice((0.0, rng.uniform(-2.0, 2.0)))
+    s = ha.initial_state(p)._replace(x=L - rng.uniform(0.0, 4.0) * 1e-12 * 2.0 * L,
                                      v=rng.choice((0.0, rng.uniform(0.0, 1e-9))),
-                                     xi=0.5 * p.Phi_b, t=rng.uniform(0.0, 1e-3),
-                                     dw=rng.choice((-1.0, 1.0)) * rng.uniform(1.05, 2.4)
-                                     * p.omega_tol)
+                                     xi=xi, dw=dw, t=rng.uniform(0.0, 1e-3))
     return p, s, F
 
 
-def test_a_crawl_onto_the_front_stop_under_a_push_below_the_rounding_comes_to_rest():
-    # the case found (ticks ending as the press's nudge did): the stop pressed at a tick's
-    # end, its release taken there on its boundary and the press again, without end
+def test_the_crawl_found_onto_the_front_stop_comes_to_rest_there():
+    # ticks ending as the press's nudge did: the stop pressed at a tick's end, its release
+    # taken there on its boundary and the press again, without end (a ZenoError)
     p = case_params('case1').replace(T_s=-500.0, mu_flank=0.1)
     s = ha.initial_state(p)._replace(x=0.014999999997206257, v=0.0, xi=0.020781258489771217,
                                      dw=0.0)
@@ -183,10 +188,16 @@ def test_a_crawl_onto_the_front_stop_under_a_push_below_the_rounding_comes_to_re
     for _ in range(100):
         sim.advance(TICK, 2.928878441434306e-07, T_s=p.T_s)
     assert abs(sim.state.x - p.x_f) < 1e-13
-    # and the class: 2,000 crawls stepped 30 ms in 1 ms ticks
+
+
+@pytest.mark.parametrize('onto', ['front stop', 'face'])
+def test_crawls_under_a_push_below_the_rounding_keep_the_invariants(onto):
+    # 2,000 crawls each, 30 ms in 1 ms ticks: before channel.unrisen 53 onto the front stop
+    # and 38 onto the face stopped with a ZenoError, and 74 onto the face passed through it
+    # (up to 1e-9 m inside the tooth, the face not pressed)
     rng, bad = random.Random(11), []
     for _ in range(2000):
-        p, s, F = crawl(rng)
+        p, s, F = crawl(rng, onto)
         bad += [f'{p.d} {s} {F}: {b}' for b in ticked(p, s, F, 30)]
     assert bad == []
 
