@@ -229,7 +229,7 @@ def test_a_decayed_transient_does_not_divide_by_zero():
     from dogclutch_ros.core.automaton import Witness
     w, zeta = 22360.0, 1.12
     ch = Channel(0.010, 0.0, 0.0, 1.0, Fast(1e-320, 0.0, w, zeta))
-    t, _ = ch.first_event([Witness(1.0, 0.0, 0.011, 1)], 1e-3)
+    t = ch.first_event([Witness(1.0, 0.0, 0.011, 1)], 1e-3).t
     assert t is None
 
 
