@@ -648,10 +648,12 @@ def pressed_for_good(s, p, u, L, sg, xp=SCALAR):
     k`` (Eq. 14, 19, spring_law).  Its energy ``(e'^2 + w^2 e^2) / 2`` does not grow, so
     ``|k e + d e'| <= (k / w + d) sqrt(e'^2 + w^2 e^2)``: below ``sg F_act`` the force
     never comes to 0, and its release is no event, even where the witness's terms (``k
-    x_s`` against ``k L``) round by more than the push.
+    x_s`` against ``k L``) round by more than the push.  ``x_s`` is no nearer its rest than
+    its rounding (``ulp``): within it the sleeve is there (a push below ``k ulp(x_s)``, 5e-9
+    N on the front stop, has a static deflection x_s cannot show).
     """
     w = math.sqrt(p.k / p.m)
-    e = s.x - L - u.F / p.k
+    e = xp.maximum(abs(s.x - L - u.F / p.k) - xp.ulp(abs(s.x)), 0.0)
     bound = (p.k / w + p.d) * (s.v * s.v + w * w * e * e) ** 0.5
     return s.ax_on & (bound < sg * u.F)
 

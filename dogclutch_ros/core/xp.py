@@ -24,17 +24,17 @@ def _where(cond, a, b):
 
 SCALAR = SimpleNamespace(where=_where, copysign=math.copysign, maximum=max, not_=operator.not_,
                          exp=math.exp, cos=math.cos, sin=math.sin, hypot=math.hypot,
-                         atan2=math.atan2, floor=math.floor, log=math.log)
+                         atan2=math.atan2, floor=math.floor, log=math.log, ulp=math.ulp)
 ARRAY = SimpleNamespace(where=np.where, copysign=np.copysign, maximum=np.maximum,
                         not_=np.logical_not, exp=np.exp, cos=np.cos, sin=np.sin, hypot=np.hypot,
-                        atan2=np.arctan2, floor=np.floor, log=np.log)
+                        atan2=np.arctan2, floor=np.floor, log=np.log, ulp=np.spacing)
 
 # xp's operations on floats, as :func:`rule` writes them (where, not_, any, minimum, maximum:
 # by _ForFloats)
 _FLOAT_OPS = {'sqrt': 'math.sqrt', 'log': 'math.log',
               'exp': 'math.exp', 'copysign': 'math.copysign', 'floor': 'math.floor',
               'cos': 'math.cos', 'sin': 'math.sin', 'hypot': 'math.hypot',
-              'atan2': 'math.atan2'}
+              'atan2': 'math.atan2', 'ulp': 'math.ulp'}
 # xp.minimum(a, b) as min(a, b) picks it, b only where b < a (a at a tie or a nan); maximum
 # b where b > a.  Written as a comparison: the builtins' argument parsing cost ~0.1 us a call,
 # some 550 calls in case 1's run (the search's bounds, horizon, nudge)
