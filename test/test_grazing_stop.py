@@ -26,14 +26,14 @@ FOUND = {'k': 475385668.17121065, 'd': 0.0, 'm': 1.035167130949917, 'mu': 0.0, '
          'dw0': 22.055795525998636}
 
 
-def ticked(p, s, F, ticks):
-    """Step state s in 1 ms ticks under F [N]; return the problems seen at each tick end."""
+def ticked(p, s, F, ticks, T_s=0.0):
+    """Step state s in 1 ms ticks under F [N] (T_s [N m]); return the problems at tick ends."""
     sim = Simulator(p, state=s)
-    u = ha.inputs(p, F)
+    u = ha.inputs(p, F, T_s)
     E0, W, bad = ha.energy(s, p), 0.0, []
     for _ in range(ticks):
         prev = sim.state
-        sim.advance(TICK, F)
+        sim.advance(TICK, F, T_s=T_s)
         W += _work(prev, sim.state, p, u)
         s = sim.state
         if s.ax_on and p.x_s_i < s.x < p.x0 and s.loc == ha.L1:
@@ -178,6 +178,27 @@ def crawl(rng, onto='front stop'):
     return p, s, F
 
 
+def flank_crawl(rng):
+    """
+    Draw a sleeve in a gap (l1) turned onto a flank by a torque T_s of 1e-9 to 1e-2 N m.
+
+    Its relative angle starts within a few times the start rule's band of the flank's edge,
+    at up to 1e-9 rad/s, on the gap's first turn or 1, 10 or 1,000 pitches on (the band
+    grows with ``xi``: 1e-10 rad at 1,000), pushed in or not.  Returns ``(p, s, F, T_s)``.
+    """
+    p = case_params(rng.choice(('case1', 'case2', 'default', 'realistic')))
+    p = p.replace(d_t=rng.choice((0.0, 10 ** rng.uniform(-1, 3))),
+                  mu_flank=rng.choice((0.0, 0.1)))
+    side = rng.choice((1, -1))
+    edge = (p.Phi_b if side > 0 else 0.0) + rng.choice((0, 1, 10, 1000)) * p.phi
+    band = 1e-12 * 2.0 * abs(edge) + 1e-16
+    s = ha.initial_state(p)._replace(x=rng.uniform(p.x0 + 1e-4, p.x_f - 1e-4), v=0.0,
+                                     xi=edge - side * rng.uniform(0.0, 4.0) * band,
+                                     dw=side * rng.choice((0.0, rng.uniform(0.0, 1e-9))),
+                                     t=rng.uniform(0.0, 1e-3))
+    return p, s, rng.choice((0.0, 10 ** rng.uniform(-6, 2))), side * 10 ** rng.uniform(-9, -2)
+
+
 def test_the_crawl_found_onto_the_front_stop_comes_to_rest_there():
     # ticks ending as the press's nudge did: the stop pressed at a tick's end, its release
     # taken there on its boundary and the press again, without end (a ZenoError)
@@ -199,6 +220,16 @@ def test_crawls_under_a_push_below_the_rounding_keep_the_invariants(onto):
     for _ in range(2000):
         p, s, F = crawl(rng, onto)
         bad += [f'{p.d} {s} {F}: {b}' for b in ticked(p, s, F, 30)]
+    assert bad == []
+
+
+def test_crawls_onto_a_flank_under_a_torque_below_the_rounding_keep_the_invariants():
+    # before channel.unrisen 35 of these 1,500 had the flank pull, up to 8e-3 N m, 1,000
+    # pitches on (its press taken at a tick's end on its boundary, short of the edge)
+    rng, bad = random.Random(3), []
+    for _ in range(1500):
+        p, s, F, T_s = flank_crawl(rng)
+        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 20, T_s)]
     assert bad == []
 
 
