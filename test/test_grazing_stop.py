@@ -248,3 +248,20 @@ def test_the_batch_steps_crawls_onto_the_front_stop_as_the_simulator():
             one = sim.state
             assert (one.loc, one.ax_on) == (rows.loc[0], rows.ax_on[0]), (p, s, F)
             assert abs(one.x - rows.x[0]) < 1e-15, (p, s, F)
+
+
+def test_a_face_slipping_at_its_friction_limit_by_rounding_sticks_again_a_hair_later():
+    # found by a knife-edge fuzz: a face bouncing under 0.016 N and a drag of 3e-4 N m, the
+    # friction limit mu r N coming to the torque's: the slip's witness (k x_s against k x0,
+    # rounding 3e-11 N m) let the face slip while the friction still held by 1.4e-11 N m,
+    # dw turned back at once and the face stuck again, without end (a ZenoError).  Sticking
+    # takes dw a hair (W_STICK) past 0, as the sleeve's does (V_STICK).  The draws about
+    # it, F, T_s and d within 50 %: 22 of these 40 stopped so before
+    rng = random.Random(2)
+    for k in range(40):
+        u = (1.0, 1.0, 1.0) if k == 0 else [1.0 + rng.uniform(-0.5, 0.5) for _ in range(3)]
+        p = case_params('case2').replace(d=996.6180191675714 * u[0])
+        s = ha.initial_state(p)._replace(t=1.5411829929371956e-05, x=0.009999999999983048,
+                                         v=0.0, xi=6.732392252875098, dw=0.0, loc=ha.L1)
+        assert ticked(p, s, 0.015903765922691604 * u[1], 5,
+                      -0.00029525351956369864 * u[2]) == []

@@ -483,6 +483,7 @@ SLOT_CHANNEL = (0, 0, 0, 0, 0, 1, 1, 1)
  L4_STOP, PULL_OUT) = range(1, 23)
 G11 = 11           # l4 -> l1: pulled out (not in Table 2; docs/model.md, decision 9)
 V_STICK = 1e-12    # m/s: sliding sticks once v has come this far through 0 (docs/model.md)
+W_STICK = 1e-12    # rad/s: and a face slipping once dw has (the same rule, decision 3)
 
 
 class Witness(NamedTuple):
@@ -571,9 +572,10 @@ def witnesses(s, p, u, xp=SCALAR):
     rf = w(s.rel_on, -1.0, 1.0)
     fric = l2 & on & (sgn != 0.0)
     press_t = l3 & xp.not_(s.rel_on) & uni
+    c_t = sd * s.xi_c0 + s.y_t
     second = Witness(w(zone_l1, -1.0, w(fric, 0.0, w(press_t, sd, rf * fa))),
                      w(zone_l1 | press_t, 0.0, w(fric, -sgn, rf * fb)),
-                     w(zone_l1, -base, w(fric, 0.0, w(press_t, sd * s.xi_c0 + s.y_t, rf * fc))),
+                     w(zone_l1, -base, w(fric, W_STICK, w(press_t, c_t, rf * fc))),
                      w(zone_l1, FLANK_IN, w(fric, STICK, w(
                          l3, w(s.rel_on, REL_RELEASE if uni else 0, REL_CONTACT), 0))))
     if bevel.chamfered(p):                          # the band, the face's edges, l5
