@@ -163,16 +163,18 @@ def crawl(rng, onto='front stop'):
     the gap within 30 ms; at x0 it is over the middle of a tooth (case 1, default.yaml,
     realistic.yaml), stuck or slipping.
     """
-    p = case_params('case1' if onto == 'front stop' else
+    p = case_params({'front stop': 'case1', 'tapered front stop': 'back_taper'}.get(onto) or
                     rng.choice(('case1', 'default', 'realistic')))
     p = p.replace(d=rng.choice((0.0, 10 ** rng.uniform(2, 6))), mu_flank=rng.choice((0.0, 0.1)))
     F = 10 ** rng.uniform(-9, -3)
-    L = p.x_f if onto == 'front stop' else p.x0
-    if onto == 'front stop':
+    L = p.x0 if onto == 'face' else p.x_f
+    if onto == 'tapered front stop':              # into the root's gap, locking or not
+        xi, dw = 0.5 * p.Phi_b, rng.choice((-1.0, 1.0)) * rng.uniform(0.0, 2.4) * p.omega_tol
+    elif onto == 'front stop':
         xi, dw = 0.5 * p.Phi_b, rng.choice((-1.0, 1.0)) * rng.uniform(1.05, 2.4) * p.omega_tol
     else:
         xi, dw = 0.5 * (p.Phi_b + p.phi), rng.choice((0.0, rng.uniform(-2.0, 2.0)))
-    s = ha.initial_state(p)._replace(x=L - rng.uniform(0.0, 4.0) * 1e-12 * 2.0 * L,
+    s = ha.initial_state(p)._replace(loc=ha.L1, x=L - rng.uniform(0.0, 4.0) * 1e-12 * 2.0 * L,
                                      v=rng.choice((0.0, rng.uniform(0.0, 1e-9))),
                                      xi=xi, dw=dw, t=rng.uniform(0.0, 1e-3))
     return p, s, F
@@ -211,11 +213,13 @@ def test_the_crawl_found_onto_the_front_stop_comes_to_rest_there():
     assert abs(sim.state.x - p.x_f) < 1e-13
 
 
-@pytest.mark.parametrize('onto', ['front stop', 'face'])
+@pytest.mark.parametrize('onto', ['front stop', 'face', 'tapered front stop'])
 def test_crawls_under_a_push_below_the_rounding_keep_the_invariants(onto):
     # 2,000 crawls each, 30 ms in 1 ms ticks: before channel.unrisen 53 onto the front stop
     # and 38 onto the face stopped with a ZenoError, and 74 onto the face passed through it
-    # (up to 1e-9 m inside the tooth, the face not pressed)
+    # (up to 1e-9 m inside the tooth, the face not pressed).  On back-tapered teeth (back_taper
+    # .yaml) the root's boundary, at the stop's level, was taken first, its nudge took the
+    # sleeve past the stop's band and the press was lost: 1e-9 m through the stop in 10 ms
     rng, bad = random.Random(11), []
     for _ in range(2000):
         p, s, F = crawl(rng, onto)

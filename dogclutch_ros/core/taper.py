@@ -136,7 +136,10 @@ def slots(s, p, u, up, down, upper, second):
         if x < xf:
             upper, second = upper._replace(tag=0), second._replace(tag=0)
             if x >= xfed:
-                up = W(1.0, 0.0, xf, ha.BOUNDARY)
+                # the root; where the stop's press is armed at its level or below (no
+                # kept d_y, or d_y < 0 by rounding) it comes first: the root's nudge could
+                # take the sleeve past the press's band
+                up = W(1.0, 0.0, xf, ha.BOUNDARY if s.ax_on or s.d_y > 0.0 else 0)
         else:
             base, o = bevel.gap_base(s.xi, p), root(p)
             upper = W(1.0, 0.0, base + p.Phi_b + o, ha.FLANK_IN)
