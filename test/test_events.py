@@ -1,5 +1,6 @@
 """One event finder: the batch runs the rules the Simulator runs, from the same source."""
 import inspect
+import random
 import re
 from types import SimpleNamespace
 
@@ -242,3 +243,21 @@ def test_the_batch_finds_the_monotone_path_s_boundary_events_the_scalar_finds():
         assert (t_ev[i], hit.tag[i]) == want, (p0s[i], p1s[i], t_ev[i], one)
         found += one.t is not None and one.t < 1e-6
     assert found >= 10         # the boundary's cases are events, not dropped by both
+
+
+def test_a_witness_tangent_to_its_boundary_to_third_order_is_decided_in_few_samples():
+    # a sleeve riding a flank's undamped transient at a stop (back_taper.yaml, d_t = 0): the
+    # press witness x - x_f is p2 t^2 + kappa (e - e'(0) t), parts cancelling to ~ -t^3 at
+    # 0, below zero after it.  Their bounds resolve it only on pieces as small as g is:
+    # before the slopes' bounds (channel._piece) 10^7 samples, a ZenoError of the work budget
+    press = SimpleNamespace(a=1.0, b=0.0, c=0.015)
+    rng = random.Random(5)
+    for _ in range(2000):
+        w, zeta = 10 ** rng.uniform(2, 6), rng.choice((0.0, 10 ** rng.uniform(-4, -1)))
+        kappa, ed0 = 10 ** rng.uniform(-2, 1), 10 ** rng.uniform(-4, 0)
+        p2 = rng.choice((0.0, -10 ** rng.uniform(-9, 1)))
+        fast = channel.Fast(0.0, ed0, w, zeta)        # its slope at 0 cancelled exactly
+        ch = channel.Channel(0.015, -kappa * fast.at(0.0)[1], p2, kappa, fast,
+                             channel.Budget(100000))
+        hit = ch.first_event([press], 10 ** rng.uniform(-4, -2))
+        assert hit.t is None, (w, zeta, kappa, ed0, p2, hit)

@@ -269,3 +269,55 @@ def test_a_face_slipping_at_its_friction_limit_by_rounding_sticks_again_a_hair_l
                                          v=0.0, xi=6.732392252875098, dw=0.0, loc=ha.L1)
         assert ticked(p, s, 0.015903765922691604 * u[1], 5,
                       -0.00029525351956369864 * u[2]) == []
+
+
+def test_a_sleeve_riding_an_undamped_tapered_flank_at_the_front_stop_finishes_its_steps():
+    # found by a knife-edge fuzz: at the front stop on back-tapered flanks without damping
+    # (d = d_t = 0, mu_flank 0.1), the sleeve meeting the flank rides its undamped transient
+    # and the stop's press witness is tangent to its boundary to third order (test_events):
+    # the step ran out of its work budget (a ZenoError) in l6
+    p = case_params('back_taper').replace(d=0.0, d_t=0.0, mu_flank=0.1)
+    s = ha.initial_state(p)._replace(t=0.0009610500513011821, x=p.x_f, v=0.0,
+                                     xi=6.370117025248776, dw=2.822671851029348, loc=ha.L1)
+    assert ticked(p, s, -2.2223294259713415e-08, 30, 0.0004089178297587864) == []
+
+
+def test_a_sleeve_sliding_onto_the_stop_by_a_rounding_turned_back_by_friction_presses_nothing():
+    # found by the draws below: onto the flank's root at the stop at 5e-11 m/s, flank
+    # friction turns the sleeve back within 3e-9 s, x a rounding short of the stop.  The
+    # start rule took the stop's press now and its nudge ran to the flank's release, 0.5 ms
+    # on: the stop was pressed 0.14 mm clear of it and 0.8 J came from nowhere
+    p = case_params('back_taper').replace(d=0.0, d_t=0.0, mu_flank=0.1)
+    s = ha.initial_state(p)._replace(t=0.00026319370294194044, x=0.01499999999996899, v=0.0,
+                                     xi=0.7148404566519114, dw=4.107128289779844, loc=ha.L1)
+    assert ticked(p, s, 1.941864415710194e-07, 10, -1.3029403626449683e-05) == []
+
+
+def flank_at_the_stop(rng):
+    """
+    Draw a sleeve at the front stop turning onto a back-tapered flank without flank damping.
+
+    back_taper.yaml with ``d_t = 0``, ``d`` 0 or its own, ``mu_flank`` 0 or 0.1: the sleeve
+    within a few times the start rule's band of the stop, 1e-6 to 1e-3 rad before a flank's
+    edge (on the first turn or 1 or 10 pitches on), at 0.1 to 5 rad/s towards it, under a
+    push or pull of 1e-9 to 1e-3 N and a motor torque of 0 or 1e-9 to 1e-2 N m.
+    Returns ``(p, s, F, T_s)``.
+    """
+    p = case_params('back_taper').replace(d=rng.choice((0.0, 3e5)), d_t=0.0,
+                                          mu_flank=rng.choice((0.0, 0.1)))
+    side = rng.choice((1, -1))
+    edge = (p.Phi_b if side > 0 else 0.0) + rng.choice((0, 1, 10)) * p.phi
+    s = ha.initial_state(p)._replace(loc=ha.L1, x=p.x_f - rng.uniform(0, 4) * 2e-12 * p.x_f,
+                                     v=0.0, xi=edge - side * rng.uniform(1e-6, 1e-3),
+                                     dw=side * rng.uniform(0.1, 5.0), t=rng.uniform(0, 1e-3))
+    F = rng.choice((1, -1)) * 10 ** rng.uniform(-9, -3)
+    return p, s, F, rng.choice((0.0, rng.choice((1, -1)) * 10 ** rng.uniform(-9, -2)))
+
+
+def test_sleeves_meeting_an_undamped_tapered_flank_at_the_front_stop_keep_the_invariants():
+    # 13 of the first 100 of these ran out of the work budget before (a ZenoError)
+    rng, bad = random.Random(4), []
+    for _ in range(1000):
+        p, s, F, T_s = flank_at_the_stop(rng)
+        bad += [f'{p.d} {p.mu_flank} {s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
+    assert bad == []

@@ -277,13 +277,14 @@ def test_a_torque_above_the_friction_limit_slips_the_face():
 
 
 def test_a_step_that_cannot_finish_is_refused_and_leaves_the_state():
-    # a work budget per advance: a contact far too stiff for its mass ends the step with
-    # one clear error instead of hanging (issue 11); the state is the one before the step
+    # a work budget per advance: a step that needs more witness samples than it may take
+    # ends with one clear error instead of hanging (issue 11); the state is the one before
+    # the step.  The stiffest contact the table allows (1e6 rad/s), undamped, takes 421 in
+    # this step's face impacts
     from dogclutch_ros.core.simulator import ZenoError
-    import dataclasses
-    p = case_params('case1', v_s0=0.5, x_s_i=0.0099)
-    sim = Simulator(dataclasses.replace(p, k=1e50))   # past the checks of the table
-    sim.MAX_SAMPLES = 20_000
+    p = case_params('case1', v_s0=0.5, x_s_i=0.0099, k=1e11, m=0.1, d=0.0)
+    sim = Simulator(p)
+    sim.MAX_SAMPLES = 200
     before = sim.state
     with pytest.raises(ZenoError, match='witness samples'):
         sim.advance(1e-3, p.F_act)

@@ -126,7 +126,7 @@ class _Pairs:
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         self.t_now = np.where(self.now, 0.0, np.inf)
-        r = np.nonzero(self.now & ~self.has_tr)[0]
+        r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
             self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r],
                                    self.T[r], EV_ARRAY)

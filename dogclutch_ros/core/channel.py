@@ -228,6 +228,31 @@ class Fast:
         ph = t0 - h * xp.floor(t0 / h)
         return xp.where(ph > 0.0, ph, h), h
 
+    def slope(self, a, b):
+        """Return ``(a', b')``: ``(a e + b e')' = a' e + b' e'`` (by :meth:`accel`)."""
+        return -b * self.w * self.w, a - 2.0 * self._zeta * self.w * b
+
+    def bends(self, a, b):
+        """
+        Return ``inside(t0, t1)``: whether ``(a e + b e')'`` has an extremum in (t0, t1).
+
+        Between two of them the slope of ``a e + b e'`` is monotone (its inflections,
+        :meth:`extrema_iter` of :meth:`slope`): evenly spaced for the underdamped response,
+        one at most for the others.  Near one it answers yes (what may bend is halved).
+        """
+        it = self.extrema_iter(*self.slope(a, b))
+        first = next(it)
+        half = next(it, math.inf) - first
+
+        def inside(t0, t1):
+            if first >= t1:
+                return False
+            if half == math.inf or half <= 0.0:
+                return first > t0 - 1e-3 * (t1 - t0)
+            k = math.floor((t1 - first) / half)       # the last inflection at or before t1
+            return first + k * half > t0 - 1e-3 * (t1 - t0)
+        return inside
+
     def extrema(self, a, b, T, most=4):
         """Return the times in (0, T) where ``a e + b e'`` is stationary (``most`` at most)."""
         out = []
@@ -364,11 +389,14 @@ class Channel:
         g, gd = self._g(a, b, c), self._gd(a, b, c)
         G0, G1, G2 = G
         kap, e_at, spend = self.kappa, fast.at, self.budget.spend
+        sa, sb = fast.slope(a, b)
+        bends = fast.bends(a, b)
 
-        def parts(t):                            # (t, polynomial part, transient part) of g
+        def parts(t):                            # (t, the parts of g, their slopes): _piece
             spend(1)
             e, ed = e_at(t)
-            return t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed)
+            return (t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed),
+                    G1 + 2.0 * G2 * t, kap * (sa * e + sb * ed))
 
         stop = min(t_h, lim)
         armed = g0 < 0.0
@@ -382,7 +410,7 @@ class Channel:
                 k += 1
                 for tc in ((cut, t) if prev[0] < cut < t else (t,)):
                     nxt = parts(tc)
-                    hit, armed = _piece(parts, gd, prev, nxt, armed)
+                    hit, armed = _piece(parts, gd, bends, prev, nxt, armed)
                     if hit is not None:
                         return hit
                     prev = nxt
@@ -771,22 +799,31 @@ def now_at(g, G, matters, T, xp):
     the vertex (a contact's surface met again within the rounding of x as the sleeve turns
     away from it): the event is where :func:`reached` nudges it from 0, and none where g is
     not above zero by the vertex (it only touches).  The nudge past 0 to the step's end
-    would jump there with the surfaces apart.
+    would jump there with the surfaces apart.  Where the transient matters, the event is
+    none where the nudge finds g above zero nowhere in [0, T]: a sleeve sliding onto a stop
+    at 5e-11 m/s, turned back by flank friction within 3e-9 s, a rounding of x short of the
+    stop (its press, nudged to the flank's release, pressed the stop 0.14 mm clear of it).
     """
-    return xp.where(matters, 0.0, reached(g, 0.0, G, T, xp))
+    rises = g(nudge(g, 0.0 * T, T, xp)) > 0.0
+    return xp.where(matters, xp.where(rises, 0.0, math.inf), reached(g, 0.0, G, T, xp))
 
 
-def _piece(parts, gd, lo, hi, armed, depth=0):
+def _piece(parts, gd, bends, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
 
-    ``lo``, ``hi`` are ``(t, polynomial part, transient part)``, as ``parts(t)`` returns
-    them.  Where both parts move the same way g is monotone and its end values decide;
-    where they move apart the bounds of their sum decide, or the piece is halved.
-    ``armed``: g was < 0 before ``lo``; ``gd`` gives g and its slope (:func:`refine`).
+    ``lo``, ``hi`` are ``(t, polynomial part, transient part, their slopes)``, as
+    ``parts(t)`` returns them.  Where both parts move the same way g is monotone and its
+    end values decide; where they move apart the bounds of their sum decide, or, where
+    the transient's slope is monotone too (``bends``: :meth:`Fast.bends`), the bounds of
+    the slopes' sum, or the piece is halved.  The slopes decide where the parts nearly
+    cancel: g at a tangency of higher order, which the parts' bounds resolve only on
+    pieces shrinking as fast as g (a sleeve riding a flank's undamped transient at a
+    stop, 10^7 pieces).  ``armed``: g was < 0 before ``lo``; ``gd`` gives g and its slope
+    (:func:`refine`).
     """
-    t0, P0, H0 = lo
-    t1, P1, H1 = hi
+    t0, P0, H0, D0, E0 = lo
+    t1, P1, H1, D1, E1 = hi
     g0, g1 = P0 + H0, P1 + H1
     if max(P0, P1) + max(H0, H1) < 0.0:
         return None, True
@@ -794,7 +831,9 @@ def _piece(parts, gd, lo, hi, armed, depth=0):
         # armed, g was below zero before lo (as the state computes it) though its parts
         # round to >= 0 here: it crossed at lo (the nudge finds where g, computed, is past)
         return (t0 if armed else None), armed
-    if (P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL:
+    if (P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL or (
+            (max(D0, D1) + max(E0, E1) <= 0.0 or min(D0, D1) + min(E0, E1) >= 0.0)
+            and not bends(t0, t1)):
         if g1 >= 0.0 and (g0 < 0.0 or armed):
             if g0 >= 0.0:
                 return t0, armed
@@ -802,10 +841,10 @@ def _piece(parts, gd, lo, hi, armed, depth=0):
         return None, armed or g1 < 0.0 or g0 < 0.0
     tm = 0.5 * (t0 + t1)
     mid = parts(tm)
-    hit, armed = _piece(parts, gd, lo, mid, armed, depth + 1)
+    hit, armed = _piece(parts, gd, bends, lo, mid, armed, depth + 1)
     if hit is not None:
         return hit, armed
-    return _piece(parts, gd, mid, hi, armed, depth + 1)
+    return _piece(parts, gd, bends, mid, hi, armed, depth + 1)
 
 
 # the rules on floats, for Channel
