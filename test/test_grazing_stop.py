@@ -321,3 +321,71 @@ def test_sleeves_meeting_an_undamped_tapered_flank_at_the_front_stop_keep_the_in
         p, s, F, T_s = flank_at_the_stop(rng)
         bad += [f'{p.d} {p.mu_flank} {s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
     assert bad == []
+
+
+def edge_and_boundary(rng):
+    """
+    Draw a sleeve in a gap meeting its lower flank's edge and an axial boundary at once.
+
+    Both within 3e-13 s (the start rule's band, or a nudge, apart): the edge a whole
+    number of pitches on, at 0.1 to 5 rad/s; the overlap's end ``x0 + x_fed`` either way
+    or the front stop, at 0.01 to 0.5 m/s.  Returns ``(p, s, F, T_s)``.
+    """
+    p = case_params(rng.choice(('case1', 'case2', 'default', 'realistic')))
+    p = p.replace(d_t=rng.choice((0.0, p.d_t)), mu_flank=rng.choice((0.0, 0.1)))
+    edge = rng.choice((1, 10)) * p.phi
+    t_e, t_x = rng.uniform(0, 3e-13), rng.uniform(0, 3e-13)
+    dw = -rng.uniform(0.1, 5.0)
+    L, sg = rng.choice(((p.x0 + p.x_fed, 1), (p.x0 + p.x_fed, -1), (p.x_f, 1)))
+    v = sg * rng.uniform(0.01, 0.5)
+    s = ha.initial_state(p)._replace(loc=ha.L1, x=L - v * t_x, v=v, xi=edge - dw * t_e, dw=dw,
+                                     t=rng.uniform(0.0, 1e-3))
+    F = rng.choice((1, -1)) * 10 ** rng.uniform(-9, 2)
+    return p, s, F, rng.choice((0.0, rng.choice((1, -1)) * 10 ** rng.uniform(-9, 1)))
+
+
+def test_a_sleeve_meeting_a_flank_edge_and_a_boundary_at_once_does_not_pass_the_flank():
+    # the axial event taken first (a tie goes to it), its nudge took xi a rounding past the
+    # lower edge, where wrap put the sleeve at the top of the tooth below with no flank
+    # witness armed (automaton.in_gap): 102 of the first 500 flew into the tooth, up to
+    # 4.7 mm (found by a knife-edge fuzz)
+    rng, bad = random.Random(1), []
+    for _ in range(1000):
+        p, s, F, T_s = edge_and_boundary(rng)
+        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
+    assert bad == []
+
+
+def sliding_onto_a_flank(rng):
+    """
+    Draw a sleeve sliding at 0.01 to 0.5 m/s in a gap, crawling onto a flank under friction.
+
+    Within a few times the start rule's band of the flank's edge (1 or 10 pitches on), at
+    up to 1e-9 rad/s towards it, ``mu_flank`` 0.1 or 0.3, a push or pull of 1e-10 to 1e-6 N
+    and a torque of 1e-7 to 1e-3 N m either way: the flank's normal force starts at zero
+    against a net axial force of the rounding's size.  Returns ``(p, s, F, T_s)``.
+    """
+    p = case_params(rng.choice(('case1', 'case2', 'default', 'realistic')))
+    p = p.replace(d=rng.choice((0.0, p.d)), d_t=rng.choice((0.0, p.d_t)),
+                  mu_flank=rng.choice((0.1, 0.3)))
+    side = rng.choice((1, -1))
+    edge = (p.Phi_b if side > 0 else 0.0) + rng.choice((1, 10)) * p.phi
+    band = 1e-12 * 2.0 * abs(edge)
+    s = ha.initial_state(p)._replace(loc=ha.L1, x=rng.uniform(p.x0 + 1e-4, p.x_f - 1e-3),
+                                     v=rng.choice((1, -1)) * rng.uniform(0.01, 0.5),
+                                     xi=edge - side * rng.uniform(0.0, 8.0) * band,
+                                     dw=side * rng.uniform(0, 1e-9), t=rng.uniform(0.0, 1e-3))
+    F = rng.choice((1, -1)) * 10 ** rng.uniform(-10, -6)
+    return p, s, F, rng.choice((1, -1)) * 10 ** rng.uniform(-7, -3)
+
+
+def test_a_sliding_sleeve_crawling_onto_a_flank_keeps_the_invariants():
+    # the net axial force's reversal (REVERSE) taken at its zero, a jump that changes
+    # nothing, was armed again as it was (its orientation by a rate the channel rounds
+    # otherwise) and fired again at once: 28 of these 1,000 stopped with a ZenoError (one
+    # instant, without end) before simulator.turn, and one flew into the tooth
+    rng, bad = random.Random(1), []
+    for _ in range(1000):
+        p, s, F, T_s = sliding_onto_a_flank(rng)
+        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
+    assert bad == []

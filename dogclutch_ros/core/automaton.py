@@ -561,7 +561,7 @@ def witnesses(s, p, u, xp=SCALAR):
     pos = sgn > 0.0
     zone_l1 = l1 & xp.not_(below)
     xt = w(xw <= 0.5 * p.Phi_b, xw + p.phi, xw)      # on a tooth: xi'+ in [Phi_b, phi]
-    base = s.xi - w(l2, xt, xw)
+    base = s.xi - w(l2, xt, in_gap(xw, p, xp))
     sd = 1.0 * s.side
     moving2 = l2 & (sgn != 0.0)
     upper = Witness(w(l3, -sd, w(l2, sgn, 1.0)), 0.0,
@@ -692,6 +692,18 @@ CORNER = 1e-11     # rad: xi'+ this close to a tooth corner is at the corner
 
 
 @rule
+def in_gap(xw, p, xp=SCALAR):
+    """
+    ``xi'+`` [rad] from the start of the gap nearest it: beyond the middle of a tooth, < 0.
+
+    In the overlap (l1 beyond x0) the sleeve's tooth is in a gap; past the gap's lower
+    edge by a rounding (the start rule's band: an event nudged past it) ``wrap`` puts it at
+    the top of the tooth below, where neither of the gap's flank witnesses is armed, and
+    it flew through the flank (4.7 mm inside the tooth in a draw of the knife-edge fuzz).
+    """
+    return xp.where(xw > p.Phi_b + 0.5 * (p.phi - p.Phi_b), xw - p.phi, xw)
+
+
 def on_tooth(xw, dw, p, xp=SCALAR):
     """
     Eq. 17: a gear tooth under the sleeve's at ``xi'+`` [rad].

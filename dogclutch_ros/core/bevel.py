@@ -141,8 +141,7 @@ def _rho(p):
 
 def gap_base(xi, p):
     """Start [rad, unwrapped] of the gap whose bevels are nearest ``xi`` (in the band)."""
-    xw = ha.wrap(xi, p.phi)
-    return xi - xw + (p.phi if xw > p.Phi_b + 0.5 * (p.phi - p.Phi_b) else 0.0)
+    return xi - ha.in_gap(ha.wrap(xi, p.phi), p)
 
 
 def tooth_base(xi, p):

@@ -14,6 +14,19 @@ from .automaton import L2, L3, L4, SLOT_CHANNEL
 from .channel import Budget, Channel, combine, Fast, unrisen, ZenoError
 
 
+def turn(w):
+    """
+    Return witness ``w`` turned over (``-g``): its event is then g falling through zero.
+
+    A jump that changes nothing leaves the state, and so the witness, as they were; where
+    the automaton's orientation of it (REVERSE: by the net force's rate, computed from the
+    compression where the channel has its rounding) and the channel's start rule disagree
+    at the rounding, it fired again at once, without end (3,000 events in l3 at one
+    instant, a knife-edge fuzz).  It has crossed: what is left to watch is its return.
+    """
+    return ha.Witness(-w.a, -w.b, -w.c, w.tag)
+
+
 @dataclass(frozen=True)
 class Transition:
     """
@@ -181,10 +194,14 @@ class Simulator:
         p, tally, events = self.p, self.tally, self.step_events
         a_rel, a_c = u.a_rel, u.a_c
         out = []
+        turned = None
         for _ in range(self.MAX_EVENTS):
             T = t_end - s.t
             ax, rel, rides = self._channels(s, u)
             ws = ha.witnesses(s, p, u)
+            if turned is not None and ws[turned[0]] == turned[1]:
+                k = turned[0]
+                ws = ws[:k] + (turn(ws[k]),) + ws[k + 1:]
             ws_ax = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 0]
             ws_rel = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 1]
             if rides:
@@ -217,6 +234,11 @@ class Simulator:
                 # exactly there, its witness at 0) would fire again at once: the next
                 # step takes it, past its root (docs/model.md, event rules)
                 return s._replace(t=t_end), out
+            # inside the step such a jump (REVERSE, the net axial force at 0 under flank
+            # friction) has crossed its witness: where the automaton arms it again as it
+            # was, it is watched from its other side (turn)
+            turned = next(((k, w) for k, w in enumerate(ws) if w is hit), None) \
+                if not guard and s == before else None
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
