@@ -42,6 +42,15 @@ def ticked(p, s, F, ticks, T_s=0.0):
     return bad
 
 
+def draws_problems(draw, seed, n, ticks):
+    """Step ``n`` draws ``(p, s, F, T_s) = draw(rng)`` in 1 ms ticks; return their problems."""
+    rng, bad = random.Random(seed), []
+    for _ in range(n):
+        p, s, F, T_s = draw(rng)
+        bad += [f'{p} {s} {F} {T_s}: {b}' for b in ticked(p, s, F, ticks, T_s)]
+    return bad
+
+
 def test_the_case_found_keeps_its_energy():
     p = case_params('default').replace(**FOUND)
     assert ticked(p, ha.initial_state(p), 333.7704780711523, 40) == []
@@ -230,11 +239,7 @@ def test_crawls_under_a_push_below_the_rounding_keep_the_invariants(onto):
 def test_crawls_onto_a_flank_under_a_torque_below_the_rounding_keep_the_invariants():
     # before channel.unrisen 35 of these 1,500 had the flank pull, up to 8e-3 N m, 1,000
     # pitches on (its press taken at a tick's end on its boundary, short of the edge)
-    rng, bad = random.Random(3), []
-    for _ in range(1500):
-        p, s, F, T_s = flank_crawl(rng)
-        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 20, T_s)]
-    assert bad == []
+    assert draws_problems(flank_crawl, 3, 1500, 20) == []
 
 
 def test_the_batch_steps_crawls_onto_the_front_stop_as_the_simulator():
@@ -316,11 +321,7 @@ def flank_at_the_stop(rng):
 
 def test_sleeves_meeting_an_undamped_tapered_flank_at_the_front_stop_keep_the_invariants():
     # 13 of the first 100 of these ran out of the work budget before (a ZenoError)
-    rng, bad = random.Random(4), []
-    for _ in range(1000):
-        p, s, F, T_s = flank_at_the_stop(rng)
-        bad += [f'{p.d} {p.mu_flank} {s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
-    assert bad == []
+    assert draws_problems(flank_at_the_stop, 4, 1000, 10) == []
 
 
 def edge_and_boundary(rng):
@@ -349,11 +350,7 @@ def test_a_sleeve_meeting_a_flank_edge_and_a_boundary_at_once_does_not_pass_the_
     # lower edge, where wrap put the sleeve at the top of the tooth below with no flank
     # witness armed (automaton.in_gap): 102 of the first 500 flew into the tooth, up to
     # 4.7 mm (found by a knife-edge fuzz)
-    rng, bad = random.Random(1), []
-    for _ in range(1000):
-        p, s, F, T_s = edge_and_boundary(rng)
-        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
-    assert bad == []
+    assert draws_problems(edge_and_boundary, 1, 1000, 10) == []
 
 
 def sliding_onto_a_flank(rng):
@@ -384,8 +381,4 @@ def test_a_sliding_sleeve_crawling_onto_a_flank_keeps_the_invariants():
     # nothing, was armed again as it was (its orientation by a rate the channel rounds
     # otherwise) and fired again at once: 28 of these 1,000 stopped with a ZenoError (one
     # instant, without end) before simulator.turn, and one flew into the tooth
-    rng, bad = random.Random(1), []
-    for _ in range(1000):
-        p, s, F, T_s = sliding_onto_a_flank(rng)
-        bad += [f'{s} {F} {T_s}: {b}' for b in ticked(p, s, F, 10, T_s)]
-    assert bad == []
+    assert draws_problems(sliding_onto_a_flank, 1, 1000, 10) == []
