@@ -389,14 +389,22 @@ class Channel:
         g, gd = self._g(a, b, c), self._gd(a, b, c)
         G0, G1, G2 = G
         kap, e_at, spend = self.kappa, fast.at, self.budget.spend
-        sa, sb = fast.slope(a, b)
-        bends = fast.bends(a, b)
 
-        def parts(t):                            # (t, the parts of g, their slopes): _piece
+        def parts(t):                            # (t, the parts of g, e, e'): _piece
             spend(1)
             e, ed = e_at(t)
-            return (t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed),
-                    G1 + 2.0 * G2 * t, kap * (sa * e + sb * ed))
+            return t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed), e, ed
+
+        lazy = []                                # the slopes' rule, made where first needed
+
+        def monotone(lo, hi):                    # the slopes' sum has one sign on [lo, hi]
+            if not lazy:
+                lazy.extend((*fast.slope(a, b), fast.bends(a, b)))
+            sa, sb, bends = lazy
+            D0, D1 = G1 + 2.0 * G2 * lo[0], G1 + 2.0 * G2 * hi[0]
+            E0, E1 = kap * (sa * lo[3] + sb * lo[4]), kap * (sa * hi[3] + sb * hi[4])
+            return ((max(D0, D1) + max(E0, E1) <= 0.0 or min(D0, D1) + min(E0, E1) >= 0.0)
+                    and not bends(lo[0], hi[0]))
 
         stop = min(t_h, lim)
         armed = g0 < 0.0
@@ -410,7 +418,7 @@ class Channel:
                 k += 1
                 for tc in ((cut, t) if prev[0] < cut < t else (t,)):
                     nxt = parts(tc)
-                    hit, armed = _piece(parts, gd, bends, prev, nxt, armed)
+                    hit, armed = _piece(parts, gd, monotone, prev, nxt, armed)
                     if hit is not None:
                         return hit
                     prev = nxt
@@ -804,26 +812,26 @@ def now_at(g, G, matters, T, xp):
     at 5e-11 m/s, turned back by flank friction within 3e-9 s, a rounding of x short of the
     stop (its press, nudged to the flank's release, pressed the stop 0.14 mm clear of it).
     """
-    rises = g(nudge(g, 0.0 * T, T, xp)) > 0.0
-    return xp.where(matters, xp.where(rises, 0.0, math.inf), reached(g, 0.0, G, T, xp))
+    return xp.where(matters, xp.where(g(nudge(g, 0.0 * T, T, xp)) > 0.0, 0.0, math.inf),
+                    reached(g, 0.0, G, T, xp))
 
 
-def _piece(parts, gd, bends, lo, hi, armed, depth=0):
+def _piece(parts, gd, monotone, lo, hi, armed, depth=0):
     """
     Crossing of g on one piece [lo, hi] whose two parts are each monotone: ``(t, armed)``.
 
-    ``lo``, ``hi`` are ``(t, polynomial part, transient part, their slopes)``, as
-    ``parts(t)`` returns them.  Where both parts move the same way g is monotone and its
-    end values decide; where they move apart the bounds of their sum decide, or, where
-    the transient's slope is monotone too (``bends``: :meth:`Fast.bends`), the bounds of
-    the slopes' sum, or the piece is halved.  The slopes decide where the parts nearly
-    cancel: g at a tangency of higher order, which the parts' bounds resolve only on
-    pieces shrinking as fast as g (a sleeve riding a flank's undamped transient at a
-    stop, 10^7 pieces).  ``armed``: g was < 0 before ``lo``; ``gd`` gives g and its slope
-    (:func:`refine`).
+    ``lo``, ``hi`` are ``(t, polynomial part, transient part, e, e')``, as ``parts(t)``
+    returns them.  Where both parts move the same way g is monotone and its end values
+    decide; where they move apart the bounds of their sum decide, or ``monotone(lo, hi)``:
+    the bounds of the two parts' slopes, where the transient's slope is monotone on the
+    piece too (:meth:`Fast.bends`), have a sum of one sign; else the piece is halved.  The
+    slopes decide where the parts nearly cancel: g at a tangency of higher order, which
+    the parts' bounds resolve only on pieces shrinking as fast as g (a sleeve riding a
+    flank's undamped transient at a stop, 10^7 pieces).  ``armed``: g was < 0 before
+    ``lo``; ``gd`` gives g and its slope (:func:`refine`).
     """
-    t0, P0, H0, D0, E0 = lo
-    t1, P1, H1, D1, E1 = hi
+    t0, P0, H0 = lo[:3]
+    t1, P1, H1 = hi[:3]
     g0, g1 = P0 + H0, P1 + H1
     if max(P0, P1) + max(H0, H1) < 0.0:
         return None, True
@@ -831,9 +839,8 @@ def _piece(parts, gd, bends, lo, hi, armed, depth=0):
         # armed, g was below zero before lo (as the state computes it) though its parts
         # round to >= 0 here: it crossed at lo (the nudge finds where g, computed, is past)
         return (t0 if armed else None), armed
-    if (P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL or (
-            (max(D0, D1) + max(E0, E1) <= 0.0 or min(D0, D1) + min(E0, E1) >= 0.0)
-            and not bends(t0, t1)):
+    if ((P1 - P0) * (H1 - H0) >= 0.0 or depth > 60 or t1 - t0 <= T_TOL
+            or monotone(lo, hi)):
         if g1 >= 0.0 and (g0 < 0.0 or armed):
             if g0 >= 0.0:
                 return t0, armed
@@ -841,10 +848,10 @@ def _piece(parts, gd, bends, lo, hi, armed, depth=0):
         return None, armed or g1 < 0.0 or g0 < 0.0
     tm = 0.5 * (t0 + t1)
     mid = parts(tm)
-    hit, armed = _piece(parts, gd, bends, lo, mid, armed, depth + 1)
+    hit, armed = _piece(parts, gd, monotone, lo, mid, armed, depth + 1)
     if hit is not None:
         return hit, armed
-    return _piece(parts, gd, bends, mid, hi, armed, depth + 1)
+    return _piece(parts, gd, monotone, mid, hi, armed, depth + 1)
 
 
 # the rules on floats, for Channel
