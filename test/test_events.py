@@ -261,3 +261,26 @@ def test_a_witness_tangent_to_its_boundary_to_third_order_is_decided_in_few_samp
                              channel.Budget(100000))
         hit = ch.first_event([press], 10 ** rng.uniform(-4, -2))
         assert hit.t is None, (w, zeta, kappa, ed0, p2, hit)
+
+
+def test_a_third_order_tangency_inside_a_slow_transient_is_decided_in_few_samples():
+    # found by review: g = kappa (e - its Taylor parabola at tc), tangent to zero to third
+    # order at tc inside a transient's piece (w 1e2 to 1e4 rad/s), a rounding either side:
+    # its slopes cancel too, and the slopes' bounds resolved it only on pieces shrinking
+    # as (t - tc)^2 (a ZenoError at 2e6 samples); the second derivatives decide those
+    rng = random.Random(46)
+    for _ in range(500):
+        w, zeta = 10 ** rng.uniform(2, 4), rng.choice((0.0, 10 ** rng.uniform(-4, -1)))
+        fast = channel.Fast(1.0, rng.uniform(-1.0, 1.0) * w, w, zeta)
+        kappa, T = 10 ** rng.uniform(-6, -2), 10 ** rng.uniform(-4, -2)
+        tc = rng.uniform(0.02, 0.98) * T
+        e, ed = fast.at(tc)
+        edd = fast.accel(e, ed)
+        p2 = -0.5 * kappa * edd
+        p1 = -2.0 * p2 * tc - kappa * ed
+        p0 = -(p1 * tc + p2 * tc * tc + kappa * e) + rng.choice((0.0, 1e-12, -1e-12)) * kappa
+        ch = channel.Channel(p0, p1, p2, kappa, fast, channel.Budget(20000))
+        hit = ch.first_event([SimpleNamespace(a=1.0, b=0.0, c=0.0)], T)
+        # a hit at the span's end below zero is none (channel.unrisen)
+        assert hit.t is None or ch.at(hit.t)[0] >= 0.0 or channel.unrisen(hit.t, T, hit.g), \
+            (w, zeta, kappa, T, tc, hit)

@@ -704,6 +704,7 @@ def in_gap(xw, p, xp=SCALAR):
     return xp.where(xw > p.Phi_b + 0.5 * (p.phi - p.Phi_b), xw - p.phi, xw)
 
 
+@rule
 def on_tooth(xw, dw, p, xp=SCALAR):
     """
     Eq. 17: a gear tooth under the sleeve's at ``xi'+`` [rad].

@@ -395,16 +395,24 @@ class Channel:
             e, ed = e_at(t)
             return t, G0 + t * (G1 + t * G2), kap * (a * e + b * ed), e, ed
 
-        lazy = []                                # the slopes' rule, made where first needed
+        lazy = []                                # the slopes' rules, made where first needed
 
-        def monotone(lo, hi):                    # the slopes' sum has one sign on [lo, hi]
+        def monotone(lo, hi):                    # g' has one sign on [lo, hi]: _piece
             if not lazy:
-                lazy.extend((*fast.slope(a, b), fast.bends(a, b)))
-            sa, sb, bends = lazy
-            D0, D1 = G1 + 2.0 * G2 * lo[0], G1 + 2.0 * G2 * hi[0]
+                sa, sb = fast.slope(a, b)
+                lazy.extend((sa, sb, *fast.slope(sa, sb), fast.bends(a, b),
+                             fast.bends(sa, sb)))
+            sa, sb, qa, qb, bends, bends2 = lazy
+            t0, t1 = lo[0], hi[0]
+            D0, D1 = G1 + 2.0 * G2 * t0, G1 + 2.0 * G2 * t1
             E0, E1 = kap * (sa * lo[3] + sb * lo[4]), kap * (sa * hi[3] + sb * hi[4])
-            return ((max(D0, D1) + max(E0, E1) <= 0.0 or min(D0, D1) + min(E0, E1) >= 0.0)
-                    and not bends(lo[0], hi[0]))
+            if ((max(D0, D1) + max(E0, E1) <= 0.0 or min(D0, D1) + min(E0, E1) >= 0.0)
+                    and not bends(t0, t1)):
+                return True
+            # else g'' of one sign (its transient part monotone): g' monotone, its ends decide
+            F0, F1 = kap * (qa * lo[3] + qb * lo[4]), kap * (qa * hi[3] + qb * hi[4])
+            return ((2.0 * G2 + max(F0, F1) <= 0.0 or 2.0 * G2 + min(F0, F1) >= 0.0)
+                    and (D0 + E0) * (D1 + E1) >= 0.0 and not bends2(t0, t1))
 
         stop = min(t_h, lim)
         armed = g0 < 0.0
@@ -824,11 +832,13 @@ def _piece(parts, gd, monotone, lo, hi, armed, depth=0):
     returns them.  Where both parts move the same way g is monotone and its end values
     decide; where they move apart the bounds of their sum decide, or ``monotone(lo, hi)``:
     the bounds of the two parts' slopes, where the transient's slope is monotone on the
-    piece too (:meth:`Fast.bends`), have a sum of one sign; else the piece is halved.  The
-    slopes decide where the parts nearly cancel: g at a tangency of higher order, which
-    the parts' bounds resolve only on pieces shrinking as fast as g (a sleeve riding a
-    flank's undamped transient at a stop, 10^7 pieces).  ``armed``: g was < 0 before
-    ``lo``; ``gd`` gives g and its slope (:func:`refine`).
+    piece too (:meth:`Fast.bends`), have a sum of one sign, or those of their second
+    derivatives do (g' monotone) and g' has one sign at the ends; else the piece is
+    halved.  The slopes decide where the parts nearly cancel: g at a tangency of higher
+    order, which the parts' bounds resolve only on pieces shrinking as fast as g (a sleeve
+    riding a flank's undamped transient at a stop, 10^7 pieces); the second derivatives
+    where the slopes cancel too (a third-order tangency inside a slow transient's piece).
+    ``armed``: g was < 0 before ``lo``; ``gd`` gives g and its slope (:func:`refine`).
     """
     t0, P0, H0 = lo[:3]
     t1, P1, H1 = hi[:3]

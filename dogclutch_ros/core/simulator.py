@@ -23,6 +23,7 @@ def turn(w):
     compression where the channel has its rounding) and the channel's start rule disagree
     at the rounding, it fired again at once, without end (3,000 events in l3 at one
     instant, a knife-edge fuzz).  It has crossed: what is left to watch is its return.
+    Only the search sees it turned: where it fires, its jump is given the witness itself.
     """
     return ha.Witness(-w.a, -w.b, -w.c, w.tag)
 
@@ -202,6 +203,8 @@ class Simulator:
             if turned is not None and ws[turned[0]] == turned[1]:
                 k = turned[0]
                 ws = ws[:k] + (turn(ws[k]),) + ws[k + 1:]
+            else:
+                turned = None
             ws_ax = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 0]
             ws_rel = [w for ch, w in zip(SLOT_CHANNEL, ws) if w.tag and ch == 1]
             if rides:
@@ -212,8 +215,11 @@ class Simulator:
             else:
                 h_ax = ax.first_event(ws_ax, T)
                 h_rel = rel.first_event(ws_rel, T if h_ax.t is None else h_ax.t)
-            first = h_rel if h_rel.t is not None and (h_ax.t is None or h_rel.t < h_ax.t) \
-                else h_ax
+            # a tie goes to the axial event, unless that one was searched to the flank's
+            # and is unrisen there: nudged to the end of its span still below zero
+            first = h_rel if h_rel.t is not None and (
+                h_ax.t is None or h_rel.t < h_ax.t
+                or (rides and unrisen(h_ax.t, h_rel.t, h_ax.g))) else h_ax
             if self._lines is not None:
                 first = self._line_event(s, u, ax, rel, T, first)
             hit = first.w
@@ -228,6 +234,9 @@ class Simulator:
             if hit is None:
                 return s, out
             src, before = s.loc, s
+            k_hit = next((k for k, w in enumerate(ws) if w is hit), None)
+            if turned is not None and k_hit == turned[0]:
+                hit = turned[1]                      # its jump is the witness's own
             s, guard = ha.jump(s, hit, p, u)
             if not guard and s == before and t_ev == T:
                 # at the step's end a jump that changes nothing (a stage boundary met
@@ -237,8 +246,8 @@ class Simulator:
             # inside the step such a jump (REVERSE, the net axial force at 0 under flank
             # friction) has crossed its witness: where the automaton arms it again as it
             # was, it is watched from its other side (turn)
-            turned = next(((k, w) for k, w in enumerate(ws) if w is hit), None) \
-                if not guard and s == before else None
+            turned = (k_hit, hit) if k_hit is not None and not guard and s == before \
+                else None
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
