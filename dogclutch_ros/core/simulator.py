@@ -234,8 +234,8 @@ class Simulator:
             if hit is None:
                 return s, out
             src, before = s.loc, s
-            k_hit = next((k for k, w in enumerate(ws) if w is hit), None)
-            if turned is not None and k_hit == turned[0]:
+            fired = hit
+            if turned is not None and hit is ws[turned[0]]:
                 hit = turned[1]                      # its jump is the witness's own
             s, guard = ha.jump(s, hit, p, u)
             if not guard and s == before and t_ev == T:
@@ -246,8 +246,10 @@ class Simulator:
             # inside the step such a jump (REVERSE, the net axial force at 0 under flank
             # friction) has crossed its witness: where the automaton arms it again as it
             # was, it is watched from its other side (turn)
-            turned = (k_hit, hit) if k_hit is not None and not guard and s == before \
-                else None
+            turned = None
+            if not guard and s == before:         # rare: the slot is looked up only here
+                k = next((k for k, w in enumerate(ws) if w is fired), None)
+                turned = None if k is None else (k, hit)
             if guard:
                 out.append(Transition(s.t, src, s.loc, guard, s))
                 events.append(out[-1])
