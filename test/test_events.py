@@ -1,17 +1,19 @@
 """One event finder: the batch runs the rules the Simulator runs, from the same source."""
 import inspect
+import math
 import random
 import re
 from types import SimpleNamespace
 
 from dogclutch_ros.core import batch_events, channel
-from dogclutch_ros.core.automaton import Axial, Relative, SLOT_CHANNEL, Witness, XF_PRESS
+from dogclutch_ros.core.automaton import (Axial, G8, Relative, SLOT_CHANNEL, Witness, X0_UP,
+                                          XF_PRESS)
 from dogclutch_ros.core.channel import EV_ARRAY
 import numpy as np
 
 RULES = ('witness_parts', 'on_boundary', 'moving_in', 'now_at', 'dipping', 'returns_at',
          'monotone_event', 'horizon', 'upcross', 'turn_after', 'reached', 'root_bracket',
-         'refine', 'nudge')
+         'refine', 'nudge', 'risen', 'start_band')
 
 
 def test_the_batch_defines_no_rule_or_tolerance_of_its_own():
@@ -284,3 +286,113 @@ def test_a_third_order_tangency_inside_a_slow_transient_is_decided_in_few_sample
         # a hit at the span's end below zero is none (channel.unrisen)
         assert hit.t is None or ch.at(hit.t)[0] >= 0.0 or channel.unrisen(hit.t, T, hit.g), \
             (w, zeta, kappa, T, tc, hit)
+
+
+def test_a_start_whose_rate_in_is_a_rounding_does_not_hide_a_later_event():
+    # found by review: q = -kappa + p1 t + p2 t^2 + kappa e, at zero at t = 0 and moving in
+    # at a rounding (p1 ~ 1e-15), the spring's transient taking it out at once.  It was an
+    # event now, and its nudge ran to where q was above zero again (5.6e-4 s): past its own
+    # crossing and past another witness's, which was lost.  The first event must be the
+    # earliest crossing of either, as a dense sampling of the closed form shows it
+    rng = random.Random(47)
+    here = SimpleNamespace(a=1.0, b=0.0, c=0.0)
+    for _ in range(1000):
+        w, zeta = 10 ** rng.uniform(3, 5), rng.choice((0.0, 10 ** rng.uniform(-4, -2)))
+        kappa = 10 ** rng.uniform(-5, -2)
+        p1 = rng.choice((1e-15, 1e-18, 3e-16)) * kappa * w
+        p2 = rng.uniform(0.0, 0.2) * kappa * w * w
+        fast = channel.Fast(1.0, 0.0, w, zeta)
+        ch = channel.Channel(-kappa, p1, p2, kappa, fast, channel.Budget(100000))
+        away = SimpleNamespace(a=-1.0, b=0.0, c=rng.uniform(0.2, 1.8) * kappa)
+        T = 20 * 2 * np.pi / w
+        ts = np.linspace(0.0, T, 40001)
+        wd = w * np.sqrt(1.0 - zeta * zeta)      # e(0) = 1, e'(0) = 0
+        e = np.exp(-zeta * w * ts) * (np.cos(wd * ts) + zeta * w / wd * np.sin(wd * ts))
+        q = -kappa + p1 * ts + p2 * ts * ts + kappa * e
+        firsts = []
+        for g in (q, -q - away.c):
+            low = np.nonzero(g < -1e-9 * kappa)[0]
+            up = low[0] + np.nonzero(g[low[0]:] >= 0.0)[0] if low.size else []
+            firsts.append(ts[up[0]] if len(up) else np.inf)
+        t_ref = min(firsts)
+        hit = ch.first_event([here, away], T)
+        case = (w, zeta, kappa, p1, p2)
+        assert hit.t is not None and 0.0 < hit.t <= t_ref + ts[1], (case, hit, firsts)
+        # the batch, its own scan on the same rules: the same event
+        ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
+        ws[1], ws[2] = Witness(1.0, 0.0, 0.0, X0_UP), Witness(-1.0, 0.0, away.c, G8)
+        t_ev, got = batch_events.next_events(
+            Axial(-kappa, p1, p2, kappa, 1.0, 0.0, 0.0), Relative(*[0.0] * 7), ws,
+            np.full(1, T), ((w, zeta), (1.0, 0.0)))
+        assert got.tag[0] == (X0_UP if hit.w is here else G8), (case, hit, got)
+        assert abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
+
+
+def test_the_batch_finds_a_crossing_that_lies_between_its_samples():
+    # found by review: a spring's swing kappa (1 - cos w t) against a parabola p2 t^2 comes
+    # above zero for less than the grid's step (1/12 of a period); sampled on the grid the
+    # batch saw it below zero at both ends and missed it (8 of 1000 draws above).  Its pair
+    # goes to the Simulator's search, which bounds the parts between the samples
+    rng = random.Random(48)
+    for _ in range(500):
+        w, zeta = 10 ** rng.uniform(3, 5), rng.choice((0.0, 10 ** rng.uniform(-4, -2)))
+        kappa = 10 ** rng.uniform(-5, -2)
+        p2 = rng.uniform(0.0, 0.3) * kappa * w * w
+        T = 2.0 * np.pi / w
+        ts = np.linspace(0.0, T, 40001)
+        wd = w * np.sqrt(1.0 - zeta * zeta)
+        e = np.exp(-zeta * w * ts) * (np.cos(wd * ts) + zeta * w / wd * np.sin(wd * ts))
+        swing = kappa * (1.0 - e) - p2 * ts * ts
+        c = swing.max() * (1.0 - 10 ** rng.uniform(-4, -1))   # above zero briefly
+        t_ref = ts[np.nonzero(swing - c >= 0.0)[0][0]]
+        ch = channel.Channel(kappa, 0.0, p2, kappa, channel.Fast(1.0, 0.0, w, zeta))
+        hit = ch.first_event([SimpleNamespace(a=-1.0, b=0.0, c=c - 2.0 * kappa)], T)
+        assert hit.t is not None and abs(hit.t - t_ref) <= ts[1], (w, zeta, kappa, p2, c, hit)
+        ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
+        ws[2] = Witness(-1.0, 0.0, c - 2.0 * kappa, G8)
+        t_ev, got = batch_events.next_events(
+            Axial(kappa, 0.0, p2, kappa, 1.0, 0.0, 0.0), Relative(*[0.0] * 7), ws,
+            np.full(1, T), ((w, zeta), (1.0, 0.0)))
+        case = (w, zeta, kappa, p2, c)
+        assert got.tag[0] == G8 and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
+
+
+def test_a_witness_its_transient_s_tail_holds_below_zero_past_the_horizon_rises():
+    # found by review: past the horizon (the transient below 1e-12 of its bound) only the
+    # polynomial part was searched; where it is above zero and the tail still holds g
+    # below it (a near-critical flank's tail of 1e-13 m against 6e-15 m), g rises through
+    # zero as the tail decays, and that crossing was missed (2 of 120 fuzzed tangencies)
+    rng = random.Random(49)
+    used = 0
+    for _ in range(300):
+        w = 10 ** rng.uniform(3, 6)
+        zeta = rng.choice((1.0 - 10 ** rng.uniform(-6, -2), 1.0, 1.0 + 10 ** rng.uniform(-3, 0),
+                           10 ** rng.uniform(-1, -0.01)))
+        e0, ed0 = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0) * w
+        fast = channel.Fast(e0, ed0, w, zeta)
+        kappa = 10 ** rng.uniform(-6, -2)
+        t_cap = channel._DECADES_12 / fast.decay          # the horizon of a tiny polynomial
+        e_cap = fast.at(t_cap)[0]
+        if e_cap == 0.0:
+            continue
+        kappa = -math.copysign(kappa, e_cap)                 # the tail below zero there
+        level = 0.5 * abs(kappa * e_cap)                     # the polynomial part, above it
+        T = 3.0 * t_cap
+        ch = channel.Channel(level, 0.0, 0.0, kappa, fast)
+        ts = np.linspace(0.0, T, 300001)
+        q = level + kappa * channel.Fast(e0, ed0, w, zeta, channel.ARRAY).at(ts)[0]
+        rises = np.nonzero((q[:-1] < 0.0) & (q[1:] >= 0.0))[0]
+        if not rises.size or ts[rises[0]] < t_cap:
+            continue                                         # its crossings are the scan's
+        used += 1
+        t_ref = ts[rises[0] + 1]
+        hit = ch.first_event([SimpleNamespace(a=1.0, b=0.0, c=0.0)], T)
+        case = (w, zeta, kappa, e0, ed0)
+        assert hit.t is not None and abs(hit.t - t_ref) <= ts[1] - ts[0], (case, hit, t_ref)
+        ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
+        ws[1] = Witness(1.0, 0.0, 0.0, X0_UP)
+        t_ev, got = batch_events.next_events(
+            Axial(level, 0.0, 0.0, kappa, e0, ed0, 0.0), Relative(*[0.0] * 7), ws,
+            np.full(1, T), ((w, zeta), (1.0, 0.0)))
+        assert got.tag[0] == X0_UP and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
+    assert used >= 100, used

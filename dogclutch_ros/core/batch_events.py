@@ -15,10 +15,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, horizon,
-                      monotone_event, moving_in, now_at, nudge, on_boundary, reached, refine,
-                      returns_at, root_bracket, T_TOL, turn_after, unrisen, upcross,
-                      witness_parts)
+from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, held,
+                      horizon, monotone_event, moving_in, now_at, nudge, on_boundary, reached,
+                      refine, returns_at, risen, root_bracket, start_band, T_TOL, turn_after,
+                      unrisen, upcross, witness_parts)
 from .xp import ARRAY
 
 BLOCKS = (2, 8, 32, 64)          # transient samples per pass (most crossings are in the first 2)
@@ -125,11 +125,12 @@ class _Pairs:
         self.g_raw = g0                          # as computed (the monotone path's start)
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
+        self.band = start_band(A, B, self.c, q0, qd0, self.gf)   # the rounding's (risen)
         self.t_now = np.where(self.now, 0.0, np.inf)
         r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
             self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r],
-                                   self.T[r], EV_ARRAY)
+                                   self.band[r], self.T[r], EV_ARRAY)
             self.now[r] = np.isfinite(self.t_now[r])
         self.dip = np.full(g0.size, np.inf)     # dips in the rounding (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
@@ -203,11 +204,13 @@ class _Pairs:
             t_h = horizon(f, G, gf, T, EV_ARRAY)
         mem = members[tr]
         lim = np.minimum(bound[mem], T)
-        found, armed = self._scan(tr, np.minimum(t_h, lim), bound, mem)
+        found, armed, undecided = self._scan(tr, np.minimum(t_h, lim), bound, mem)
+        for i in np.nonzero(undecided)[0]:       # its whole span, the horizon's part too
+            found[i] = self._by_pieces(tr[i], min(bound[mem[i]], T[i]))
         found = np.minimum(found, np.where(self.dip[tr] <= lim, self.dip[tr], np.inf))
         out[tr] = np.minimum(out[tr], found)
         lim = np.minimum(np.minimum(bound[mem], T), found)
-        late = np.nonzero(t_h < lim)[0]          # only the polynomial can cross past t_h
+        late = np.nonzero((t_h < lim) & ~undecided)[0]   # only the polynomial past t_h
         if late.size:
             k = tr[late]
             th = t_h[late]
@@ -226,12 +229,33 @@ class _Pairs:
             if br.any():
                 t[br] = self._refine(k[br], lo[br], glo[br], hi[br], ghi[br])
             t = np.where(at_h, th, np.where(ok, t, np.inf))
+            # held down by the transient's tail (Channel._transient_event)
+            hold = np.nonzero((g_h < 0.0) & (Gl[0] + th * (Gl[1] + th * Gl[2]) >= 0.0))[0]
+            if hold.size:
+                kh = k[hold]
+                lo, hi = held(self._g(kh), th[hold], lim[late][hold], f.decay, EV_ARRAY)
+                up = np.isfinite(hi)
+                if up.any():
+                    gh = self._g(kh[up])
+                    t[hold[up]] = self._refine(kh[up], lo[up], gh(lo[up]), hi[up], gh(hi[up]))
             out[k] = np.minimum(out[k], t)
         return out
 
     def _scan(self, tr, stop, bound, mem):
-        """Sample each transient pair on its grid up to ``stop``; refine the first crossing."""
+        """
+        Sample each transient pair on its grid up to ``stop``; refine the first crossing.
+
+        Between two samples the transient part is monotone (the grid has its extrema), and
+        the samples decide where the polynomial part moves the same way.  Where the parts
+        move apart (or the polynomial turns) and their bounds straddle zero, a crossing
+        can hide between the samples (review: a spring's swing
+        against a parabola, above zero for 46 us between samples 107 us apart): such a
+        pair is ``undecided`` and left to the Simulator's search (:meth:`_by_pieces`), and
+        so is one whose crossing was the rounding's (``risen``): that search goes on past it.
+        Returns ``(found, armed, undecided)``.
+        """
         found = np.full(tr.size, np.inf)
+        undecided = np.zeros(tr.size, bool)
         armed = self.g0[tr] < 0.0
         ph, h = (v[tr] for v in self.grid)
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
@@ -256,6 +280,11 @@ class _Pairs:
             cross = (G >= 0.0) & before & valid
             has = cross.any(axis=1)
             first = cross.argmax(axis=1)
+            hid = self._hidden(k, tp, gp, tt, G, before) & valid & ~cross
+            hid &= np.where(has[:, None], j[None, :] - 1 < first[:, None], True)
+            odd = hid.any(axis=1)
+            undecided[act[odd]] = True
+            has &= ~odd
             rows = np.arange(act.size)
             hs = act[has]
             lo[hs], glo[hs] = tp[rows, first][has], gp[rows, first][has]
@@ -264,13 +293,39 @@ class _Pairs:
             np.minimum.at(bound, mem[hs], hi[hs])
             armed[act] = before[:, -1] | neg[:, -1]
             t_prev[act], g_prev[act] = tt[:, -1], G[:, -1]
-            act = act[~has & valid[:, -1] & (tt[:, -1] < stop[act])]
+            act = act[~has & ~odd & valid[:, -1] & (tt[:, -1] < stop[act])]
             i0 += B
             n_pass += 1
-        b = np.nonzero(bracketed)[0]
+        b = np.nonzero(bracketed & ~undecided)[0]
         if b.size:
             found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
-        return found, armed
+            k = tr[b]                            # a crossing of the rounding: the Simulator's
+            undecided[b] = risen(self._g(k), found[b], self.T[k], self.band[k], EV_ARRAY) >= 0.0
+        return found, armed, undecided
+
+    def _hidden(self, k, tp, gp, tt, G, before):
+        """Tell which sample intervals of pairs k the samples cannot decide (:meth:`_scan`)."""
+        G0, G1, G2 = (v[k, None] for v in self.G)
+        P, Pp = G0 + tt * (G1 + tt * G2), G0 + tp * (G1 + tp * G2)
+        H, Hp = G - P, gp - Pp                   # the transient parts, as the samples have them
+        bent = G2 != 0.0
+        tc = np.where(bent, -G1 / (2.0 * np.where(bent, G2, 1.0)), -1.0)
+        turns = (tp < tc) & (tc < tt)
+        Pc = np.where(turns, G0 + tc * (G1 + tc * G2), P)
+        top = np.maximum(np.maximum(P, Pp), Pc) + np.maximum(H, Hp)
+        bottom = np.minimum(np.minimum(P, Pp), Pc) + np.minimum(H, Hp)
+        apart = turns | ((P - Pp) * (H - Hp) < 0.0)
+        return apart & (top >= 0.0) & (before | (bottom < 0.0))
+
+    def _by_pieces(self, r, lim):
+        """Pair r's first crossing in (0, lim] by the Simulator's search (inf: none)."""
+        ch = Channel(self.p0[r], self.p1[r], self.p2[r], self.kappa[r],
+                     Fast(self.e0[r], self.ed0[r], *self.osc))
+        a, b, c = (float(v[r]) for v in (self.a, self.b, self.c))
+        G, gf, _ = witness_parts(a, b, c, ch)
+        t = ch._transient_event(a, b, c, G, gf, float(self.g0[r]), float(self.band[r]),
+                                float(self.T[r]), float(lim))
+        return np.inf if t is None else t
 
     def _reached(self, k, t, G, lim):
         """channel.reached of pairs k, on the rows where it can change t (speed)."""

@@ -44,6 +44,7 @@ _REFINE_MOST = 200             # refinement steps at most (some 6 reach T_TOL)
 _T_PAST = T_TOL / 64           # s, a Newton sample's push past its root estimate
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
+_HELD_MOST = 64                         # doublings of held's step (2^64 time constants)
 
 # The event rules (:func:`~dogclutch_ros.core.xp.rule`) are written once with ``xp``; the
 # batch evaluates them on numpy rows (EV_ARRAY: xp.ARRAY and the operations more they need),
@@ -327,6 +328,7 @@ class Channel:
             g0 = a * q0 + b * qd0 - c
             dip = None
             G, gf, matters = witness_parts(a, b, c, self)
+            band = start_band(a, b, c, q0, qd0, gf)
             # with b = 0, g'(0) = a q'(0): the derivatives are needed only near zero
             if b != 0.0 or on_boundary(g0, a, b, c, q0, qd0, a * qd0):
                 if derivs is None:
@@ -336,7 +338,7 @@ class Channel:
                 if on_boundary(g0, a, b, c, q0, qd0, up):
                     curv = a * qdd + b * qddd
                     if moving_in(up, curv):          # and moving in: now
-                        t0 = _now_at(self._g(a, b, c), G, matters, T, None)
+                        t0 = _now_at(self._g(a, b, c), G, matters, band, T, None)
                         if t0 < math.inf:
                             best_t, best_w = t0, w
                             break
@@ -362,7 +364,7 @@ class Channel:
                     # the root rounded just past the end (g as the state will be computed)
                     t = lim if g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0 else None
             else:
-                t = self._transient_event(a, b, c, G, gf, g0, T, lim)
+                t = self._transient_event(a, b, c, G, gf, g0, band, T, lim)
                 if dip is not None:
                     td = _returns_at(self._g(a, b, c), *dip, G, gf, self.fast, None)
                     if td <= lim and (t is None or td < t):
@@ -376,13 +378,15 @@ class Channel:
         t = _nudge(g, best_t, T, None)
         return Hit(t, best_w, g(t))
 
-    def _transient_event(self, a, b, c, G, gf, g0, T, lim):
+    def _transient_event(self, a, b, c, G, gf, g0, band, T, lim):
         """
         First up-crossing in (0, lim] where the transient matters.
 
         The witness is sampled on the transient's grid (:meth:`Fast.grid`, every extremum
         on it), so each piece between samples is one where the transient part is monotone;
-        past the :func:`horizon` only the polynomial part can cross.
+        past the :func:`horizon` only the polynomial part can cross.  A crossing from which
+        the nudge finds g below ``-band`` (:func:`start_band`) before above zero is the
+        rounding's (:func:`risen`): the scan goes on from there, armed.
         """
         fast = self.fast
         t_h = _horizon(fast, G, gf, T, None)
@@ -423,18 +427,31 @@ class Channel:
             k = 0
             while prev[0] < stop:
                 t = min(ph + k * h, stop)
-                k += 1
-                for tc in ((cut, t) if prev[0] < cut < t else (t,)):
-                    nxt = parts(tc)
-                    hit, armed = _piece(parts, gd, monotone, prev, nxt, armed)
-                    if hit is not None:
-                        return hit
+                if t <= prev[0]:                 # passed by a crossing of the rounding
+                    k += 1
+                    continue
+                if prev[0] < cut < t:
+                    t = cut
+                else:
+                    k += 1
+                nxt = parts(t)
+                hit, armed = _piece(parts, gd, monotone, prev, nxt, armed)
+                if hit is None:
                     prev = nxt
+                    continue
+                t_out = _risen(g, hit, T, band, None)
+                if t_out < 0.0:
+                    return hit
+                prev, armed = parts(t_out), True
         if t_h >= lim:
             return None
         g_h = g(t_h)
         if armed and g_h >= 0.0:                  # crossed exactly at the horizon
             return t_h
+        if g_h < 0.0 <= G0 + t_h * (G1 + t_h * G2):
+            lo, hi = _held(g, t_h, lim, fast.decay, None)
+            if hi < math.inf:
+                return _refine(gd, lo, g(lo), hi, g(hi))
         tr = _upcross(G, t_h, lim, armed or g_h < 0.0, None)
         if tr < math.inf:                         # reached keeps inf: a root only
             tr = _reached(g, tr, G, lim, None)
@@ -509,6 +526,17 @@ def on_boundary(g0, a, b, c, q0, qd0, up):
     covers in ``_T_ZERO`` s, so an event exactly on a step boundary is seen.
     """
     return abs(g0) <= zero_band(a, b, c, q0, qd0) + abs(up) * _T_ZERO
+
+
+def start_band(a, b, c, q, qd, gf):
+    """
+    Return the band [witness units] within which g's crossings may be its rounding.
+
+    :func:`zero_band` at the start and as much of its transient's bound ``gf``
+    (:func:`witness_parts`).  A crossing after which g falls below ``-start_band`` before
+    it is above zero (:func:`risen`, :func:`now_at`) was the rounding's.
+    """
+    return zero_band(a, b, c, q, qd) + _REL_ZERO * gf
 
 
 def zero_band(a, b, c, q, qd):
@@ -623,6 +651,34 @@ def horizon(fast, G, gf, T, xp):
     above = gf > floor
     decades = xp.log(xp.where(above, gf / floor, 1.0))
     return xp.where(above, xp.minimum(T, xp.maximum(0.0, decades / fast.decay)), 0.0)
+
+
+@rule
+def held(g, t_h, lim, decay, xp):
+    """
+    ``(lo, hi)`` [s]: where g, below zero at the horizon t_h, rises through zero by lim.
+
+    Past the :func:`horizon` the transient is below 1e-12 of its bound, yet where g is
+    below zero there and its polynomial part is not, the transient still holds it down,
+    and g rises through zero as it decays away (review: a near-critical flank's tail of
+    1e-13 m against a parabola whose least value was 6e-15 m: the crossing 4e-5 s past the
+    horizon was missed).  Bracketed by steps from t_h doubling from 1/8 of the decay's
+    time constant; hi = inf where g is still below zero at lim (the polynomial's roots
+    decide then, :func:`upcross`).
+    """
+    step = 0.125 / decay
+    lo, t, hi = t_h, t_h, t_h + math.inf
+    on = t_h < lim
+    for _ in range(_HELD_MOST):
+        t = xp.where(on, xp.minimum(t + step, lim), t)
+        rose = on & (g(t) >= 0.0)
+        hi = xp.where(rose, t, hi)
+        lo = xp.where(on & xp.not_(rose), t, lo)
+        on = on & xp.not_(rose) & (t < lim)
+        if not xp.any(on):
+            break
+        step = 2.0 * step
+    return lo, hi
 
 
 @rule
@@ -763,20 +819,38 @@ def refine(gd, br, most, xp):
 
 
 @rule
-def nudge(g, t, T, xp):
+def nudge(g, t, T, xp, floor=-math.inf):
     """
     Move roots t [s] up until their witness g is > 0 there (or T), so the jump sees it crossed.
 
-    The first step is far below T_TOL; it doubles until past.
+    The first step is far below T_TOL; it doubles until past.  It stops too where g is
+    below ``floor`` (:func:`now_at`: the witness fell away instead).
     """
     step = xp.maximum(abs(t) * _NUDGE_REL, _NUDGE_ABS)
     for _ in range(_NUDGE_MOST):
-        need = xp.not_((g(t) > 0.0) | (t >= T))
+        gt = g(t)
+        need = xp.not_((gt > 0.0) | (t >= T) | (gt < floor))
         if not xp.any(need):
             break
         t = xp.where(need, xp.minimum(T, t + step), t)
         step = 2.0 * step
     return t
+
+
+@rule
+def risen(g, t, T, band, xp):
+    """
+    Time [s] past which a crossing at t [s] of the transient scan was the rounding's; -1: none.
+
+    From the crossing the nudge goes up until g is above zero (the crossing is one: -1)
+    or below ``-band`` (:func:`start_band`): g hovered within its rounding and fell away,
+    and the scan goes on from that time.  The case (review): a witness on its boundary
+    moving in at a rounding (1e-15 m/s) was taken out at once by its transient; the scan
+    found a crossing of the rounding at 1.3e-12 s, and its nudge ran to 5.6e-4 s, past
+    another witness's crossing, which was lost.
+    """
+    t_out = nudge(g, t, T, xp, -band)
+    return xp.where(g(t_out) < -band, t_out, -1.0)
 
 
 @rule
@@ -806,7 +880,7 @@ def reached(g, t, G, lim, xp):
 
 
 @rule
-def now_at(g, G, matters, T, xp):
+def now_at(g, G, matters, band, T, xp):
     """
     Time [s] of the event of a witness at zero at t = 0 and moving in: 0, or inf for none.
 
@@ -819,8 +893,15 @@ def now_at(g, G, matters, T, xp):
     none where the nudge finds g above zero nowhere in [0, T]: a sleeve sliding onto a stop
     at 5e-11 m/s, turned back by flank friction within 3e-9 s, a rounding of x short of the
     stop (its press, nudged to the flank's release, pressed the stop 0.14 mm clear of it).
+    Nor is it one where the nudge finds g below ``-band`` first (the start rule's band,
+    :func:`zero_band`, and as much of the transient's bound): its rate at the start was a
+    rounding, and the transient takes it out (review: a press at ``q' = 1e-15`` m/s against
+    a spring's ``1e-3 cos(1e4 t)`` was nudged to 5.6e-4 s, past its own crossing at 5.5e-4 s
+    and past another witness's at 2.1e-4 s, which was lost).  The search takes it from
+    zero then, as it takes a dip.
     """
-    return xp.where(matters, xp.where(g(nudge(g, 0.0 * T, T, xp)) > 0.0, 0.0, math.inf),
+    return xp.where(matters,
+                    xp.where(g(nudge(g, 0.0 * T, T, xp, -band)) > 0.0, 0.0, math.inf),
                     reached(g, 0.0, G, T, xp))
 
 
@@ -867,7 +948,8 @@ def _piece(parts, gd, monotone, lo, hi, armed, depth=0):
 # the rules on floats, for Channel
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
 _refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
-_returns_at, _now_at = returns_at.scalar, now_at.scalar
+_returns_at, _now_at, _risen = returns_at.scalar, now_at.scalar, risen.scalar
+_held = held.scalar
 _monotone_event = monotone_event.scalar
 
 
