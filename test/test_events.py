@@ -396,3 +396,22 @@ def test_a_witness_its_transient_s_tail_holds_below_zero_past_the_horizon_rises(
             np.full(1, T), ((w, zeta), (1.0, 0.0)))
         assert got.tag[0] == X0_UP and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
     assert used >= 100, used
+
+
+def test_the_slopes_of_a_near_critical_transient_are_those_of_its_closed_form():
+    # within 1e-7 of critical damping the transient is written in the critical form (A +
+    # B t) e^{-wt}; its accel (the refinement's slope, the slopes' bounds of _piece) used
+    # the oscillator's own zeta, off from that form's by up to 2e-7 w e'
+    rng = random.Random(50)
+    for _ in range(2000):
+        w = 10 ** rng.uniform(1, 6)
+        fast = channel.Fast(rng.uniform(-1, 1), rng.uniform(-1, 1) * w, w,
+                            1.0 + rng.uniform(-1e-7, 1e-7))
+        t = rng.uniform(0.0, 5.0) / w
+        x = math.exp(-w * t)
+        edd = (w * w * (fast.A + fast.B * t) - 2.0 * w * fast.B) * x     # the form's e''
+        size = w * w * (abs(fast.A) + abs(fast.B) * (t + 2.0 / w)) * x
+        e, ed = fast.at(t)
+        assert abs(fast.accel(e, ed) - edd) <= 1e-12 * size, (w, t)
+        sa, sb = fast.slope(0.0, 1.0)                 # (e')' = e'', the slopes' bounds'
+        assert abs(sa * e + sb * ed - edd) <= 1e-12 * size, (w, t)

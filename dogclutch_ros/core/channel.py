@@ -129,6 +129,7 @@ class Fast:
             self.ampd = abs(self.A * self.s1) + abs(self.B * self.s2)
         else:                                    # critical
             self.kind = 2
+            self._zeta = 1.0                     # the form's: at, accel and slope agree
             self.A = e0
             self.B = ed0 + w * e0
             self.decay = 0.5 * w                 # t e^{-wt} <= 2/(e w) e^{-wt/2}
