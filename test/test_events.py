@@ -13,7 +13,7 @@ import numpy as np
 
 RULES = ('witness_parts', 'on_boundary', 'moving_in', 'now_at', 'dipping', 'returns_at',
          'monotone_event', 'horizon', 'upcross', 'turn_after', 'reached', 'root_bracket',
-         'refine', 'nudge', 'risen', 'start_band')
+         'refine', 'nudge', 'risen', 'start_band', 'probe_cap')
 
 
 def test_the_batch_defines_no_rule_or_tolerance_of_its_own():
@@ -293,11 +293,16 @@ def test_a_start_whose_rate_in_is_a_rounding_does_not_hide_a_later_event():
     # at a rounding (p1 ~ 1e-15), the spring's transient taking it out at once.  It was an
     # event now, and its nudge ran to where q was above zero again (5.6e-4 s): past its own
     # crossing and past another witness's, which was lost.  The first event must be the
-    # earliest crossing of either, as a dense sampling of the closed form shows it
+    # earliest crossing of either, as a dense sampling of the closed form shows it.  All
+    # dampings: an overdamped or near-critical transient rounds a few ulps above its start
+    # first (review: taken now again, in 155 to 213 of 300)
     rng = random.Random(47)
     here = SimpleNamespace(a=1.0, b=0.0, c=0.0)
-    for _ in range(1000):
-        w, zeta = 10 ** rng.uniform(3, 5), rng.choice((0.0, 10 ** rng.uniform(-4, -2)))
+    for _ in range(1500):
+        w = 10 ** rng.uniform(3, 5)
+        zeta = rng.choice((0.0, 10 ** rng.uniform(-4, -2), 10 ** rng.uniform(-1, -0.01), 1.0,
+                           1.0 + rng.choice((-1, 1)) * 10 ** rng.uniform(-7, -3),
+                           1.0 + 10 ** rng.uniform(-3, 0.3)))
         kappa = 10 ** rng.uniform(-5, -2)
         p1 = rng.choice((1e-15, 1e-18, 3e-16)) * kappa * w
         p2 = rng.uniform(0.0, 0.2) * kappa * w * w
@@ -306,8 +311,7 @@ def test_a_start_whose_rate_in_is_a_rounding_does_not_hide_a_later_event():
         away = SimpleNamespace(a=-1.0, b=0.0, c=rng.uniform(0.2, 1.8) * kappa)
         T = 20 * 2 * np.pi / w
         ts = np.linspace(0.0, T, 40001)
-        wd = w * np.sqrt(1.0 - zeta * zeta)      # e(0) = 1, e'(0) = 0
-        e = np.exp(-zeta * w * ts) * (np.cos(wd * ts) + zeta * w / wd * np.sin(wd * ts))
+        e = channel.Fast(1.0, 0.0, w, zeta, channel.ARRAY).at(ts)[0]
         q = -kappa + p1 * ts + p2 * ts * ts + kappa * e
         firsts = []
         for g in (q, -q - away.c):
@@ -359,43 +363,82 @@ def test_the_batch_finds_a_crossing_that_lies_between_its_samples():
 
 def test_a_witness_its_transient_s_tail_holds_below_zero_past_the_horizon_rises():
     # found by review: past the horizon (the transient below 1e-12 of its bound) only the
-    # polynomial part was searched; where it is above zero and the tail still holds g
-    # below it (a near-critical flank's tail of 1e-13 m against 6e-15 m), g rises through
-    # zero as the tail decays, and that crossing was missed (2 of 120 fuzzed tangencies)
+    # polynomial part was searched.  Where the tail still holds g below zero against it
+    # (a near-critical flank's tail of 1e-13 m against 6e-15 m) the crossing comes as the
+    # tail decays: missed (2 of 120 fuzzed tangencies).  Three shapes of the polynomial
+    # part: a level above zero; a window above zero (a parabola turning down, which steps
+    # from the horizon skipped over: 26 of 224); a line rising through zero, its root
+    # shifted past its bracket (taken 3.7e-4 s late by the nudge)
     rng = random.Random(49)
-    used = 0
-    for _ in range(300):
+    used = dict.fromkeys(('level', 'window', 'line'), 0)
+    for _ in range(900):
         w = 10 ** rng.uniform(3, 6)
         zeta = rng.choice((1.0 - 10 ** rng.uniform(-6, -2), 1.0, 1.0 + 10 ** rng.uniform(-3, 0),
                            10 ** rng.uniform(-1, -0.01)))
         e0, ed0 = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0) * w
         fast = channel.Fast(e0, ed0, w, zeta)
-        kappa = 10 ** rng.uniform(-6, -2)
         t_cap = channel._DECADES_12 / fast.decay          # the horizon of a tiny polynomial
         e_cap = fast.at(t_cap)[0]
         if e_cap == 0.0:
             continue
-        kappa = -math.copysign(kappa, e_cap)                 # the tail below zero there
-        level = 0.5 * abs(kappa * e_cap)                     # the polynomial part, above it
-        T = 3.0 * t_cap
-        ch = channel.Channel(level, 0.0, 0.0, kappa, fast)
+        kappa = -math.copysign(10 ** rng.uniform(-6, -2), e_cap)    # the tail below zero
+        tail = abs(kappa * e_cap)
+        shape = rng.choice(tuple(used))
+        if shape == 'level':
+            p0, p1, p2, T = 0.5 * tail, 0.0, 0.0, 3.0 * t_cap
+        elif shape == 'window':                          # level - G2 (t - tm)^2
+            tm, r = t_cap * rng.uniform(1.0, 3.0), t_cap * 10 ** rng.uniform(-3, -0.5)
+            level = tail * 10 ** rng.uniform(-2, 0)
+            G2 = level / (r * r)
+            p0, p1, p2, T = level - G2 * tm * tm, 2.0 * G2 * tm, -G2, 4.0 * t_cap + tm
+        else:                                            # slope (t - t_r)
+            t_r = t_cap * rng.uniform(1.0, 2.0)
+            slope = tail / t_cap * 10 ** rng.uniform(-3, 0)
+            p0, p1, p2, T = -slope * t_r, slope, 0.0, 4.0 * t_cap
         ts = np.linspace(0.0, T, 300001)
-        q = level + kappa * channel.Fast(e0, ed0, w, zeta, channel.ARRAY).at(ts)[0]
+        e = channel.Fast(e0, ed0, w, zeta, channel.ARRAY).at(ts)[0]
+        q = p0 + ts * (p1 + ts * p2) + kappa * e
         rises = np.nonzero((q[:-1] < 0.0) & (q[1:] >= 0.0))[0]
         if not rises.size or ts[rises[0]] < t_cap:
-            continue                                         # its crossings are the scan's
-        used += 1
+            continue                                     # its crossings are the scan's
+        used[shape] += 1
         t_ref = ts[rises[0] + 1]
+        ch = channel.Channel(p0, p1, p2, kappa, fast, channel.Budget(10 ** 6))
         hit = ch.first_event([SimpleNamespace(a=1.0, b=0.0, c=0.0)], T)
-        case = (w, zeta, kappa, e0, ed0)
+        case = (shape, w, zeta, kappa, e0, ed0, p0, p1, p2, T)
         assert hit.t is not None and abs(hit.t - t_ref) <= ts[1] - ts[0], (case, hit, t_ref)
         ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
         ws[1] = Witness(1.0, 0.0, 0.0, X0_UP)
-        t_ev, got = batch_events.next_events(
-            Axial(level, 0.0, 0.0, kappa, e0, ed0, 0.0), Relative(*[0.0] * 7), ws,
-            np.full(1, T), ((w, zeta), (1.0, 0.0)))
+        with np.errstate(all='ignore'):
+            t_ev, got = batch_events.next_events(
+                Axial(p0, p1, p2, kappa, e0, ed0, 0.0), Relative(*[0.0] * 7), ws,
+                np.full(1, T), ((w, zeta), (1.0, 0.0)))
         assert got.tag[0] == X0_UP and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
-    assert used >= 100, used
+    assert min(used.values()) >= 60, used
+
+
+def test_the_batch_does_not_let_a_crossing_of_the_rounding_bound_the_others():
+    # found by review: q' - c1 = kappa w (cos w t - 1) touches zero exactly at every 2 pi k
+    # / w; the batch's scan took the touch as a crossing and bounded the member's other
+    # witnesses by it before the rounding's rule dropped it, so -q - c2's crossing after
+    # it was lost (the batch gave none, the Simulator 9.95e-4 s)
+    rng = random.Random(51)
+    for _ in range(200):
+        w, kappa = 10 ** rng.uniform(3, 5), 10 ** rng.uniform(-4, -2)
+        p1 = -kappa * w * rng.uniform(0.5, 2.0)
+        T = 2.0 * 2.0 * np.pi / w
+        touch = SimpleNamespace(a=0.0, b=1.0, c=p1 + kappa * w)
+        c2 = -p1 * rng.uniform(1.1, 1.9) * 2.0 * np.pi / w      # crossing after the touch
+        away = SimpleNamespace(a=-1.0, b=0.0, c=c2)
+        ch = channel.Channel(0.0, p1, 0.0, kappa, channel.Fast(0.0, w, w, 0.0))
+        hit = ch.first_event([touch, away], T)
+        assert hit.t is not None and hit.w is away, (w, kappa, p1, c2, hit)
+        ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
+        ws[1], ws[2] = Witness(0.0, 1.0, touch.c, X0_UP), Witness(-1.0, 0.0, c2, G8)
+        t_ev, got = batch_events.next_events(
+            Axial(0.0, p1, 0.0, kappa, 0.0, w, 0.0), Relative(*[0.0] * 7), ws,
+            np.full(1, T), ((w, 0.0), (1.0, 0.0)))
+        assert got.tag[0] == G8 and abs(t_ev[0] - hit.t) <= 1e-12, (w, kappa, p1, c2, hit, t_ev)
 
 
 def test_the_slopes_of_a_near_critical_transient_are_those_of_its_closed_form():

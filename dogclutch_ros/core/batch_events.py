@@ -15,10 +15,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .automaton import Axial, Relative, SLOT_CHANNEL, Witness
-from .channel import (_REFINE_MOST, Bracket, Channel, dipping, EV_ARRAY, Fast, held,
-                      horizon, monotone_event, moving_in, now_at, nudge, on_boundary, reached,
-                      refine, returns_at, risen, root_bracket, start_band, T_TOL, turn_after,
-                      unrisen, upcross, witness_parts)
+from .channel import (_REFINE_MOST, band_at, Bracket, Budget, Channel, dipping, EV_ARRAY,
+                      Fast, horizon, monotone_event, moving_in, now_at, nudge, on_boundary,
+                      probe_cap, reached, refine, returns_at, risen, root_bracket, start_band,
+                      T_TOL, turn_after, unrisen, upcross, witness_parts, WORK_BUDGET)
 from .xp import ARRAY
 
 BLOCKS = (2, 8, 32, 64)          # transient samples per pass (most crossings are in the first 2)
@@ -130,7 +130,8 @@ class _Pairs:
         r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
             self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r],
-                                   self.band[r], self.T[r], EV_ARRAY)
+                                   self.band[r], up[r], probe_cap(self.ch.fast), self.T[r],
+                                   EV_ARRAY)
             self.now[r] = np.isfinite(self.t_now[r])
         self.dip = np.full(g0.size, np.inf)     # dips in the rounding (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
@@ -204,7 +205,16 @@ class _Pairs:
             t_h = horizon(f, G, gf, T, EV_ARRAY)
         mem = members[tr]
         lim = np.minimum(bound[mem], T)
-        found, armed, undecided = self._scan(tr, np.minimum(t_h, lim), bound, mem)
+        before = bound.copy()
+        found, armed, undecided, rounded = self._scan(tr, np.minimum(t_h, lim), bound, mem)
+        if rounded.any():
+            # a crossing of the rounding bounded its member's other pairs in the scan: that
+            # bound is undone, and all the member's pairs go to the Simulator's search
+            # (review: a witness touching zero exactly hid another's crossing after it)
+            m = np.unique(mem[rounded])
+            bound[m] = before[m]
+            undecided |= np.isin(mem, m)
+            found[undecided] = np.inf
         for i in np.nonzero(undecided)[0]:       # its whole span, the horizon's part too
             found[i] = self._by_pieces(tr[i], min(bound[mem[i]], T[i]))
         found = np.minimum(found, np.where(self.dip[tr] <= lim, self.dip[tr], np.inf))
@@ -219,8 +229,8 @@ class _Pairs:
             at_h = armed[late] & (g_h >= 0.0)
             with np.errstate(all='ignore'):
                 Gl = [v[late] for v in G]
-                t = self._reached(k, upcross(Gl, th, lim[late], armed[late] | (g_h < 0.0),
-                                             EV_ARRAY), Gl, lim[late])
+                t_up = upcross(Gl, th, lim[late], armed[late] | (g_h < 0.0), EV_ARRAY)
+                t = self._reached(k, t_up, Gl, lim[late])
             lo, hi = root_bracket(t, th, T[late], EV_ARRAY)
             ok = np.isfinite(t)
             glo = np.where(ok, g(np.where(ok, lo, 0.0)), 0.0)
@@ -229,15 +239,13 @@ class _Pairs:
             if br.any():
                 t[br] = self._refine(k[br], lo[br], glo[br], hi[br], ghi[br])
             t = np.where(at_h, th, np.where(ok, t, np.inf))
-            # held down by the transient's tail (Channel._transient_event)
-            hold = np.nonzero((g_h < 0.0) & (Gl[0] + th * (Gl[1] + th * Gl[2]) >= 0.0))[0]
-            if hold.size:
-                kh = k[hold]
-                lo, hi = held(self._g(kh), th[hold], lim[late][hold], f.decay, EV_ARRAY)
-                up = np.isfinite(hi)
-                if up.any():
-                    gh = self._g(kh[up])
-                    t[hold[up]] = self._refine(kh[up], lo[up], gh(lo[up]), hi[up], gh(hi[up]))
+            # the transient's tail still decides past the horizon: held below zero against
+            # the polynomial, or its root shifted past the root's bracket (the Simulator's
+            # search goes on to the far horizon, Channel._transient_event)
+            tail = ~at_h & (((g_h < 0.0) & (Gl[0] + th * (Gl[1] + th * Gl[2]) >= 0.0))
+                            | (ok & ~br) | (np.isfinite(t_up) & ~ok))
+            for i in np.nonzero(tail)[0]:
+                t[i] = self._by_pieces(k[i], min(bound[mem[late[i]]], T[late[i]]))
             out[k] = np.minimum(out[k], t)
         return out
 
@@ -252,7 +260,8 @@ class _Pairs:
         against a parabola, above zero for 46 us between samples 107 us apart): such a
         pair is ``undecided`` and left to the Simulator's search (:meth:`_by_pieces`), and
         so is one whose crossing was the rounding's (``risen``): that search goes on past it.
-        Returns ``(found, armed, undecided)``.
+        Returns ``(found, armed, undecided, rounded)``: ``rounded`` the pairs whose crossing
+        was the rounding's (they have bounded their members, :meth:`transient_events`).
         """
         found = np.full(tr.size, np.inf)
         undecided = np.zeros(tr.size, bool)
@@ -297,11 +306,16 @@ class _Pairs:
             i0 += B
             n_pass += 1
         b = np.nonzero(bracketed & ~undecided)[0]
+        rounded = np.zeros(tr.size, bool)
         if b.size:
             found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
             k = tr[b]                            # a crossing of the rounding: the Simulator's
-            undecided[b] = risen(self._g(k), found[b], self.T[k], self.band[k], EV_ARRAY) >= 0.0
-        return found, armed, undecided
+            f = self.ch.fast
+            band = band_at([v[k] for v in self.G], self.c[k], self.gf[k], f.decay, found[b],
+                           EV_ARRAY)
+            rounded[b] = risen(self._g(k), self._gd(k), found[b], self.T[k], band,
+                               probe_cap(f), EV_ARRAY) >= 0.0
+        return found, armed, undecided, rounded
 
     def _hidden(self, k, tp, gp, tt, G, before):
         """Tell which sample intervals of pairs k the samples cannot decide (:meth:`_scan`)."""
@@ -319,8 +333,9 @@ class _Pairs:
 
     def _by_pieces(self, r, lim):
         """Pair r's first crossing in (0, lim] by the Simulator's search (inf: none)."""
-        ch = Channel(self.p0[r], self.p1[r], self.p2[r], self.kappa[r],
-                     Fast(self.e0[r], self.ed0[r], *self.osc))
+        coef = (self.p0, self.p1, self.p2, self.kappa, self.e0, self.ed0)
+        p0, p1, p2, kappa, e0, ed0 = (float(v[r]) for v in coef)
+        ch = Channel(p0, p1, p2, kappa, Fast(e0, ed0, *self.osc), Budget(WORK_BUDGET))
         a, b, c = (float(v[r]) for v in (self.a, self.b, self.c))
         G, gf, _ = witness_parts(a, b, c, ch)
         t = ch._transient_event(a, b, c, G, gf, float(self.g0[r]), float(self.band[r]),

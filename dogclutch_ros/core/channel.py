@@ -44,7 +44,8 @@ _REFINE_MOST = 200             # refinement steps at most (some 6 reach T_TOL)
 _T_PAST = T_TOL / 64           # s, a Newton sample's push past its root estimate
 _NUDGE_REL, _NUDGE_ABS = 1e-15, 1e-18   # first step [-, s] past a root, far below T_TOL,
 _NUDGE_MOST = 1100                      # doubled this often at most (past any T)
-_HELD_MOST = 64                         # doublings of held's step (2^64 time constants)
+_PROBE = 1e-3                           # of the grid step: the longest first step of a probe
+WORK_BUDGET = 2_000_000                 # witness samples one step may take (Simulator's)
 
 # The event rules (:func:`~dogclutch_ros.core.xp.rule`) are written once with ``xp``; the
 # batch evaluates them on numpy rows (EV_ARRAY: xp.ARRAY and the operations more they need),
@@ -339,7 +340,8 @@ class Channel:
                 if on_boundary(g0, a, b, c, q0, qd0, up):
                     curv = a * qdd + b * qddd
                     if moving_in(up, curv):          # and moving in: now
-                        t0 = _now_at(self._g(a, b, c), G, matters, band, T, None)
+                        t0 = _now_at(self._g(a, b, c), G, matters, band, up,
+                                     probe_cap(self.fast), T, None)
                         if t0 < math.inf:
                             best_t, best_w = t0, w
                             break
@@ -385,9 +387,10 @@ class Channel:
 
         The witness is sampled on the transient's grid (:meth:`Fast.grid`, every extremum
         on it), so each piece between samples is one where the transient part is monotone;
-        past the :func:`horizon` only the polynomial part can cross.  A crossing from which
-        the nudge finds g below ``-band`` (:func:`start_band`) before above zero is the
-        rounding's (:func:`risen`): the scan goes on from there, armed.
+        past the :func:`horizon` only the polynomial part can cross (or the pieces go on to
+        the :func:`far_horizon`).  A crossing after which g leaves its rounding's band
+        (:func:`band_at`) downward is the rounding's (:func:`risen`): the scan goes on from
+        there, armed.  ``band`` is the start's (:func:`start_band`).
         """
         fast = self.fast
         t_h = _horizon(fast, G, gf, T, None)
@@ -419,14 +422,17 @@ class Channel:
             return ((2.0 * G2 + max(F0, F1) <= 0.0 or 2.0 * G2 + min(F0, F1) >= 0.0)
                     and (D0 + E0) * (D1 + E1) >= 0.0 and not bends2(t0, t1))
 
-        stop = min(t_h, lim)
-        armed = g0 < 0.0
-        prev = parts(0.0)
-        if prev[0] < stop:
-            cut = -G1 / (2.0 * G2) if G2 != 0.0 else 0.0     # where the polynomial turns
-            ph, h = fast.grid(a, b, (G1 == 0.0) & (G2 == 0.0))
-            k = 0
+        cap, decay = probe_cap(fast), fast.decay
+        grid = []                                # (cut, first sample, step): made at need
+        at = [parts(0.0), g0 < 0.0, 0]           # the scan's prev, armed and grid index
+
+        def scan(stop):                          # the pieces up to stop: the first crossing
+            prev, armed, k = at
+            if prev[0] < stop and not grid:
+                grid.extend((-G1 / (2.0 * G2) if G2 != 0.0 else 0.0,    # the polynomial's turn
+                             *fast.grid(a, b, (G1 == 0.0) & (G2 == 0.0))))
             while prev[0] < stop:
+                cut, ph, h = grid
                 t = min(ph + k * h, stop)
                 if t <= prev[0]:                 # passed by a crossing of the rounding
                     k += 1
@@ -440,27 +446,39 @@ class Channel:
                 if hit is None:
                     prev = nxt
                     continue
-                t_out = _risen(g, hit, T, band, None)
-                if t_out < 0.0:
+                t_out = _risen(g, gd, hit, T, _band_at(G, c, gf, decay, hit, None), cap, None)
+                if t_out <= prev[0]:             # a crossing, or no way on from it
                     return hit
                 prev, armed = parts(t_out), True
-        if t_h >= lim:
+            at[:] = prev, armed, k
             return None
-        g_h = g(t_h)
-        if armed and g_h >= 0.0:                  # crossed exactly at the horizon
-            return t_h
-        if g_h < 0.0 <= G0 + t_h * (G1 + t_h * G2):
-            lo, hi = _held(g, t_h, lim, fast.decay, None)
-            if hi < math.inf:
-                return _refine(gd, lo, g(lo), hi, g(hi))
-        tr = _upcross(G, t_h, lim, armed or g_h < 0.0, None)
-        if tr < math.inf:                         # reached keeps inf: a root only
-            tr = _reached(g, tr, G, lim, None)
-        if tr == math.inf:
-            return None
-        lo, hi = _root_bracket(tr, t_h, T, None)
-        glo, ghi = g(lo), g(hi)
-        return _refine(gd, lo, glo, hi, ghi) if glo < 0.0 <= ghi else tr
+
+        hit = scan(min(t_h, lim))
+        far = False
+        while hit is None and t_h < lim:
+            g_h = g(t_h)
+            if at[1] and g_h >= 0.0:              # crossed exactly at the horizon
+                return t_h
+            # past the horizon the polynomial decides, unless the transient's tail still
+            # holds g below zero against it (review: a near-critical flank's tail of 1e-13 m
+            # against 6e-15 m), shifts its root past the root's bracket or past its vertex:
+            # then the pieces go on to the horizon without its cap
+            if far or not g_h < 0.0 <= G0 + t_h * (G1 + t_h * G2):
+                tr = _upcross(G, t_h, lim, at[1] or g_h < 0.0, None)
+                if tr == math.inf:
+                    return None
+                tr = _reached(g, tr, G, lim, None)    # inf: g not above zero by its vertex
+                if tr < math.inf:
+                    lo, hi = _root_bracket(tr, t_h, T, None)
+                    glo, ghi = g(lo), g(hi)
+                    if glo < 0.0 <= ghi:
+                        return _refine(gd, lo, glo, hi, ghi)
+                if far:
+                    return None if tr == math.inf else tr
+            far = True
+            t_h = _far_horizon(fast, G, gf, lim, None)
+            hit = scan(t_h)
+        return hit
 
     def _g(self, a, b, c):
         def g(t):
@@ -538,6 +556,22 @@ def start_band(a, b, c, q, qd, gf):
     it is above zero (:func:`risen`, :func:`now_at`) was the rounding's.
     """
     return zero_band(a, b, c, q, qd) + _REL_ZERO * gf
+
+
+@rule
+def band_at(G, c, gf, decay, t, xp):
+    """
+    Return the rounding's band [witness units] of g at t [s] in the scan (:func:`risen`).
+
+    ``_REL_ZERO`` of the sizes of its parts there: the polynomial's terms (``G`` and ``c``,
+    which G0 has taken off) and the transient's bound decayed to t.  Local: at the end of a
+    long decay g's parts are small, and a band from the start would take a crossing 1e13
+    times its rounding for the rounding (review: 4.4e-16 m above zero for 4 ms, past a
+    near-critical tail).
+    """
+    G0, G1, G2 = G
+    return _REL_ZERO * (abs(G0) + abs(G1 * t) + abs(G2 * t * t) + abs(c)
+                        + gf * xp.exp(-decay * t))
 
 
 def zero_band(a, b, c, q, qd):
@@ -638,6 +672,14 @@ def quad_min_abs(G, T, xp):
 
 
 @rule
+def decayed_below(fast, gf, floor, T, xp):
+    """Time [s] the transient's bound ``gf e^{-decay t}`` is down to floor (T at most, 0: is)."""
+    above = gf > floor
+    decades = xp.log(xp.where(above, gf / floor, 1.0))
+    return xp.where(above, xp.minimum(T, xp.maximum(0.0, decades / fast.decay)), 0.0)
+
+
+@rule
 def horizon(fast, G, gf, T, xp):
     """
     Time [s] past which the transient (bound ``gf``) cannot bring g to zero against G.
@@ -649,37 +691,21 @@ def horizon(fast, G, gf, T, xp):
         return T
     t_max = xp.minimum(T, _DECADES_12 / fast.decay)
     floor = xp.maximum(xp.maximum(quad_min_abs(G, t_max, xp), gf * 1e-12), _SMALLEST)
-    above = gf > floor
-    decades = xp.log(xp.where(above, gf / floor, 1.0))
-    return xp.where(above, xp.minimum(T, xp.maximum(0.0, decades / fast.decay)), 0.0)
+    return decayed_below(fast, gf, floor, T, xp)
 
 
 @rule
-def held(g, t_h, lim, decay, xp):
+def far_horizon(fast, G, gf, lim, xp):
     """
-    ``(lo, hi)`` [s]: where g, below zero at the horizon t_h, rises through zero by lim.
+    Return the :func:`horizon` without its cap [s], lim at most.
 
-    Past the :func:`horizon` the transient is below 1e-12 of its bound, yet where g is
-    below zero there and its polynomial part is not, the transient still holds it down,
-    and g rises through zero as it decays away (review: a near-critical flank's tail of
-    1e-13 m against a parabola whose least value was 6e-15 m: the crossing 4e-5 s past the
-    horizon was missed).  Bracketed by steps from t_h doubling from 1/8 of the decay's
-    time constant; hi = inf where g is still below zero at lim (the polynomial's roots
-    decide then, :func:`upcross`).
+    Past it the transient's bound is below G's least ``|value|`` on [0, lim], or where G
+    has a root there, below the smallest float.  The search goes on
+    to it where the transient's tail still decides g past the horizon
+    (:meth:`Channel._transient_event`).
     """
-    step = 0.125 / decay
-    lo, t, hi = t_h, t_h, t_h + math.inf
-    on = t_h < lim
-    for _ in range(_HELD_MOST):
-        t = xp.where(on, xp.minimum(t + step, lim), t)
-        rose = on & (g(t) >= 0.0)
-        hi = xp.where(rose, t, hi)
-        lo = xp.where(on & xp.not_(rose), t, lo)
-        on = on & xp.not_(rose) & (t < lim)
-        if not xp.any(on):
-            break
-        step = 2.0 * step
-    return lo, hi
+    floor = xp.maximum(quad_min_abs(G, lim, xp), _SMALLEST)
+    return decayed_below(fast, gf, floor, lim, xp)
 
 
 @rule
@@ -820,17 +846,17 @@ def refine(gd, br, most, xp):
 
 
 @rule
-def nudge(g, t, T, xp, floor=-math.inf):
+def nudge(g, t, T, xp, floor=-math.inf, ceil=0.0, step0=0.0):
     """
     Move roots t [s] up until their witness g is > 0 there (or T), so the jump sees it crossed.
 
-    The first step is far below T_TOL; it doubles until past.  It stops too where g is
-    below ``floor`` (:func:`now_at`: the witness fell away instead).
+    The first step is far below T_TOL (or ``step0`` [s]); it doubles until past.  A probe
+    (:func:`probe`) stops where g is above ``ceil`` or below ``floor`` instead.
     """
-    step = xp.maximum(abs(t) * _NUDGE_REL, _NUDGE_ABS)
+    step = xp.maximum(xp.maximum(abs(t) * _NUDGE_REL, _NUDGE_ABS), step0)
     for _ in range(_NUDGE_MOST):
         gt = g(t)
-        need = xp.not_((gt > 0.0) | (t >= T) | (gt < floor))
+        need = xp.not_((gt > ceil) | (t >= T) | (gt < floor))
         if not xp.any(need):
             break
         t = xp.where(need, xp.minimum(T, t + step), t)
@@ -838,19 +864,42 @@ def nudge(g, t, T, xp, floor=-math.inf):
     return t
 
 
+def probe_cap(fast):
+    """Return the longest first step [s] of a :func:`probe`: _PROBE of the grid's (0: none)."""
+    return 0.0 if fast is None else _PROBE * fast.h
+
+
 @rule
-def risen(g, t, T, band, xp):
+def probe(g, t, rate, T, band, cap, xp):
+    """
+    Time [s] from t where g has left its rounding's band: above ``band`` or below ``-band``.
+
+    The nudge's doubling steps, the first one long enough to take g past the band at its
+    ``rate`` [units/s] at t (twice ``band / rate``), at most ``cap`` [s]
+    (:func:`probe_cap`: 1/12000 of a period, over which no transient turns), so a rate in
+    that is a rounding does not step over the transient taking g out.  T where it stays
+    within the band.
+    """
+    r = xp.where(rate > 0.0, rate, 1.0)
+    step0 = xp.where(rate > 0.0, xp.minimum(2.0 * band / r, cap), 0.0)
+    return nudge(g, t, T, xp, -band, band, step0)
+
+
+@rule
+def risen(g, gd, t, T, band, cap, xp):
     """
     Time [s] past which a crossing at t [s] of the transient scan was the rounding's; -1: none.
 
-    From the crossing the nudge goes up until g is above zero (the crossing is one: -1)
-    or below ``-band`` (:func:`start_band`): g hovered within its rounding and fell away,
-    and the scan goes on from that time.  The case (review): a witness on its boundary
-    moving in at a rounding (1e-15 m/s) was taken out at once by its transient; the scan
-    found a crossing of the rounding at 1.3e-12 s, and its nudge ran to 5.6e-4 s, past
-    another witness's crossing, which was lost.
+    From the crossing g is probed (:func:`probe`) until it is out of its rounding's band
+    (:func:`band_at`): above it (or at T) the crossing is one (-1); below it g hovered
+    within its rounding and fell away, and the scan goes on from that time.  The case
+    (review): a witness on its boundary moving in at a rounding (1e-15 m/s) was taken out
+    at once by its transient; the scan found a crossing of the rounding at 1.3e-12 s, and
+    its nudge ran to 5.6e-4 s, past another witness's crossing, which was lost.  Above
+    zero alone is not enough: an overdamped transient rounds a few ulps above its start
+    (review: +4e-19 at 1e-12 s, with g 1.7e-4 below zero a millisecond on).
     """
-    t_out = nudge(g, t, T, xp, -band)
+    t_out = probe(g, t, gd(t)[1], T, band, cap, xp)
     return xp.where(g(t_out) < -band, t_out, -1.0)
 
 
@@ -881,7 +930,7 @@ def reached(g, t, G, lim, xp):
 
 
 @rule
-def now_at(g, G, matters, band, T, xp):
+def now_at(g, G, matters, band, up, cap, T, xp):
     """
     Time [s] of the event of a witness at zero at t = 0 and moving in: 0, or inf for none.
 
@@ -894,15 +943,15 @@ def now_at(g, G, matters, band, T, xp):
     none where the nudge finds g above zero nowhere in [0, T]: a sleeve sliding onto a stop
     at 5e-11 m/s, turned back by flank friction within 3e-9 s, a rounding of x short of the
     stop (its press, nudged to the flank's release, pressed the stop 0.14 mm clear of it).
-    Nor is it one where the nudge finds g below ``-band`` first (the start rule's band,
-    :func:`zero_band`, and as much of the transient's bound): its rate at the start was a
+    Nor is it one where g, probed from 0 at its rate ``up`` (:func:`probe`), leaves its
+    rounding's ``band`` (:func:`start_band`) downward: its rate at the start was a
     rounding, and the transient takes it out (review: a press at ``q' = 1e-15`` m/s against
     a spring's ``1e-3 cos(1e4 t)`` was nudged to 5.6e-4 s, past its own crossing at 5.5e-4 s
-    and past another witness's at 2.1e-4 s, which was lost).  The search takes it from
-    zero then, as it takes a dip.
+    and past another witness's at 2.1e-4 s, which was lost; an overdamped one rounds a few
+    ulps above zero first).  The search takes it from zero then, as it takes a dip.
     """
     return xp.where(matters,
-                    xp.where(g(nudge(g, 0.0 * T, T, xp, -band)) > 0.0, 0.0, math.inf),
+                    xp.where(g(probe(g, 0.0 * T, up, T, band, cap, xp)) > 0.0, 0.0, math.inf),
                     reached(g, 0.0, G, T, xp))
 
 
@@ -950,7 +999,7 @@ def _piece(parts, gd, monotone, lo, hi, armed, depth=0):
 _horizon, _upcross, _root_bracket = horizon.scalar, upcross.scalar, root_bracket.scalar
 _refine_floats, _nudge, _reached = refine.scalar, nudge.scalar, reached.scalar
 _returns_at, _now_at, _risen = returns_at.scalar, now_at.scalar, risen.scalar
-_held = held.scalar
+_far_horizon, _band_at = far_horizon.scalar, band_at.scalar
 _monotone_event = monotone_event.scalar
 
 

@@ -11,7 +11,7 @@ from typing import NamedTuple
 from . import automaton as ha
 from . import bevel, bevel_friction, taper
 from .automaton import L2, L3, L4, SLOT_CHANNEL
-from .channel import Budget, Channel, combine, Fast, unrisen, ZenoError
+from .channel import Budget, Channel, combine, Fast, unrisen, WORK_BUDGET, ZenoError
 
 
 def turn(w):
@@ -113,7 +113,7 @@ class Simulator:
     """Owns a hybrid state and steps it with the actuator force held constant per call."""
 
     MAX_EVENTS = 100000
-    MAX_SAMPLES = 2_000_000      # witness samples one advance may take (a work budget)
+    MAX_SAMPLES = WORK_BUDGET    # witness samples one advance may take (a work budget)
 
     def __init__(self, params, state=None):
         self.p = params
