@@ -458,3 +458,34 @@ def test_the_slopes_of_a_near_critical_transient_are_those_of_its_closed_form():
         assert abs(fast.accel(e, ed) - edd) <= 1e-12 * size, (w, t)
         sa, sb = fast.slope(0.0, 1.0)                 # (e')' = e'', the slopes' bounds'
         assert abs(sa * e + sb * ed - edd) <= 1e-12 * size, (w, t)
+
+
+def test_a_witness_that_reaches_zero_exactly_at_the_step_s_end_has_crossed_there():
+    # found by review: g exactly 0 at T (as the state computes it) after being below zero,
+    # its parts rounding just below zero there: the Simulator took no event, the batch,
+    # which samples g itself, took it at T (34 of 2,000 random draws)
+    rng = random.Random(52)
+    seen = 0
+    for _ in range(600):
+        w = 10 ** rng.uniform(2, 5)
+        zeta = rng.choice((0.0, 10 ** rng.uniform(-3, -0.1), 1.0, 1.0 + 10 ** rng.uniform(-3, 0)))
+        e0, ed0 = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0) * w
+        kappa = 10 ** rng.uniform(-6, -2)
+        p0, p1, p2 = (rng.uniform(-1.0, 1.0) * 10 ** rng.uniform(-4, -2) for _ in range(3))
+        ch = channel.Channel(p0, p1, p2, kappa, channel.Fast(e0, ed0, w, zeta))
+        T = 10 ** rng.uniform(-4, -2)
+        q, qd = ch.at(T)
+        if qd <= 0.0:
+            continue
+        c = q                                    # g = q - c is exactly 0 at T, rising
+        hit = ch.first_event([SimpleNamespace(a=1.0, b=0.0, c=c)], T)
+        ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
+        ws[1] = Witness(1.0, 0.0, c, X0_UP)
+        t_ev, got = batch_events.next_events(
+            Axial(p0, p1, p2, kappa, e0, ed0, 0.0), Relative(*[0.0] * 7), ws,
+            np.full(1, T), ((w, zeta), (1.0, 0.0)))
+        case = (w, zeta, e0, ed0, kappa, p0, p1, p2, T)
+        assert hit.t is not None and hit.t <= T, (case, hit)
+        assert got.tag[0] == X0_UP and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
+        seen += hit.t == T
+    assert seen >= 100, seen

@@ -239,6 +239,11 @@ class _Pairs:
             if br.any():
                 t[br] = self._refine(k[br], lo[br], glo[br], hi[br], ghi[br])
             t = np.where(at_h, th, np.where(ok, t, np.inf))
+            # the root rounded past the end, g as the state will be computed there is not
+            end = np.nonzero(~at_h & ~ok & (armed[late] | (g_h < 0.0)))[0]
+            if end.size:
+                le = lim[late][end]
+                t[end] = np.where(self._g(k[end])(le) >= 0.0, le, np.inf)
             # the transient's tail still decides past the horizon: held below zero against
             # the polynomial, or its root shifted past the root's bracket (the Simulator's
             # search goes on to the far horizon, Channel._transient_event)

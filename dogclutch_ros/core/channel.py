@@ -459,14 +459,15 @@ class Channel:
             g_h = g(t_h)
             if at[1] and g_h >= 0.0:              # crossed exactly at the horizon
                 return t_h
+            at[1] = at[1] or g_h < 0.0
             # past the horizon the polynomial decides, unless the transient's tail still
             # holds g below zero against it (review: a near-critical flank's tail of 1e-13 m
             # against 6e-15 m), shifts its root past the root's bracket or past its vertex:
             # then the pieces go on to the horizon without its cap
             if far or not g_h < 0.0 <= G0 + t_h * (G1 + t_h * G2):
-                tr = _upcross(G, t_h, lim, at[1] or g_h < 0.0, None)
+                tr = _upcross(G, t_h, lim, at[1], None)
                 if tr == math.inf:
-                    return None
+                    break
                 tr = _reached(g, tr, G, lim, None)    # inf: g not above zero by its vertex
                 if tr < math.inf:
                     lo, hi = _root_bracket(tr, t_h, T, None)
@@ -474,10 +475,16 @@ class Channel:
                     if glo < 0.0 <= ghi:
                         return _refine(gd, lo, glo, hi, ghi)
                 if far:
-                    return None if tr == math.inf else tr
+                    if tr == math.inf:
+                        break
+                    return tr
             far = True
             t_h = _far_horizon(fast, G, gf, lim, None)
             hit = scan(t_h)
+        if hit is None and at[1] and g(lim) >= 0.0:
+            # its parts (or its polynomial's root) round below zero at the end, g as the
+            # state computes it does not: it crossed there (the batch took it; review)
+            return lim
         return hit
 
     def _g(self, a, b, c):
