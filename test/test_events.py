@@ -463,10 +463,12 @@ def test_the_slopes_of_a_near_critical_transient_are_those_of_its_closed_form():
 def test_a_witness_that_reaches_zero_exactly_at_the_step_s_end_has_crossed_there():
     # found by review: g exactly 0 at T (as the state computes it) after being below zero,
     # its parts rounding just below zero there: the Simulator took no event, the batch,
-    # which samples g itself, took it at T (34 of 2,000 random draws)
+    # which samples g itself, took it at T (34 of 2,000 random draws).  Coming down to
+    # zero at T from above it is no crossing (the rule's first version took 23 of those,
+    # armed by its parts rounding below zero in the last piece)
     rng = random.Random(52)
-    seen = 0
-    for _ in range(600):
+    seen = came_down = 0
+    for _ in range(900):
         w = 10 ** rng.uniform(2, 5)
         zeta = rng.choice((0.0, 10 ** rng.uniform(-3, -0.1), 1.0, 1.0 + 10 ** rng.uniform(-3, 0)))
         e0, ed0 = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0) * w
@@ -475,9 +477,9 @@ def test_a_witness_that_reaches_zero_exactly_at_the_step_s_end_has_crossed_there
         ch = channel.Channel(p0, p1, p2, kappa, channel.Fast(e0, ed0, w, zeta))
         T = 10 ** rng.uniform(-4, -2)
         q, qd = ch.at(T)
-        if qd <= 0.0:
+        if qd == 0.0:
             continue
-        c = q                                    # g = q - c is exactly 0 at T, rising
+        c = q                                    # g = q - c is exactly 0 at T
         hit = ch.first_event([SimpleNamespace(a=1.0, b=0.0, c=c)], T)
         ws = [Witness(0.0, 0.0, 0.0, 0)] * len(SLOT_CHANNEL)
         ws[1] = Witness(1.0, 0.0, c, X0_UP)
@@ -485,7 +487,14 @@ def test_a_witness_that_reaches_zero_exactly_at_the_step_s_end_has_crossed_there
             Axial(p0, p1, p2, kappa, e0, ed0, 0.0), Relative(*[0.0] * 7), ws,
             np.full(1, T), ((w, zeta), (1.0, 0.0)))
         case = (w, zeta, e0, ed0, kappa, p0, p1, p2, T)
+        if qd < 0.0:
+            ts = np.linspace(0.0, T, 2001)
+            e = channel.Fast(e0, ed0, w, zeta, channel.ARRAY).at(ts)[0]
+            if np.all((p0 + ts * (p1 + ts * p2) + kappa * e - c)[:-1] > 0.0):
+                came_down += 1
+                assert hit.t is None and got.tag[0] == 0, (case, hit, t_ev)
+            continue
         assert hit.t is not None and hit.t <= T, (case, hit)
         assert got.tag[0] == X0_UP and abs(t_ev[0] - hit.t) <= 1e-12, (case, hit, t_ev)
         seen += hit.t == T
-    assert seen >= 100, seen
+    assert seen >= 100 and came_down >= 50, (seen, came_down)

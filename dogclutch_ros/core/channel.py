@@ -424,10 +424,12 @@ class Channel:
 
         cap, decay = probe_cap(fast), fast.decay
         grid = []                                # (cut, first sample, step): made at need
-        at = [parts(0.0), g0 < 0.0, 0]           # the scan's prev, armed and grid index
+        # the scan's prev, armed, grid index, and armed before its last piece
+        at = [parts(0.0), g0 < 0.0, 0, g0 < 0.0]
 
         def scan(stop):                          # the pieces up to stop: the first crossing
-            prev, armed, k = at
+            prev, armed, k, _ = at
+            before = armed
             if prev[0] < stop and not grid:
                 grid.extend((-G1 / (2.0 * G2) if G2 != 0.0 else 0.0,    # the polynomial's turn
                              *fast.grid(a, b, (G1 == 0.0) & (G2 == 0.0))))
@@ -442,15 +444,19 @@ class Channel:
                 else:
                     k += 1
                 nxt = parts(t)
+                before = armed
                 hit, armed = _piece(parts, gd, monotone, prev, nxt, armed)
                 if hit is None:
                     prev = nxt
                     continue
+                if ((nxt[1] - prev[1]) * (nxt[2] - prev[2]) >= 0.0     # g monotone on it,
+                        and nxt[1] + nxt[2] > _band_at(G, c, gf, 0.0, t, None)):   # past the band
+                    return hit
                 t_out = _risen(g, gd, hit, T, _band_at(G, c, gf, decay, hit, None), cap, None)
                 if t_out <= prev[0]:             # a crossing, or no way on from it
                     return hit
                 prev, armed = parts(t_out), True
-            at[:] = prev, armed, k
+            at[:] = prev, armed, k, before
             return None
 
         hit = scan(min(t_h, lim))
@@ -459,7 +465,7 @@ class Channel:
             g_h = g(t_h)
             if at[1] and g_h >= 0.0:              # crossed exactly at the horizon
                 return t_h
-            at[1] = at[1] or g_h < 0.0
+            at[1] = at[3] = at[1] or g_h < 0.0
             # past the horizon the polynomial decides, unless the transient's tail still
             # holds g below zero against it (review: a near-critical flank's tail of 1e-13 m
             # against 6e-15 m), shifts its root past the root's bracket or past its vertex:
@@ -481,9 +487,17 @@ class Channel:
             far = True
             t_h = _far_horizon(fast, G, gf, lim, None)
             hit = scan(t_h)
-        if hit is None and at[1] and g(lim) >= 0.0:
-            # its parts (or its polynomial's root) round below zero at the end, g as the
-            # state computes it does not: it crossed there (the batch took it; review)
+        end = at[0]                              # the last sample's parts, unless past t_h
+        if end[0] < lim:                         # the polynomial's and the tail's bound
+            P, H = G0 + lim * (G1 + lim * G2), gf * math.exp(-decay * lim)
+        else:
+            P, H = end[1], end[2]
+        if (hit is None and at[3] and P + H >= -_band_at(G, c, abs(H), 0.0, lim, None)
+                and g(lim) >= 0.0):
+            # below zero before the last piece, its parts (or its polynomial's root) round
+            # below zero at the end, g as the state computes it does not: it crossed there
+            # (the batch took it; review).  Armed by its last piece alone, it came down to
+            # zero at the end: its parts rounded below, it did not cross
             return lim
         return hit
 
@@ -889,7 +903,7 @@ def probe(g, t, rate, T, band, cap, xp):
     """
     r = xp.where(rate > 0.0, rate, 1.0)
     step0 = xp.where(rate > 0.0, xp.minimum(2.0 * band / r, cap), 0.0)
-    return nudge(g, t, T, xp, -band, band, step0)
+    return nudge(g, xp.minimum(t + step0, T), T, xp, -band, band, step0)
 
 
 @rule
@@ -906,8 +920,9 @@ def risen(g, gd, t, T, band, cap, xp):
     zero alone is not enough: an overdamped transient rounds a few ulps above its start
     (review: +4e-19 at 1e-12 s, with g 1.7e-4 below zero a millisecond on).
     """
-    t_out = probe(g, t, gd(t)[1], T, band, cap, xp)
-    return xp.where(g(t_out) < -band, t_out, -1.0)
+    g_t, rate = gd(t)
+    t_out = probe(g, t, rate, T, band, cap, xp)
+    return xp.where(g_t > band, -1.0, xp.where(g(t_out) < -band, t_out, -1.0))
 
 
 @rule
