@@ -126,6 +126,12 @@ class _Pairs:
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         self.band = start_band(A, B, self.c, q0, qd0, self.gf)   # the rounding's (risen)
+        # the scan's start: on the boundary, its parts as the Simulator's first piece has
+        # them, whose sign arms it (review: a stop let go a period late in the batch)
+        self.start = self.g0
+        if self.ch.fast is not None:
+            e, ed = self.ch.fast.at(0.0)
+            self.start = np.where(at_zero, self.G[0] + self.kappa * (A * e + B * ed), self.g0)
         self.t_now = np.where(self.now, 0.0, np.inf)
         r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
@@ -270,10 +276,10 @@ class _Pairs:
         """
         found = np.full(tr.size, np.inf)
         undecided = np.zeros(tr.size, bool)
-        armed = self.g0[tr] < 0.0
+        armed = self.start[tr] < 0.0
         ph, h = (v[tr] for v in self.grid)
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
-        t_prev, g_prev = np.zeros(tr.size), self.g0[tr].copy()
+        t_prev, g_prev = np.zeros(tr.size), self.start[tr].copy()
         act = np.nonzero(stop > 0.0)[0]
         bracketed = np.zeros(tr.size, bool)
         i0, n_pass = 0, 0

@@ -867,12 +867,13 @@ def refine(gd, br, most, xp):
 
 
 @rule
-def nudge(g, t, T, xp, floor=-math.inf, ceil=0.0, step0=0.0):
+def nudge(g, t, T, xp, floor=-math.inf, ceil=0.0, step0=0.0, longest=math.inf):
     """
     Move roots t [s] up until their witness g is > 0 there (or T), so the jump sees it crossed.
 
-    The first step is far below T_TOL (or ``step0`` [s]); it doubles until past.  A probe
-    (:func:`probe`) stops where g is above ``ceil`` or below ``floor`` instead.
+    The first step is far below T_TOL (or ``step0`` [s]); it doubles until past (to
+    ``longest`` [s] at most).  A probe (:func:`probe`) stops where g is above ``ceil`` or
+    below ``floor`` instead.
     """
     step = xp.maximum(xp.maximum(abs(t) * _NUDGE_REL, _NUDGE_ABS), step0)
     for _ in range(_NUDGE_MOST):
@@ -881,7 +882,7 @@ def nudge(g, t, T, xp, floor=-math.inf, ceil=0.0, step0=0.0):
         if not xp.any(need):
             break
         t = xp.where(need, xp.minimum(T, t + step), t)
-        step = 2.0 * step
+        step = xp.minimum(2.0 * step, longest)
     return t
 
 
@@ -898,12 +899,13 @@ def probe(g, t, rate, T, band, cap, xp):
     The nudge's doubling steps, the first one long enough to take g past the band at its
     ``rate`` [units/s] at t (twice ``band / rate``), at most ``cap`` [s]
     (:func:`probe_cap`: 1/12000 of a period, over which no transient turns), so a rate in
-    that is a rounding does not step over the transient taking g out.  T where it stays
-    within the band.
+    that is a rounding does not step over the transient taking g out; they double to the
+    grid's step at most, so a swing out of the band is not stepped over either (a review's
+    crawl onto an undamped stop).  T where it stays within the band.
     """
     r = xp.where(rate > 0.0, rate, 1.0)
     step0 = xp.where(rate > 0.0, xp.minimum(2.0 * band / r, cap), 0.0)
-    return nudge(g, xp.minimum(t + step0, T), T, xp, -band, band, step0)
+    return nudge(g, xp.minimum(t + step0, T), T, xp, -band, band, step0, cap / _PROBE)
 
 
 @rule
@@ -971,9 +973,16 @@ def now_at(g, G, matters, band, up, cap, T, xp):
     a spring's ``1e-3 cos(1e4 t)`` was nudged to 5.6e-4 s, past its own crossing at 5.5e-4 s
     and past another witness's at 2.1e-4 s, which was lost; an overdamped one rounds a few
     ulps above zero first).  The search takes it from zero then, as it takes a dip.
+    Where g stays within the band to T the probe cannot tell, and the nudge decides: an
+    event where g is above zero before it is below ``-band``.
     """
+    g_p = g(probe(g, 0.0 * T, up, T, band, cap, xp))
+    # within the band to T (a contact force of 1e-6 N against k x_f's band of 9e-5 N) the
+    # band cannot tell: the event is where g is above zero before it is below -band
     return xp.where(matters,
-                    xp.where(g(probe(g, 0.0 * T, up, T, band, cap, xp)) > 0.0, 0.0, math.inf),
+                    xp.where(g_p < -band, math.inf,
+                             xp.where((g_p > band) | (g(nudge(g, 0.0 * T, T, xp, -band)) > 0.0),
+                                      0.0, math.inf)),
                     reached(g, 0.0, G, T, xp))
 
 
