@@ -126,12 +126,15 @@ class _Pairs:
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
         self.band = start_band(A, B, self.c, q0, qd0, self.gf)   # the rounding's (risen)
+        self.moves = (self.G[1] != 0.0) | (self.G[2] != 0.0)     # its polynomial part
         # the scan's start: on the boundary, its parts as the Simulator's first piece has
         # them, whose sign arms it (review: a stop let go a period late in the batch)
         self.start = self.g0
-        if self.ch.fast is not None:
-            e, ed = self.ch.fast.at(0.0)
-            self.start = np.where(at_zero, self.G[0] + self.kappa * (A * e + B * ed), self.g0)
+        z = np.nonzero(at_zero)[0]
+        if z.size and self.ch.fast is not None:   # (on those rows only: speed)
+            e, ed = self._channel(z).fast.at(0.0)
+            self.start = self.g0.copy()
+            self.start[z] = self.G[0][z] + self.kappa[z] * (A[z] * e + B[z] * ed)
         self.t_now = np.where(self.now, 0.0, np.inf)
         r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
@@ -281,7 +284,7 @@ class _Pairs:
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
         t_prev, g_prev = np.zeros(tr.size), self.start[tr].copy()
         act = np.nonzero(stop > 0.0)[0]
-        bracketed = np.zeros(tr.size, bool)
+        bracketed, sure = np.zeros(tr.size, bool), np.zeros(tr.size, bool)
         i0, n_pass = 0, 0
         while act.size:
             B = BLOCKS[min(n_pass, len(BLOCKS) - 1)]
@@ -300,7 +303,11 @@ class _Pairs:
             cross = (G >= 0.0) & before & valid
             has = cross.any(axis=1)
             first = cross.argmax(axis=1)
-            hid = self._hidden(k, tp, gp, tt, G, before) & valid & ~cross
+            hid, apart = (np.zeros(G.shape, bool) for _ in range(2))
+            m = np.nonzero(self.moves[k])[0]     # a constant polynomial part: g is monotone
+            if m.size:
+                hid[m], apart[m] = self._hidden(k[m], tp[m], gp[m], tt[m], G[m], before[m])
+            hid &= valid & ~cross
             hid &= np.where(has[:, None], j[None, :] - 1 < first[:, None], True)
             odd = hid.any(axis=1)
             undecided[act[odd]] = True
@@ -310,6 +317,7 @@ class _Pairs:
             lo[hs], glo[hs] = tp[rows, first][has], gp[rows, first][has]
             hi[hs], ghi[hs] = tt[rows, first][has], G[rows, first][has]
             bracketed[hs] = True
+            sure[hs] = ~apart[rows, first][has]      # g monotone on it: the band decides below
             np.minimum.at(bound, mem[hs], hi[hs])
             armed[act] = before[:, -1] | neg[:, -1]
             t_prev[act], g_prev[act] = tt[:, -1], G[:, -1]
@@ -320,6 +328,11 @@ class _Pairs:
         rounded = np.zeros(tr.size, bool)
         if b.size:
             found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
+            k = tr[b]                            # past the band at its end: a crossing
+            G = [v[k] for v in self.G]
+            sure[b] &= ghi[b] > band_at(G, self.c[k], self.gf[k], 0.0, hi[b], EV_ARRAY)
+            b = b[~sure[b]]
+        if b.size:
             k = tr[b]                            # a crossing of the rounding: the Simulator's
             f = self.ch.fast
             band = band_at([v[k] for v in self.G], self.c[k], self.gf[k], f.decay, found[b],
@@ -329,7 +342,11 @@ class _Pairs:
         return found, armed, undecided, rounded
 
     def _hidden(self, k, tp, gp, tt, G, before):
-        """Tell which sample intervals of pairs k the samples cannot decide (:meth:`_scan`)."""
+        """
+        Tell which sample intervals of pairs k the samples cannot decide (:meth:`_scan`).
+
+        And which the parts move apart on (or the polynomial turns): ``(hidden, apart)``.
+        """
         G0, G1, G2 = (v[k, None] for v in self.G)
         P, Pp = G0 + tt * (G1 + tt * G2), G0 + tp * (G1 + tp * G2)
         H, Hp = G - P, gp - Pp                   # the transient parts, as the samples have them
@@ -340,7 +357,7 @@ class _Pairs:
         top = np.maximum(np.maximum(P, Pp), Pc) + np.maximum(H, Hp)
         bottom = np.minimum(np.minimum(P, Pp), Pc) + np.minimum(H, Hp)
         apart = turns | ((P - Pp) * (H - Hp) < 0.0)
-        return apart & (top >= 0.0) & (before | (bottom < 0.0))
+        return apart & (top >= 0.0) & (before | (bottom < 0.0)), apart
 
     def _by_pieces(self, r, lim):
         """Pair r's first crossing in (0, lim] by the Simulator's search (inf: none)."""
