@@ -128,7 +128,7 @@ class _Pairs:
         self.band = start_band(A, B, self.c, q0, qd0, self.gf)   # the rounding's (risen)
         self.moves = (self.G[1] != 0.0) | (self.G[2] != 0.0)     # its polynomial part
         # the scan's start: on the boundary, its parts as the Simulator's first piece has
-        # them, whose sign arms it (review: a stop let go a period late in the batch)
+        # them, whose sign arms its first interval (a stop let go a period late)
         self.start = self.g0
         z = np.nonzero(at_zero)[0]
         if z.size and self.ch.fast is not None:   # (on those rows only: speed)
@@ -279,7 +279,7 @@ class _Pairs:
         """
         found = np.full(tr.size, np.inf)
         undecided = np.zeros(tr.size, bool)
-        armed = self.start[tr] < 0.0
+        armed = self.g0[tr] < 0.0
         ph, h = (v[tr] for v in self.grid)
         lo, glo, hi, ghi = (np.zeros(tr.size) for _ in range(4))
         t_prev, g_prev = np.zeros(tr.size), self.start[tr].copy()
@@ -297,7 +297,8 @@ class _Pairs:
             gp = np.concatenate((g_prev[act, None], G[:, :-1]), axis=1)
             valid = (tp < stop[act, None]) & (tp < bound[mem[act], None])
             neg = (G < 0.0) & valid
-            before = armed[act, None] | np.concatenate(
+            # the interval's start below zero arms it too: a boundary start's parts
+            before = (armed[act] | (g_prev[act] < 0.0))[:, None] | np.concatenate(
                 (np.zeros((act.size, 1), bool), np.logical_or.accumulate(neg, axis=1)[:, :-1]),
                 axis=1)
             cross = (G >= 0.0) & before & valid
