@@ -125,7 +125,6 @@ class _Pairs:
         self.g_raw = g0                          # as computed (the monotone path's start)
         self.g0 = np.where(at_zero, 0.0, g0)
         self.G, self.gf, self.has_tr = witness_parts(A, B, self.c, self.ch)
-        self.band = start_band(A, B, self.c, q0, qd0, self.gf)   # the rounding's (risen)
         self.moves = (self.G[1] != 0.0) | (self.G[2] != 0.0)     # its polynomial part
         # the scan's start: on the boundary, its parts as the Simulator's first piece has
         # them, whose sign arms its first interval (a stop let go a period late)
@@ -138,9 +137,9 @@ class _Pairs:
         self.t_now = np.where(self.now, 0.0, np.inf)
         r = np.nonzero(self.now)[0]
         if r.size:                               # (the rule on those rows only: speed)
-            self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r],
-                                   self.band[r], up[r], probe_cap(self.ch.fast), self.T[r],
-                                   EV_ARRAY)
+            band = start_band(A[r], B[r], self.c[r], q0[r], qd0[r], self.gf[r])
+            self.t_now[r] = now_at(self._g(r), [v[r] for v in self.G], self.has_tr[r], band,
+                                   up[r], probe_cap(self.ch.fast), self.T[r], EV_ARRAY)
             self.now[r] = np.isfinite(self.t_now[r])
         self.dip = np.full(g0.size, np.inf)     # dips in the rounding (Channel.first_event)
         d = np.nonzero(at_zero & dipping(up, curv))[0]
@@ -330,8 +329,8 @@ class _Pairs:
         if b.size:
             found[b] = self._refine(tr[b], lo[b], glo[b], hi[b], ghi[b])
             k = tr[b]                            # past the band at its end: a crossing
-            G = [v[k] for v in self.G]
-            sure[b] &= ghi[b] > band_at(G, self.c[k], self.gf[k], 0.0, hi[b], EV_ARRAY)
+            Gk = [v[k] for v in self.G]
+            sure[b] &= ghi[b] > band_at(Gk, self.c[k], self.gf[k], 0.0, hi[b], EV_ARRAY)
             b = b[~sure[b]]
         if b.size:
             k = tr[b]                            # a crossing of the rounding: the Simulator's
@@ -367,8 +366,8 @@ class _Pairs:
         ch = Channel(p0, p1, p2, kappa, Fast(e0, ed0, *self.osc), Budget(WORK_BUDGET))
         a, b, c = (float(v[r]) for v in (self.a, self.b, self.c))
         G, gf, _ = witness_parts(a, b, c, ch)
-        t = ch._transient_event(a, b, c, G, gf, float(self.g0[r]), float(self.band[r]),
-                                float(self.T[r]), float(lim))
+        t = ch._transient_event(a, b, c, G, gf, float(self.g0[r]), float(self.T[r]),
+                                float(lim))
         return np.inf if t is None else t
 
     def _reached(self, k, t, G, lim):

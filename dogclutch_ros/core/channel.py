@@ -330,7 +330,6 @@ class Channel:
             g0 = a * q0 + b * qd0 - c
             dip = None
             G, gf, matters = witness_parts(a, b, c, self)
-            band = start_band(a, b, c, q0, qd0, gf)
             # with b = 0, g'(0) = a q'(0): the derivatives are needed only near zero
             if b != 0.0 or on_boundary(g0, a, b, c, q0, qd0, a * qd0):
                 if derivs is None:
@@ -340,7 +339,8 @@ class Channel:
                 if on_boundary(g0, a, b, c, q0, qd0, up):
                     curv = a * qdd + b * qddd
                     if moving_in(up, curv):          # and moving in: now
-                        t0 = _now_at(self._g(a, b, c), G, matters, band, up,
+                        t0 = _now_at(self._g(a, b, c), G, matters,
+                                     start_band(a, b, c, q0, qd0, gf), up,
                                      probe_cap(self.fast), T, None)
                         if t0 < math.inf:
                             best_t, best_w = t0, w
@@ -367,7 +367,7 @@ class Channel:
                     # the root rounded just past the end (g as the state will be computed)
                     t = lim if g0 < 0.0 and self._g(a, b, c)(lim) >= 0.0 else None
             else:
-                t = self._transient_event(a, b, c, G, gf, g0, band, T, lim)
+                t = self._transient_event(a, b, c, G, gf, g0, T, lim)
                 if dip is not None:
                     td = _returns_at(self._g(a, b, c), *dip, G, gf, self.fast, None)
                     if td <= lim and (t is None or td < t):
@@ -381,7 +381,7 @@ class Channel:
         t = _nudge(g, best_t, T, None)
         return Hit(t, best_w, g(t))
 
-    def _transient_event(self, a, b, c, G, gf, g0, band, T, lim):
+    def _transient_event(self, a, b, c, G, gf, g0, T, lim):
         """
         First up-crossing in (0, lim] where the transient matters.
 
@@ -390,7 +390,7 @@ class Channel:
         past the :func:`horizon` only the polynomial part can cross (or the pieces go on to
         the :func:`far_horizon`).  A crossing after which g leaves its rounding's band
         (:func:`band_at`) downward is the rounding's (:func:`risen`): the scan goes on from
-        there, armed.  ``band`` is the start's (:func:`start_band`).
+        there, armed.
         """
         fast = self.fast
         t_h = _horizon(fast, G, gf, T, None)
@@ -573,8 +573,9 @@ def start_band(a, b, c, q, qd, gf):
     Return the band [witness units] within which g's crossings may be its rounding.
 
     :func:`zero_band` at the start and as much of its transient's bound ``gf``
-    (:func:`witness_parts`).  A crossing after which g falls below ``-start_band`` before
-    it is above zero (:func:`risen`, :func:`now_at`) was the rounding's.
+    (:func:`witness_parts`): a start on the boundary that g, probed, leaves below
+    ``-start_band`` before above it was the rounding's (:func:`now_at`; a crossing of the
+    scan has the band of its own time, :func:`band_at`).
     """
     return zero_band(a, b, c, q, qd) + _REL_ZERO * gf
 
